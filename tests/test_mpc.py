@@ -1,0 +1,104 @@
+"""The pattern generator's QPs: equivalence of formulations, KKT conditions, constraints."""
+
+import numpy as np
+import pytest
+
+from walksim.footsteps import Gait
+from walksim.lipm import Lipm
+from walksim.lipm_plant import LipmPlant
+from walksim.pushes import Push
+from walksim.mpc.params import Gains, MpcParams
+from walksim.mpc.qp import build_fixed, build_general
+from walksim.mpc.solve import Solver, kkt_residual
+from walksim.mpc.window import zmp_violation
+from walksim.pattern_generator import PatternGenerator
+
+# Z-space and jerk-space optima agree to ~1e-7 m (cond(H) ~ 1e8); 1e-6 m leaves room.
+Z_TOL = 1e-6
+
+
+def _zmp(qp, sol):
+    return (qp.Z_map @ sol.x + qp.Z_offset).reshape(-1, 2)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_fixed_box_general_and_jerk_agree(seed):
+    """With fixed feet, (16) in Q (own box solver and proxsuite), (15) in Z and the jerk
+    reference reach the same ZMP optimum, on random states and yawed plans with double support."""
+    rng = np.random.default_rng(seed)
+    gait = Gait(step_length=0.04, yaw_per_step=float(rng.uniform(-0.25, 0.25)), n_steps=12)
+    pg = PatternGenerator(Lipm(), MpcParams(), Gains("fixed"), gait)
+    state = rng.normal(scale=[[0.01, 0.01], [0.05, 0.05], [0.3, 0.3]])
+    k = int(rng.integers(0, pg.timeline.duration_samples))
+    window = pg.window(k)
+    box, proxsuite = Solver(), Solver(box_solver=False)
+    problems = {
+        "box": (build_fixed(window, pg.objective, state), box),
+        "box_proxsuite": (build_fixed(window, pg.objective, state), proxsuite),
+        "general": (build_general(window, pg.objective, state, Gains("fixed")), proxsuite),
+        "jerk": (build_general(window, pg.objective, state, Gains("fixed"), jerk=True), proxsuite),
+    }
+    zmps = {}
+    for name, (qp, solver) in problems.items():
+        sol = solver.solve(qp)
+        assert sol.found, name
+        zmps[name] = _zmp(qp, sol)
+    for name, z in zmps.items():
+        np.testing.assert_allclose(z, zmps["jerk"], atol=Z_TOL, rtol=0, err_msg=name)
+
+
+PAPER_PUSH = 0.53  # [N s]: 5.3 N for 0.1 s on 5.3 kg, +y in the first right single support
+
+
+def _walk(formulation, impulse=0.0, n_steps=8):
+    """Receding horizon on the LIPM plant with the paper's gains and a +y push at t = 0.5 s."""
+    lipm = Lipm()
+    pg = PatternGenerator(lipm, MpcParams(), Gains.paper(formulation), Gait(n_steps=n_steps))
+    plant = LipmPlant(lipm, 5.3, [Push(np.array([0.0, impulse / 0.1, 0.0]), 0.5, 0.1)])
+    plans = []
+    for k in range(pg.timeline.duration_samples + 10):
+        plan = pg.plan(k, plant.state)
+        assert plan.found, (formulation, k, plan.solution.status)
+        plans.append(plan)
+        plant.step(k * lipm.T, plan.jerks[0])
+    return pg, plans
+
+
+@pytest.mark.parametrize("formulation", ["fixed", "l2", "l1", "linf"])
+def test_kkt_and_constraints_at_every_solve(formulation):
+    """Every solve of a pushed walk satisfies the KKT conditions (1e-6, scaled) and its ZMP stays
+    in its boxes at every sample of the window (1e-9 m)."""
+    pg, plans = _walk(formulation, impulse=PAPER_PUSH if formulation != "fixed" else 0.1)
+    for plan in plans:
+        res = kkt_residual(plan.qp, plan.solution)
+        assert res["stationarity"] < 1e-6 and res["primal"] < 1e-9 and res["complementarity"] < 1e-6, (plan.k, res)
+        dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
+        theta = plan.qp.theta_map @ plan.solution.x
+        assert zmp_violation(plan.window, plan.zmp, dF, theta) < 1e-9, plan.k
+
+
+@pytest.mark.parametrize("formulation", ["l1", "linf"])
+def test_exact_penalty_no_displacement_without_push(formulation):
+    """l1 and linf: without a push the feet never leave their reference (1e-9 m)."""
+    pg, _ = _walk(formulation)
+    assert np.abs(pg.planned - pg.reference).max() < 1e-9
+
+
+@pytest.mark.parametrize("formulation", ["l1", "linf"])
+def test_exact_penalty_returns_to_reference_after_push(formulation):
+    """l1 and linf: the paper's push displaces some steps, and the steps that land after the
+    recovery are back on their reference (1e-6 m)."""
+    pg, _ = _walk(formulation, impulse=PAPER_PUSH)
+    dev = np.linalg.norm(pg.planned - pg.reference, axis=1)
+    assert dev.max() > 0.01
+    displaced = np.flatnonzero(dev > 1e-6)
+    assert displaced.max() < len(dev) - 3  # the last steps are exact again
+    assert np.all(dev[displaced.max() + 1 :] < 1e-6)
+
+
+def test_l2_moves_feet_inwards_without_push():
+    """l2 with mu = 2e6: even without a push the feet creep towards the inside (Sec. V-A)."""
+    pg, _ = _walk("l2")
+    dev = pg.planned - pg.reference
+    lateral_in = [-np.sign(pg.reference[m, 1]) * dev[m, 1] for m in range(2, len(dev))]
+    assert min(lateral_in) > 1e-5  # every later step moved inwards by more than 10 um

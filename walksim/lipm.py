@@ -1,0 +1,142 @@
+"""The discrete linear inverted pendulum of Sec. II and its preview matrices.
+
+Per horizontal axis the state is ``(c, c_dot, c_ddot)`` [m, m/s, m/s^2], the control is the CoM
+jerk [m/s^3], piecewise constant over periods of ``T`` seconds, and the output is the ZMP
+``z = c - (h / g) c_ddot`` [m]. The x and y axes share every matrix (footnote 1 of the paper).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from math import sqrt
+
+import numpy as np
+
+from .errors import ConfigError
+
+
+@dataclass(frozen=True)
+class Lipm:
+    """A LIPM sampled every ``T`` seconds over a horizon of ``N`` periods.
+
+    Attributes:
+        T: sampling period [s].
+        N: number of periods in the preview window.
+        com_height: constant CoM height h above the floor [m].
+        gravity: norm of the gravity acceleration g [m/s^2].
+    """
+
+    T: float = 0.1
+    N: int = 15
+    com_height: float = 0.26
+    gravity: float = 9.8
+
+    def __post_init__(self) -> None:
+        if not self.T > 0:
+            raise ConfigError(f"sampling period T must be > 0 s, got {self.T}")
+        if self.N < 2:
+            raise ConfigError(f"horizon N must be >= 2 periods, got {self.N}")
+        if not self.com_height > 0 or not self.gravity > 0:
+            raise ConfigError("com_height and gravity must be > 0")
+        if abs(self.T**2 - 6 * self.com_height / self.gravity) < 1e-9:
+            raise ConfigError("T^2 = 6 h / g makes P_zu singular; change T or com_height")
+
+    @property
+    def omega(self) -> float:
+        """Natural frequency sqrt(g / h) of the pendulum [1/s]."""
+        return sqrt(self.gravity / self.com_height)
+
+    @property
+    def A(self) -> np.ndarray:
+        """State transition over one period, shape (3, 3)."""
+        T = self.T
+        return np.array([[1.0, T, T * T / 2], [0.0, 1.0, T], [0.0, 0.0, 1.0]])
+
+    @property
+    def B(self) -> np.ndarray:
+        """Jerk input over one period, shape (3,)."""
+        T = self.T
+        return np.array([T**3 / 6, T * T / 2, T])
+
+    @property
+    def C_z(self) -> np.ndarray:
+        """ZMP output row, shape (3,)."""
+        return np.array([1.0, 0.0, -self.com_height / self.gravity])
+
+    def _state_rows(self, rows: np.ndarray) -> np.ndarray:
+        i = np.arange(1, self.N + 1, dtype=float)[:, None]
+        T = self.T
+        return np.hstack([rows[0] * np.ones_like(i), rows[1] * i * T, rows[2] * i * i * T * T / 2])
+
+    def _toeplitz(self, coeff) -> np.ndarray:
+        d = np.subtract.outer(np.arange(self.N), np.arange(self.N)).astype(float)
+        return np.where(d >= 0, coeff(d), 0.0)
+
+    @cached_property
+    def P_zs(self) -> np.ndarray:
+        """ZMP from the initial state, shape (N, 3): row i is [1, iT, i^2 T^2 / 2 - h/g]."""
+        P = self._state_rows(np.array([1.0, 1.0, 1.0]))
+        P[:, 2] -= self.com_height / self.gravity
+        return P
+
+    @cached_property
+    def P_zu(self) -> np.ndarray:
+        """ZMP from the jerks, shape (N, N), lower triangular."""
+        T, hg = self.T, self.com_height / self.gravity
+        return self._toeplitz(lambda d: (1 + 3 * d + 3 * d * d) * T**3 / 6 - T * hg)
+
+    @cached_property
+    def P_ps(self) -> np.ndarray:
+        """CoM position from the initial state, shape (N, 3)."""
+        return self._state_rows(np.array([1.0, 1.0, 1.0]))
+
+    @cached_property
+    def P_pu(self) -> np.ndarray:
+        """CoM position from the jerks, shape (N, N)."""
+        T = self.T
+        return self._toeplitz(lambda d: (1 + 3 * d + 3 * d * d) * T**3 / 6)
+
+    @cached_property
+    def P_vs(self) -> np.ndarray:
+        """CoM velocity from the initial state, shape (N, 3): row i is [0, 1, iT]."""
+        i = np.arange(1, self.N + 1, dtype=float)
+        return np.column_stack([np.zeros(self.N), np.ones(self.N), i * self.T])
+
+    @cached_property
+    def P_vu(self) -> np.ndarray:
+        """CoM velocity from the jerks, shape (N, N)."""
+        T = self.T
+        return self._toeplitz(lambda d: (1 + 2 * d) * T * T / 2)
+
+    @cached_property
+    def P_zu_inv(self) -> np.ndarray:
+        """Inverse of P_zu, shape (N, N) (lower triangular, grows like exp(omega T (i-j)))."""
+        return np.linalg.solve(self.P_zu, np.eye(self.N))
+
+    def step(self, state: np.ndarray, jerk: np.ndarray) -> np.ndarray:
+        """Integrate one period: state (3, k) or (3,), jerk (k,) or scalar [m/s^3]."""
+        return self.A @ state + np.multiply.outer(self.B, jerk)
+
+    def zmp(self, state: np.ndarray) -> np.ndarray:
+        """ZMP of a state (3, ...) [m]."""
+        return self.C_z @ state
+
+
+def preview_by_recursion(lipm: Lipm, output_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Preview matrices (P_s (N, 3), P_u (N, N)) of any output row by the recursion of Sec. II.
+
+    ``z_{k+tau} = C A^tau c_k + sum_{rho < tau} C A^(tau - rho - 1) B u_{k+rho}``; the tests use it
+    to check the closed forms.
+    """
+    A, B, N = lipm.A, lipm.B, lipm.N
+    P_s = np.zeros((N, 3))
+    P_u = np.zeros((N, N))
+    powers = [np.eye(3)]
+    for _ in range(N):
+        powers.append(A @ powers[-1])
+    for tau in range(1, N + 1):
+        P_s[tau - 1] = output_row @ powers[tau]
+        for rho in range(tau):
+            P_u[tau - 1, rho] = output_row @ powers[tau - rho - 1] @ B
+    return P_s, P_u

@@ -1,0 +1,98 @@
+"""The objective (14) in the ZMP variables and in the jerk variables.
+
+Both act on the window's stacked samples with the axes interleaved: ``Z = (z_1x, z_1y, z_2x, ...)``
+of shape (2N,), and likewise ``U``. Per axis the matrices are those of ``Lipm``; across the axes
+they are ``kron(M, I_2)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ..lipm import Lipm
+from .params import MpcParams
+
+
+@dataclass(frozen=True)
+class Objective:
+    """The cost J = alpha/2 |C_dot - C_dot_ref|^2 + beta/2 |Z - Z_ref|^2 + gamma/2 |U|^2."""
+
+    lipm: Lipm
+    params: MpcParams
+
+    @cached_property
+    def H_axis(self) -> np.ndarray:
+        """Hessian of (14) in Z for one axis, shape (N, N)."""
+        lipm, p = self.lipm, self.params
+        Pinv = lipm.P_zu_inv
+        VP = lipm.P_vu @ Pinv
+        return p.gamma * Pinv.T @ Pinv + p.alpha * VP.T @ VP + p.beta * np.eye(lipm.N)
+
+    @cached_property
+    def P_c(self) -> np.ndarray:
+        """State-to-gradient map of (14) in Z for one axis, shape (N, 3)."""
+        lipm, p = self.lipm, self.params
+        Pinv = lipm.P_zu_inv
+        VP = lipm.P_vu @ Pinv
+        return p.alpha * VP.T @ (lipm.P_vs - VP @ lipm.P_zs) - p.gamma * Pinv.T @ Pinv @ lipm.P_zs
+
+    @cached_property
+    def velocity_gradient(self) -> np.ndarray:
+        """d g / d C_dot_ref for one axis, shape (N,): -alpha P_zu^-T P_vu^T 1."""
+        lipm = self.lipm
+        return -self.params.alpha * (lipm.P_vu @ lipm.P_zu_inv).T @ np.ones(lipm.N)
+
+    @cached_property
+    def H(self) -> np.ndarray:
+        """Hessian in the interleaved Z, shape (2N, 2N)."""
+        return np.kron(self.H_axis, np.eye(2))
+
+    def g(self, state: np.ndarray, zmp_ref: np.ndarray) -> np.ndarray:
+        """Gradient in the interleaved Z, shape (2N,).
+
+        Args:
+            state: (3, 2) CoM position, velocity, acceleration per axis (columns x, y).
+            zmp_ref: (N, 2) ZMP reference in the world [m].
+        """
+        vel = np.asarray(self.params.com_velocity_ref)
+        g = self.P_c @ state - self.params.beta * zmp_ref + np.outer(self.velocity_gradient, vel)
+        return g.reshape(-1)
+
+    @cached_property
+    def H_jerk(self) -> np.ndarray:
+        """Hessian of (14) in the interleaved jerks U, shape (2N, 2N)."""
+        lipm, p = self.lipm, self.params
+        H = p.alpha * lipm.P_vu.T @ lipm.P_vu + p.beta * lipm.P_zu.T @ lipm.P_zu
+        return np.kron(H + p.gamma * np.eye(lipm.N), np.eye(2))
+
+    def g_jerk(self, state: np.ndarray, zmp_ref: np.ndarray) -> np.ndarray:
+        """Gradient in the interleaved jerks U, shape (2N,)."""
+        lipm, p = self.lipm, self.params
+        vel = np.asarray(self.params.com_velocity_ref)
+        g = p.alpha * lipm.P_vu.T @ (lipm.P_vs @ state - vel) + p.beta * lipm.P_zu.T @ (
+            lipm.P_zs @ state - zmp_ref
+        )
+        return g.reshape(-1)
+
+    def zmp_offset(self, state: np.ndarray) -> np.ndarray:
+        """P_zs c_hat in the interleaved Z, shape (2N,)."""
+        return (self.lipm.P_zs @ state).reshape(-1)
+
+    def jerks_from_zmp(self, state: np.ndarray, Z: np.ndarray) -> np.ndarray:
+        """U = P_zu^-1 (Z - P_zs c_hat), shape (N, 2) [m/s^3]."""
+        return self.lipm.P_zu_inv @ (Z.reshape(-1, 2) - self.lipm.P_zs @ state)
+
+    @cached_property
+    def cost_scale(self) -> float:
+        """Factor applied to the Z-space cost: 1e-4 / lambda_min(H).
+
+        With it the weakest direction of the scaled Hessian has curvature 1e-4 and the largest
+        about 1e4 (cond(H) ~ 1e8), so a dual tolerance of 1e-12 bounds the ZMP error by about
+        1e-8 m in every direction; scaling by 1 / max|H| instead (the usual advice) leaves the
+        weak directions resolved only to eps * cond(H), and proxsuite then stops centimetres
+        away from the optimum or runs to its iteration cap.
+        """
+        return 1e-4 / float(np.linalg.eigvalsh(self.H_axis)[0])

@@ -1,0 +1,118 @@
+"""Parameters of the pattern generator and of each formulation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ConfigError
+
+FORMULATIONS = ("fixed", "l2", "l1", "linf")
+
+
+@dataclass(frozen=True)
+class MpcParams:
+    """Weights and constraints shared by every formulation (Sec. III-IV).
+
+    Attributes:
+        alpha: weight of the CoM velocity (tracking) term [1].
+        beta: weight of the ZMP tracking term [1].
+        gamma: weight of the jerk term [1].
+        zmp_box_left: (x_min, x_max, y_min, y_max) ZMP box of the left foot, in the foot frame
+            around the point of interest [m]; the right foot's is mirrored in y.
+        ds_margin: how much tighter than the single support box the double support boxes of (11)
+            are, on every side [m].
+        theta_max: upper bound of the free theta of an F-F double support (III-B.1) [1].
+        safety_zone: (x_min, x_max, inward_min, outward_max) of the next foot relative to its
+            nominal offset O_L = (0, +-step_width) in the previous foot's frame [m], or None.
+        max_swing_speed: largest change of the landing point of the foot in swing, per axis,
+            divided by T [m/s]; the landing point is frozen at touch-down.
+        com_velocity_ref: (2,) CoM velocity reference in the world frame [m/s] (Herdt et al. 2010).
+    """
+
+    alpha: float = 150.0
+    beta: float = 2000.0
+    gamma: float = 1.0
+    zmp_box_left: tuple[float, float, float, float] = (-0.02, 0.04, -0.015, 0.015)
+    ds_margin: float = 0.003
+    theta_max: float = 0.85
+    safety_zone: tuple[float, float, float, float] | None = (-0.08, 0.08, -0.02, 0.06)
+    max_swing_speed: float = 0.5
+    com_velocity_ref: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if min(self.alpha, self.beta, self.gamma) < 0 or self.gamma <= 0:
+            raise ConfigError("alpha and beta must be >= 0 and gamma > 0")
+        x0, x1, y0, y1 = self.zmp_box_left
+        if not (x0 < x1 and y0 < y1):
+            raise ConfigError(f"zmp_box_left must have min < max on both axes, got {self.zmp_box_left}")
+        if not 0 <= 2 * self.ds_margin < min(x1 - x0, y1 - y0):
+            raise ConfigError(f"ds_margin must be in [0, half the box), got {self.ds_margin}")
+        if not 0 < self.theta_max <= 1:
+            raise ConfigError(f"theta_max must be in (0, 1], got {self.theta_max}")
+        if not self.max_swing_speed > 0:
+            raise ConfigError(f"max_swing_speed must be > 0 m/s, got {self.max_swing_speed}")
+
+    def zmp_box(self, side: str) -> np.ndarray:
+        """(x_min, x_max, y_min, y_max) ZMP box of a foot, in its frame [m]."""
+        x0, x1, y0, y1 = self.zmp_box_left
+        return np.array([x0, x1, y0, y1] if side == "left" else [x0, x1, -y1, -y0])
+
+
+def default_directions() -> np.ndarray:
+    """The four directions {x, y, -x, -y} of S in (20), shape (2, 4)."""
+    return np.array([[1.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, -1.0]])
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Footstep-displacement penalty of one formulation (Sec. V).
+
+    Attributes:
+        formulation: "fixed", "l2" (18), "l1" (20) or "linf" (21).
+        mu: weight of the quadratic penalty on the displacement [1/m^2 in cost units].
+        xi: weight of the l1 (20) or linf (21) term.
+        nu: weight of w^2 in (21).
+        directions: (2, s) unit directions of S for (20); s >= 3.
+    """
+
+    formulation: str = "fixed"
+    mu: float = 0.0
+    xi: float = 0.0
+    nu: float = 0.0
+    directions: np.ndarray = field(default_factory=default_directions)
+
+    def __post_init__(self) -> None:
+        if self.formulation not in FORMULATIONS:
+            raise ConfigError(f"formulation must be one of {FORMULATIONS}, got {self.formulation!r}")
+        if min(self.mu, self.xi, self.nu) < 0:
+            raise ConfigError("mu, xi and nu must be >= 0")
+        if self.formulation == "l2" and self.mu <= 0:
+            raise ConfigError("l2 needs mu > 0")
+        S = np.asarray(self.directions, dtype=float)
+        if self.formulation == "l1":
+            if S.ndim != 2 or S.shape[0] != 2 or S.shape[1] < 3:
+                raise ConfigError(f"l1 needs at least three directions (2, s >= 3), got shape {S.shape}")
+            if not np.allclose(np.linalg.norm(S, axis=0), 1.0, atol=1e-9):
+                raise ConfigError("l1 directions must be unit vectors")
+            if not _positively_spanning(S):
+                raise ConfigError("l1 directions must span the plane positively")
+        object.__setattr__(self, "directions", S)
+
+    @classmethod
+    def paper(cls, formulation: str) -> "Gains":
+        """The gains of Fig. 3-5 of the paper."""
+        return {
+            "fixed": cls("fixed"),
+            "l2": cls("l2", mu=2e6),
+            "l1": cls("l1", mu=1000.0, xi=4000.0),
+            "linf": cls("linf", mu=1000.0, xi=4000.0, nu=0.001),
+        }[formulation]
+
+
+def _positively_spanning(S: np.ndarray) -> bool:
+    """True when the columns of S (2, s) positively span the plane (no half-plane holds them all)."""
+    angles = np.sort(np.arctan2(S[1], S[0]))
+    gaps = np.diff(np.concatenate([angles, angles[:1] + 2 * np.pi]))
+    return bool(gaps.max() < np.pi - 1e-9)

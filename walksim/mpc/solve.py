@@ -1,0 +1,137 @@
+"""Solving a formulation's QP with proxsuite, with the status checked on every solve."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import proxsuite
+
+from .boxqp import solve_box_qp
+from .qp import QP
+
+_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+
+
+@dataclass
+class Solution:
+    """The outcome of one QP solve.
+
+    Attributes:
+        found: whether proxsuite reported PROXQP_SOLVED (after at most one cold retry).
+        x: (n,) primal solution (NaN when not found).
+        y: (n_in,) multipliers of the general constraints; z: (n,) of the bounds.
+        status: proxsuite's status name.
+        iterations: proxsuite iterations of the accepted solve.
+        retried: whether the first solve failed and a re-initialised solve was needed.
+        solve_us: wall time of build-independent solving [us].
+    """
+
+    found: bool
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    status: str
+    iterations: int
+    retried: bool
+    solve_us: float
+
+
+class Solver:
+    """proxsuite's dense QP, one object per problem shape, re-initialised at every solve.
+
+    Calling ``init`` with the new matrices at every sample avoids proxsuite 0.8's trap of a second
+    ``solve()`` without ``update()``; a failed solve is retried once from a cold start with fresh
+    settings, and a failure after that is reported, never used.
+    """
+
+    def __init__(self, eps_abs: float | None = None, max_iter: int = 1000, box_solver: bool = True) -> None:
+        self.box_solver = box_solver
+        self.eps_abs = eps_abs
+        self.max_iter = max_iter
+        self._cache: dict[tuple[int, int], proxsuite.proxqp.dense.QP] = {}
+
+    def _new(self, n: int, n_in: int, eps_abs: float) -> proxsuite.proxqp.dense.QP:
+        qp = proxsuite.proxqp.dense.QP(n, 0, n_in, True)
+        st = qp.settings
+        st.eps_abs = eps_abs
+        st.eps_rel = 0.0
+        st.eps_primal_inf = 1e-12
+        st.eps_dual_inf = 1e-12
+        st.max_iter = self.max_iter
+        st.verbose = False
+        st.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+        return qp
+
+    def solve(self, problem: QP, x0: np.ndarray | None = None) -> Solution:
+        """Solve ``problem``; see ``Solution``. ``x0`` warm-starts the dedicated box solver.
+
+        A problem with bounds only goes to the projected-Newton box solver when ``box_solver``
+        is set (proxsuite otherwise, or if that solver does not converge).
+        """
+        n, n_in = problem.n, len(problem.l)
+        eps_abs = self.eps_abs if self.eps_abs is not None else problem.eps_abs
+        key = (n, n_in, eps_abs)
+        start = time.perf_counter()
+        if n_in == 0 and self.box_solver:
+            box = solve_box_qp(problem.H, problem.g, problem.lb, problem.ub, x0)
+            if box.converged:
+                elapsed = (time.perf_counter() - start) * 1e6
+                return Solution(True, box.x, np.zeros(0), box.z, "BOX_SOLVED", box.iterations, False, elapsed)
+        retried = False
+        for attempt in range(2):
+            qp = None  # a fresh object each solve: reusing one after init() can stall for seconds
+            if qp is None:
+                qp = self._new(n, n_in, eps_abs)
+                self._cache[key] = qp
+            qp.init(
+                problem.H, problem.g, None, None,
+                problem.C if n_in else None,
+                problem.l if n_in else None,
+                problem.u if n_in else None,
+                problem.lb, problem.ub,
+                rho=1e-9,
+            )
+            qp.solve()
+            info = qp.results.info
+            if info.status == _SOLVED:
+                break
+            retried = True
+        elapsed = (time.perf_counter() - start) * 1e6
+        found = info.status == _SOLVED
+        res = qp.results
+        x = np.array(res.x) if found else np.full(n, np.nan)
+        return Solution(
+            found, x, np.array(res.z[:n_in]), np.array(res.z[n_in:]), info.status.name, int(info.iter), retried, elapsed,
+        )
+
+
+def kkt_residual(problem: QP, solution: Solution) -> dict[str, float]:
+    """Scaled KKT residuals of a solution: stationarity, primal feasibility, complementarity.
+
+    Stationarity is ``|H x + g + C^T y + z|_inf`` relative to ``max(1, |g|_inf)``; primal
+    feasibility the largest violation of ``l <= Cx <= u`` and ``lb <= x <= ub`` [variable units];
+    complementarity the largest ``|multiplier| * distance to its active bound``, scaled likewise.
+    """
+    x, y, z = solution.x, solution.y, solution.z
+    C = problem.C
+    grad = problem.H @ x + problem.g + (C.T @ y if len(y) else 0.0) + z
+    scale = max(1.0, np.abs(problem.g).max())
+    Cx = C @ x if len(y) else np.zeros(0)
+    viol = max(
+        np.max(np.r_[problem.l - Cx, Cx - problem.u, 0.0]),
+        np.max(np.r_[problem.lb - x, x - problem.ub, 0.0]),
+    )
+
+    def comp(mult, val, lo, hi):
+        if not len(mult):
+            return 0.0
+        gap = np.where(mult < 0, np.abs(val - lo), np.abs(hi - val))
+        return float(np.max(np.abs(mult) * np.minimum(gap, 1e3)))
+
+    return {
+        "stationarity": float(np.abs(grad).max() / scale),
+        "primal": float(viol),
+        "complementarity": max(comp(y, Cx, problem.l, problem.u), comp(z, x, problem.lb, problem.ub)) / scale,
+    }

@@ -1,0 +1,126 @@
+"""The receding-horizon pattern generator: one QP per sample, from the measured CoM state.
+
+Footstep rule (stated in the README): a step that has landed is fixed where it landed; a step
+still ahead keeps its reference and is displaced only by the QP (the displacement is always
+measured from the reference, so that l1 / linf return exactly to it); the landing point of the
+step in swing may change by at most ``max_swing_speed * T`` per axis per sample, and is frozen at
+touch-down.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .footsteps import DS, Footstep, Gait, Timeline, reference_footsteps
+from .lipm import Lipm
+from .mpc.objective import Objective
+from .mpc.params import Gains, MpcParams
+from .mpc.qp import QP, build_qp
+from .mpc.solve import Solution, Solver
+from .mpc.window import Window, build_window
+
+
+@dataclass
+class Plan:
+    """The result of one MPC iteration at sample k.
+
+    Attributes:
+        k: global sample index (time k T) of the state it was planned from.
+        found: whether the QP was solved.
+        zmp: (N, 2) planned ZMP z_{k+1..k+N} in the world [m] (NaN if not found).
+        jerks: (N, 2) CoM jerks over the window [m/s^3].
+        window, qp, solution: the problem and its solution, for inspection.
+        build_us, solve_us: time to build the window and QP, and to solve it [us].
+    """
+
+    k: int
+    found: bool
+    zmp: np.ndarray
+    jerks: np.ndarray
+    window: Window
+    qp: QP
+    solution: Solution
+    build_us: float
+    solve_us: float
+
+
+class PatternGenerator:
+    """Dimitrov-Paolillo-Wieber linear MPC over a reference gait.
+
+    Args:
+        lipm: the sampled pendulum (T, N, CoM height, g).
+        params: weights and constraints shared by the formulations.
+        gains: the formulation and its footstep penalty.
+        gait: the reference gait.
+    """
+
+    def __init__(self, lipm: Lipm, params: MpcParams, gains: Gains, gait: Gait, solver: Solver | None = None):
+        self.lipm, self.params, self.gains, self.gait = lipm, params, gains, gait
+        self.steps: list[Footstep] = reference_footsteps(gait)
+        self.timeline = Timeline.build(gait, len(self.steps), tail_samples=lipm.N)
+        self.objective = Objective(lipm, params)
+        self.solver = solver or Solver()
+        self.planned = np.array([s.position_in_world for s in self.steps])
+        self.planned_at_touchdown: dict[int, np.ndarray] = {}
+        self._last_x: np.ndarray | None = None
+
+    @property
+    def reference(self) -> np.ndarray:
+        """(n_steps, 2) reference footstep positions in the world [m]."""
+        return np.array([s.position_in_world for s in self.steps])
+
+    def window(self, k: int) -> Window:
+        """The preview window at sample k with the current footstep plan."""
+        return build_window(
+            k, self.lipm.N, self.timeline, self.steps, self.planned, self.params,
+            self.gains.formulation != "fixed", self.gait.step_width, self.lipm.T,
+        )
+
+    def _warm_start(self, qp: QP) -> np.ndarray | None:
+        """The previous solution shifted by one sample (box solver only; it clips to the bounds)."""
+        x = self._last_x
+        n2 = 2 * self.lipm.N
+        if x is None or len(qp.C) or len(x) < n2:
+            return None
+        shifted = np.zeros(qp.n)
+        shifted[: n2 - 2] = x[2:n2]
+        shifted[n2 - 2 : n2] = x[n2 - 2 : n2]
+        return shifted
+
+    def land(self, step: int, position_in_world: np.ndarray) -> None:
+        """Record where a step really landed (the MuJoCo plant measures it) [m]."""
+        self.planned_at_touchdown.setdefault(step, self.planned[step].copy())
+        self.planned[step] = position_in_world
+
+    def horizon_steps(self, k: int) -> list[int]:
+        """The steps in contact at some sample of k..k+N (support polygons the horizon offers)."""
+        steps = set()
+        for j in range(k, k + self.lipm.N + 1):
+            kind, i, _ = self.timeline.phase(j)
+            steps.add(i)
+            if kind == DS:
+                steps.add(i + 1)
+        return sorted(steps)
+
+    def plan(self, k: int, state: np.ndarray) -> Plan:
+        """Solve the window at sample k from the CoM state (3, 2) (columns x, y)."""
+
+        start = time.perf_counter()
+        window = self.window(k)
+        qp = build_qp(window, self.objective, state, self.gains)
+        build_us = (time.perf_counter() - start) * 1e6
+        solution = self.solver.solve(qp, self._warm_start(qp))
+        if solution.found:
+            zmp = (qp.Z_map @ solution.x + qp.Z_offset).reshape(-1, 2)
+            jerks = self.objective.jerks_from_zmp(state, zmp)
+            dF = (qp.dF_map @ solution.x).reshape(-1, 2)
+            for n, m in enumerate(window.variable_steps):
+                self.planned[m] = self.steps[m].position_in_world + dF[n]
+            self._last_x = solution.x
+        else:
+            zmp = jerks = np.full((self.lipm.N, 2), np.nan)
+            self._last_x = None
+        return Plan(k, solution.found, zmp, jerks, window, qp, solution, build_us, solution.solve_us)

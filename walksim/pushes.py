@@ -1,0 +1,50 @@
+"""Scripted pushes: a force in the world frame on a body, for a duration, from a start time.
+
+The schedule belongs to the plant (the physics); the controller never sees it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Push:
+    """A constant force applied to a body.
+
+    Attributes:
+        force_in_world: (3,) force [N] in the world frame.
+        start: time the push begins [s].
+        duration: how long it acts [s].
+        body: name of the body it acts on (the CoM on the LIPM plant).
+    """
+
+    force_in_world: np.ndarray
+    start: float
+    duration: float
+    body: str = "torso"
+
+    @property
+    def end(self) -> float:
+        """Time the push ends [s]."""
+        return self.start + self.duration
+
+    @property
+    def impulse(self) -> float:
+        """Norm of the impulse [N s]."""
+        return float(np.linalg.norm(self.force_in_world) * self.duration)
+
+    def active(self, t: float) -> bool:
+        """Whether the push acts at time t [s]."""
+        return self.start <= t < self.end
+
+
+def pushes_force(pushes: list[Push], t: float) -> np.ndarray:
+    """Sum of the forces acting at time t, (3,) [N] in the world."""
+    total = np.zeros(3)
+    for p in pushes:
+        if p.active(t):
+            total += p.force_in_world
+    return total

@@ -1,0 +1,137 @@
+"""The result of one run, as printed and as written to JSON."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+
+@dataclass
+class FootstepRecord:
+    """One landed step: reference, where the controller put it at touch-down, where it landed.
+
+    Attributes:
+        index: position in the contact sequence.
+        side: "left" or "right".
+        reference: [x, y, yaw] of the reference plan [m, m, rad].
+        planned: [x, y, yaw] planned at touch-down.
+        actual: [x, y, yaw] measured after touch-down, or None.
+    """
+
+    index: int
+    side: str
+    reference: list[float]
+    planned: list[float]
+    actual: list[float] | None
+
+
+@dataclass
+class TimingStats:
+    """Solve counts and times [us]."""
+
+    solves: int = 0
+    failures: int = 0
+    solve_us_median: float = 0.0
+    solve_us_p99: float = 0.0
+
+    @classmethod
+    def from_samples(cls, times_us: list[float], failures: int) -> "TimingStats":
+        import numpy as np
+
+        if not times_us:
+            return cls(0, failures)
+        t = np.asarray(times_us)
+        return cls(len(t), failures, float(np.median(t)), float(np.percentile(t, 99)))
+
+
+@dataclass
+class RunResult:
+    """Everything a run reports; see README "Result format"."""
+
+    scenario: str
+    formulation: str
+    plant: str
+    fell: bool
+    fall_time: float | None
+    fall_reason: str | None
+    sim_time: float
+    footsteps: list[FootstepRecord]
+    max_foot_deviation: float
+    final_foot_deviation: float
+    mpc: TimingStats
+    wall_time: float
+    distance: float = 0.0
+    zmp_margin_min: float | None = None
+    ik: dict[str, Any] = field(default_factory=dict)
+    realtime_factor: float | None = None
+    pushes: list[dict[str, Any]] = field(default_factory=list)
+    expected: str | None = None
+
+    @property
+    def outcome(self) -> str:
+        """"fall" or "no_fall"."""
+        return "fall" if self.fell else "no_fall"
+
+    @property
+    def matches_expectation(self) -> bool:
+        """True when there is no expectation or the outcome meets it."""
+        return self.expected is None or self.expected == self.outcome
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["outcome"] = self.outcome
+        return _finite(d)
+
+    def write_json(self, path: str) -> None:
+        """Write atomically: a temporary file renamed into place."""
+        import os
+
+        tmp = f"{path}.tmp"
+        with open(tmp, "w") as f:
+            json.dump(self.to_dict(), f, indent=2)
+        os.replace(tmp, path)
+
+    def summary(self) -> str:
+        """The one-screen summary that ``walksim run`` prints."""
+        if self.fell:
+            head = f"FELL at t = {self.fall_time:.2f} s: {self.fall_reason}"
+        else:
+            head = f"WALKED {self.sim_time:.2f} s without a fall"
+        verdict = ""
+        if self.expected is not None:
+            verdict = f"  (expected {self.expected}: {'OK' if self.matches_expectation else 'MISMATCH'})"
+        lines = [
+            f"{self.scenario} | formulation {self.formulation} | plant {self.plant}",
+            head + verdict,
+            f"distance walked {self.distance:.3f} m; foot deviation from reference: max {self.max_foot_deviation * 1e3:.2f} mm, final {self.final_foot_deviation * 1e3:.2f} mm",
+        ]
+        if self.zmp_margin_min is not None:
+            lines.append(f"minimum ZMP margin inside the support polygon: {self.zmp_margin_min * 1e3:.1f} mm")
+        lines.append(
+            f"MPC: {self.mpc.solves} solves, {self.mpc.failures} failures, median {self.mpc.solve_us_median:.0f} us, p99 {self.mpc.solve_us_p99:.0f} us"
+        )
+        if self.ik:
+            lines.append(f"IK: median {self.ik.get('solve_us_median', 0):.0f} us, max residual {self.ik.get('residual_max', 0) * 1e3:.2f} mm")
+        rtf = f", real-time factor {self.realtime_factor:.1f}" if self.realtime_factor else ""
+        lines.append(f"wall time {self.wall_time:.2f} s{rtf}")
+        lines.append("footsteps (x, y in mm)     reference         planned           actual")
+        for s in self.footsteps:
+            act = "-" if s.actual is None else f"({s.actual[0] * 1e3:7.1f}, {s.actual[1] * 1e3:7.1f})"
+            lines.append(
+                f"  #{s.index:<3d} {s.side:<5s}          ({s.reference[0] * 1e3:7.1f}, {s.reference[1] * 1e3:7.1f})  "
+                f"({s.planned[0] * 1e3:7.1f}, {s.planned[1] * 1e3:7.1f})  {act}"
+            )
+        return "\n".join(lines)
+
+
+def _finite(obj: Any) -> Any:
+    """JSON has no NaN or infinity: they become null."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_finite(v) for v in obj]
+    return obj

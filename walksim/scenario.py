@@ -1,0 +1,370 @@
+"""Scenario files: one TOML document, validated against one schema, into typed parameters.
+
+The schema below is the single source of truth: the loader checks every key against it and
+``scenarios/README.md`` documents it (``python -m walksim.scenario`` prints that table). Every
+error is one line ``FILE: KEY: what is wrong (valid: ...)`` raised as ``ScenarioError``.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError, ScenarioError
+from .footsteps import Gait, Timeline, reference_footsteps
+from .lipm import Lipm
+from .mpc.params import FORMULATIONS, Gains, MpcParams
+from .pushes import Push
+
+INF = math.inf
+
+
+@dataclass(frozen=True)
+class Key:
+    """One scenario key: its kind, default, valid range, unit and meaning."""
+
+    kind: str  # "float", "int", "str", "bool", "floats" (a list of `size` floats), "choice", "directions"
+    default: Any
+    doc: str
+    unit: str = ""
+    lo: float = -INF
+    hi: float = INF
+    size: int = 0
+    choices: tuple[str, ...] = ()
+    optional: bool = False  # may be set to false to disable (safety_zone)
+
+    def valid(self) -> str:
+        """The valid range, as a user reads it."""
+        if self.kind == "choice":
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind == "str":
+            return "a string"
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "directions":
+            return "a list of at least 3 unit [x, y] directions spanning the plane"
+        rng = f"[{_fmt(self.lo)}, {_fmt(self.hi)}]"
+        what = "an integer" if self.kind == "int" else "a number"
+        if self.kind == "floats":
+            text = f"a list of {self.size} numbers in {rng}"
+        else:
+            text = f"{what} in {rng}"
+        return text + (" or false" if self.optional else "")
+
+
+def _fmt(v: float) -> str:
+    return "inf" if v == INF else "-inf" if v == -INF else f"{v:g}"
+
+
+_PAPER_BOX = [-0.02, 0.04, -0.015, 0.015]
+
+SCHEMA: dict[str, dict[str, Key] | Key] = {
+    "name": Key("str", "", "Short name of the scenario."),
+    "description": Key("str", "", "One line: what the scenario shows."),
+    "plant": Key("choice", "mujoco", "Plant the controller drives.", choices=("mujoco", "lipm")),
+    "duration": Key("float", 10.0, "Simulated time.", "s", 0.1, 600.0),
+    "model": Key("choice", "nao_scale", "Robot model (folder under models/).", choices=("nao_scale",)),
+    "lipm": {
+        "T": Key("float", 0.1, "MPC sampling period.", "s", 0.005, 1.0),
+        "N": Key("int", 15, "Preview horizon in periods.", "", 2, 200),
+        "com_height": Key("float", 0.26, "CoM height of the pendulum.", "m", 0.05, 3.0),
+        "gravity": Key("float", 9.8, "Gravity.", "m/s^2", 0.1, 100.0),
+        "mass": Key("float", 5.3, "Mass that turns push forces into accelerations (LIPM plant).", "kg", 0.1, 500.0),
+    },
+    "gait": {
+        "step_length": Key("float", 0.04, "Forward advance per step.", "m", -0.3, 0.3),
+        "step_lateral": Key("float", 0.0, "Sideways advance per step (+ = left).", "m", -0.2, 0.2),
+        "step_width": Key("float", 0.10, "Lateral distance between the feet.", "m", 0.02, 0.5),
+        "yaw_per_step": Key("float", 0.0, "Change of heading per step (turning).", "rad", -0.5, 0.5),
+        "n_steps": Key("int", 8, "Walking steps before the closing step.", "", 0, 1000),
+        "ss_samples": Key("int", 4, "Single support per step, in periods T.", "", 1, 100),
+        "ds_samples": Key("int", 2, "Double support per step, in periods T.", "", 1, 100),
+        "initial_ds_samples": Key("int", 4, "Double support before the first step, in periods T.", "", 1, 1000),
+        "first_swing": Key("choice", "left", "Side of the first swinging foot.", choices=("left", "right")),
+    },
+    "mpc": {
+        "alpha": Key("float", 150.0, "Weight of the CoM velocity term of (14).", "", 0.0, 1e9),
+        "beta": Key("float", 2000.0, "Weight of the ZMP tracking term of (14).", "", 0.0, 1e9),
+        "gamma": Key("float", 1.0, "Weight of the jerk term of (14).", "", 1e-9, 1e9),
+        "zmp_box_left": Key("floats", _PAPER_BOX, "ZMP box of the left foot (x_min, x_max, y_min, y_max) around the ankle; right mirrored.", "m", -0.5, 0.5, size=4),
+        "ds_margin": Key("float", 0.003, "Double-support boxes are this much tighter on every side (11).", "m", 0.0, 0.1),
+        "theta_max": Key("float", 0.85, "Bound of the free theta of an F-F double support.", "", 0.01, 1.0),
+        "safety_zone": Key("floats", [-0.08, 0.08, -0.02, 0.06], "Safety zone (13): next foot relative to its nominal offset (x_min, x_max, inward_min, outward_max).", "m", -0.5, 0.5, size=4, optional=True),
+        "max_swing_speed": Key("float", 0.5, "Largest change of the swing foot's landing point per axis, per second.", "m/s", 1e-3, 100.0),
+        "com_velocity_ref": Key("floats", [0.0, 0.0], "CoM velocity reference (Herdt et al. 2010).", "m/s", -2.0, 2.0, size=2),
+    },
+    "formulations": {
+        "l2": {"mu": Key("float", 2e6, "Weight of |dF|^2 in (18).", "", 1e-9, 1e15)},
+        "l1": {
+            "mu": Key("float", 1000.0, "Weight of |dV|^2 in (20).", "", 0.0, 1e15),
+            "xi": Key("float", 4000.0, "Weight of 1^T dV in (20).", "", 0.0, 1e15),
+            "directions": Key("directions", [[1, 0], [0, 1], [-1, 0], [0, -1]], "Columns of S in (20)."),
+        },
+        "linf": {
+            "mu": Key("float", 1000.0, "Weight of |dV|^2 in (21).", "", 0.0, 1e15),
+            "xi": Key("float", 4000.0, "Weight of w in (21).", "", 0.0, 1e15),
+            "nu": Key("float", 0.001, "Weight of w^2 in (21).", "", 0.0, 1e15),
+        },
+    },
+    "fall": {
+        "capture_point_margin": Key("float", 0.10, "LIPM plant: fall once the capture point is this far outside every foot box of the horizon.", "m", 0.001, 10.0),
+        "tilt_max": Key("float", 45.0, "MuJoCo plant: fall once the torso tilts more than this.", "deg", 1.0, 90.0),
+        "com_height_ratio": Key("float", 0.6, "MuJoCo plant: fall once the CoM is lower than this fraction of its nominal height.", "", 0.05, 0.99),
+    },
+    "expect": {f: Key("choice", None, f"Expected outcome with `{f}`.", choices=("fall", "no_fall")) for f in FORMULATIONS},
+}
+
+PUSH_SCHEMA: dict[str, Key] = {
+    "force": Key("floats", [0.0, 0.0, 0.0], "Force in the world frame.", "N", -1e4, 1e4, size=3),
+    "duration": Key("float", 0.1, "How long the push acts.", "s", 1e-3, 60.0),
+    "body": Key("str", "torso", "Body it acts on (MuJoCo plant)."),
+    "time": Key("float", None, "Start time (give either time, or step and phase).", "s", 0.0, 600.0),
+    "step": Key("int", None, "Index of the support step whose single support times the push (1 = first).", "", 1, 10000),
+    "phase": Key("float", 0.5, "Fraction of that single support at which the push starts.", "", 0.0, 1.0),
+}
+
+
+@dataclass(frozen=True)
+class FallCriteria:
+    """Fall criteria (see the schema for meaning and units)."""
+
+    capture_point_margin: float = 0.10  # [m]
+    tilt_max: float = 45.0  # [deg]
+    com_height_ratio: float = 0.6  # [1]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. ``raw`` is the merged document with every default filled in."""
+
+    path: str
+    name: str
+    description: str
+    plant: str
+    duration: float
+    model: str
+    lipm: Lipm
+    mass: float
+    gait: Gait
+    mpc: MpcParams
+    gains: dict[str, Gains]
+    pushes: list[Push]
+    fall: FallCriteria
+    expect: dict[str, str]
+    raw: dict = field(repr=False)
+
+    def with_plant(self, plant: str) -> "Scenario":
+        from dataclasses import replace
+
+        return replace(self, plant=plant)
+
+
+def _error(path: str, key: str, message: str) -> ScenarioError:
+    return ScenarioError(f"{path}: {key}: {message}")
+
+
+def _check_value(path: str, name: str, key: Key, value: Any) -> Any:
+    def bad(what: str) -> ScenarioError:
+        return _error(path, name, f"{what} (valid: {key.valid()})")
+
+    if key.kind == "str":
+        if not isinstance(value, str):
+            raise bad(f"expected a string, got {value!r}")
+        return value
+    if key.kind == "choice":
+        if value not in key.choices:
+            raise bad(f"got {value!r}")
+        return value
+    if key.kind == "bool":
+        if not isinstance(value, bool):
+            raise bad(f"got {value!r}")
+        return value
+    if key.kind in ("float", "int"):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise bad(f"expected a number, got {value!r}")
+        if key.kind == "int" and not isinstance(value, int):
+            raise bad(f"expected an integer, got {value!r}")
+        if not (key.lo <= value <= key.hi) or value != value:
+            raise bad(f"{value!r} is out of range")
+        return float(value) if key.kind == "float" else int(value)
+    if key.kind == "floats":
+        if key.optional and value is False:
+            return None
+        if not isinstance(value, list) or len(value) != key.size:
+            raise bad(f"got {value!r}")
+        out = []
+        for v in value:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not key.lo <= v <= key.hi:
+                raise bad(f"got {value!r}")
+            out.append(float(v))
+        return out
+    if key.kind == "directions":
+        try:
+            S = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise bad(f"got {value!r}") from None
+        if S.ndim != 2 or S.shape[1] != 2 or S.shape[0] < 3:
+            raise bad(f"got {value!r}")
+        return S.tolist()
+    raise AssertionError(key.kind)
+
+
+def _merge(path: str, prefix: str, schema: dict, doc: dict) -> dict:
+    """Check ``doc`` against ``schema`` and fill in the defaults."""
+    if not isinstance(doc, dict):
+        raise _error(path, prefix.rstrip("."), f"expected a table, got {doc!r}")
+    for name in doc:
+        if name not in schema and not (prefix == "" and name == "pushes"):
+            valid = sorted(schema) + (["pushes"] if prefix == "" else [])
+            close = difflib.get_close_matches(name, valid, n=1)
+            hint = f"; did you mean '{prefix}{close[0]}'?" if close else ""
+            raise _error(path, prefix + name, f"unknown key{hint} (valid: {', '.join(valid)})")
+    out = {}
+    for name, key in schema.items():
+        if isinstance(key, dict):
+            out[name] = _merge(path, f"{prefix}{name}.", key, doc.get(name, {}))
+        elif name in doc:
+            out[name] = _check_value(path, prefix + name, key, doc[name])
+        else:
+            out[name] = key.default
+    return out
+
+
+def parse_override(text: str) -> tuple[list[str], Any]:
+    """``key.sub=value`` into (["key", "sub"], value); the value is read as TOML, else a string."""
+    if "=" not in text:
+        raise ScenarioError(f"--set {text}: expected key.sub=value")
+    key, value = text.split("=", 1)
+    try:
+        parsed = tomllib.loads(f"v = {value}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value
+    parts = [p for p in key.strip().split(".") if p]
+    if not parts:
+        raise ScenarioError(f"--set {text}: empty key")
+    return parts, parsed
+
+
+def apply_overrides(doc: dict, overrides: list[str]) -> dict:
+    """A copy of ``doc`` with each ``key.sub=value`` set (``pushes.0.force=[..]`` indexes a push)."""
+    import copy
+
+    doc = copy.deepcopy(doc)
+    for text in overrides:
+        parts, value = parse_override(text)
+        node: Any = doc
+        for i, part in enumerate(parts[:-1]):
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    raise ScenarioError(f"--set {text}: no push number {part} (there are {len(node)})")
+                node = node[int(part)]
+                continue
+            nxt = node.setdefault(part, [] if part == "pushes" else {})
+            if not isinstance(nxt, (dict, list)):
+                raise ScenarioError(f"--set {text}: {'.'.join(parts[: i + 1])} is not a table")
+            node = nxt
+        if isinstance(node, list):
+            raise ScenarioError(f"--set {text}: give a push number, e.g. pushes.0.force")
+        node[parts[-1]] = value
+    return doc
+
+
+def load_scenario(path: str | Path, overrides: list[str] = (), body_names: list[str] | None = None) -> Scenario:
+    """Read, override and validate a scenario file; raises ``ScenarioError`` with one line."""
+    path = str(path)
+    try:
+        text = Path(path).read_text()
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from None
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: TOML syntax error: {exc}") from None
+    return scenario_from_dict(apply_overrides(doc, list(overrides)), path, body_names)
+
+
+def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str] | None = None) -> Scenario:
+    """Validate a parsed document into a Scenario (see ``load_scenario``)."""
+    raw = _merge(path, "", SCHEMA, doc)
+    pushes_doc = doc.get("pushes", [])
+    if not isinstance(pushes_doc, list):
+        raise _error(path, "pushes", "expected an array of tables [[pushes]]")
+    raw["pushes"] = [_merge(path, f"pushes.{i}.", PUSH_SCHEMA, p) for i, p in enumerate(pushes_doc)]
+    try:
+        lipm_raw = raw["lipm"]
+        lipm = Lipm(T=lipm_raw["T"], N=lipm_raw["N"], com_height=lipm_raw["com_height"], gravity=lipm_raw["gravity"])
+        g = raw["gait"]
+        gait = Gait(**g)
+        m = raw["mpc"]
+        mpc = MpcParams(
+            alpha=m["alpha"], beta=m["beta"], gamma=m["gamma"], zmp_box_left=tuple(m["zmp_box_left"]),
+            ds_margin=m["ds_margin"], theta_max=m["theta_max"],
+            safety_zone=None if m["safety_zone"] is None else tuple(m["safety_zone"]),
+            max_swing_speed=m["max_swing_speed"], com_velocity_ref=tuple(m["com_velocity_ref"]),
+        )
+    except ConfigError as exc:
+        raise ScenarioError(f"{path}: {exc}") from None
+    f = raw["formulations"]
+    gains = {"fixed": Gains("fixed")}
+    try:
+        gains["l2"] = Gains("l2", mu=f["l2"]["mu"])
+        gains["l1"] = Gains("l1", mu=f["l1"]["mu"], xi=f["l1"]["xi"], directions=np.array(f["l1"]["directions"]).T)
+        gains["linf"] = Gains("linf", mu=f["linf"]["mu"], xi=f["linf"]["xi"], nu=f["linf"]["nu"])
+    except ConfigError as exc:
+        raise ScenarioError(f"{path}: formulations: {exc}") from None
+    timeline = Timeline.build(gait, len(reference_footsteps(gait)), tail_samples=1)
+    pushes = []
+    for i, p in enumerate(raw["pushes"]):
+        key = f"pushes.{i}"
+        if p["time"] is not None and p["step"] is not None:
+            raise _error(path, key, "give either time, or step and phase, not both")
+        if p["time"] is None and p["step"] is None:
+            raise _error(path, key + ".time", "missing (valid: a start time in s, or step and phase)")
+        if p["time"] is not None:
+            start = p["time"]
+        else:
+            step = p["step"]
+            n_ss = gait.n_steps + 1
+            if step > n_ss:
+                raise _error(path, key + ".step", f"{step} is out of range (valid: 1 to {n_ss}, the single supports of the gait)")
+            first = int(np.flatnonzero((timeline.kind == 0) & (timeline.step == step))[0])
+            start = (first + p["phase"] * gait.ss_samples) * lipm.T
+        if body_names is not None and p["body"] not in body_names:
+            close = difflib.get_close_matches(p["body"], body_names, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise _error(path, key + ".body", f"the model has no body {p['body']!r}{hint} (valid: {', '.join(body_names)})")
+        pushes.append(Push(np.array(p["force"]), start, p["duration"], p["body"]))
+    expect = {k: v for k, v in raw["expect"].items() if v is not None}
+    return Scenario(
+        path, raw["name"] or Path(path).stem, raw["description"], raw["plant"], raw["duration"], raw["model"],
+        lipm, lipm_raw["mass"], gait, mpc, gains, pushes, FallCriteria(**raw["fall"]), expect, raw,
+    )
+
+
+def schema_markdown() -> str:
+    """The schema as a Markdown table (key, kind and valid range, unit, default, meaning)."""
+    lines = ["| key | valid | unit | default | meaning |", "|---|---|---|---|---|"]
+
+    def walk(prefix: str, schema: dict) -> None:
+        for name, key in schema.items():
+            if isinstance(key, dict):
+                walk(f"{prefix}{name}.", key)
+            else:
+                default = "(none)" if key.default is None else repr(key.default).replace("|", "\\|")
+                lines.append(f"| `{prefix}{name}` | {key.valid()} | {key.unit} | `{default}` | {key.doc} |")
+
+    walk("", SCHEMA)
+    walk("[[pushes]].", PUSH_SCHEMA)
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(schema_markdown())
