@@ -20,7 +20,7 @@ from .mpc.objective import Objective
 from .mpc.params import Gains, MpcParams
 from .mpc.qp import QP, build_qp
 from .mpc.solve import Solution, Solver
-from .mpc.window import Window, build_window
+from .mpc.window import StepTable, Window, build_window
 
 
 @dataclass
@@ -63,19 +63,20 @@ class PatternGenerator:
         self.timeline = Timeline.build(gait, len(self.steps), tail_samples=lipm.N)
         self.objective = Objective(lipm, params)
         self.solver = solver or Solver()
-        self.planned = np.array([s.position_in_world for s in self.steps])
+        self.table = StepTable.build(self.steps, params)
+        self.planned = self.table.reference.copy()
         self.planned_at_touchdown: dict[int, np.ndarray] = {}
         self._last_x: np.ndarray | None = None
 
     @property
     def reference(self) -> np.ndarray:
         """(n_steps, 2) reference footstep positions in the world [m]."""
-        return np.array([s.position_in_world for s in self.steps])
+        return self.table.reference
 
     def window(self, k: int) -> Window:
         """The preview window at sample k with the current footstep plan."""
         return build_window(
-            k, self.lipm.N, self.timeline, self.steps, self.planned, self.params,
+            k, self.lipm.N, self.timeline, self.table, self.planned, self.params,
             self.gains.formulation != "fixed", self.gait.step_width, self.lipm.T,
         )
 

@@ -22,7 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import block_diag
 
 from .objective import Objective
 from .params import Gains
@@ -49,6 +48,7 @@ class QP:
     theta_map: np.ndarray
     cost_scale: float
     eps_abs: float = 1e-12  # dual tolerance that means ~1e-8 m of ZMP at this cost scale
+    precondition: bool = False  # proxsuite's Ruiz equilibration: only the dense jerk rows need it
 
     @property
     def n(self) -> int:
@@ -58,7 +58,13 @@ class QP:
 def _rotations(yaw: np.ndarray) -> np.ndarray:
     """Block-diagonal R of the window, shape (2N, 2N)."""
     c, s = np.cos(yaw), np.sin(yaw)
-    return block_diag(*[np.array([[ci, -si], [si, ci]]) for ci, si in zip(c, s)])
+    R = np.zeros((2 * len(yaw), 2 * len(yaw)))
+    i = np.arange(0, 2 * len(yaw), 2)
+    R[i, i] = c
+    R[i, i + 1] = -s
+    R[i + 1, i] = s
+    R[i + 1, i + 1] = c
+    return R
 
 
 def _ff_columns(window: Window) -> np.ndarray:
@@ -213,6 +219,7 @@ def build_general(
         theta_map,
         scale,
         1e-9 if jerk else 1e-12,
+        jerk,
     )
 
 

@@ -91,6 +91,7 @@ class Solver:
                 problem.l if n_in else None,
                 problem.u if n_in else None,
                 problem.lb, problem.ub,
+                compute_preconditioner=problem.precondition,
                 rho=1e-9,
             )
             qp.solve()

@@ -84,11 +84,36 @@ class Window:
         return int(self.ff.sum())
 
 
+@dataclass(frozen=True)
+class StepTable:
+    """Per-step constants of a footstep plan, as arrays over the steps (n_steps, ...)."""
+
+    reference: np.ndarray  # (n, 2) reference positions in the world [m]
+    yaw: np.ndarray  # (n,) [rad]
+    left: np.ndarray  # (n,) bool
+    box: np.ndarray  # (n, 4) ZMP box (x_min, x_max, y_min, y_max) in the foot frame [m]
+    box_centre_offset: np.ndarray  # (n, 2) box centre minus foot point, in the world [m]
+
+    @classmethod
+    def build(cls, steps: list[Footstep], params: MpcParams) -> "StepTable":
+        box = np.array([params.zmp_box(s.side) for s in steps])
+        offset = np.array(
+            [rotation(s.yaw) @ np.array([(b[0] + b[1]) / 2, (b[2] + b[3]) / 2]) for s, b in zip(steps, box)]
+        )
+        return cls(
+            np.array([s.position_in_world for s in steps]),
+            np.array([s.yaw for s in steps]),
+            np.array([s.side == "left" for s in steps]),
+            box,
+            offset,
+        )
+
+
 def build_window(
     k: int,
     N: int,
     timeline: Timeline,
-    steps: list[Footstep],
+    table: StepTable,
     planned: np.ndarray,
     params: MpcParams,
     variable_feet: bool,
@@ -98,112 +123,99 @@ def build_window(
     """The window at sample k.
 
     Args:
+        table: the per-step constants of the plan.
         planned: (n_steps, 2) where each step is: the landing point of a landed step, the latest
             plan of the others [m].
         variable_feet: whether the steps that have not landed are QP variables.
     """
-    touchdown = timeline.touchdown
-    landed = touchdown <= k
-    present: list[int] = []
-    rows = []
-    for j in range(k + 1, k + N + 1):
-        kind, i, theta = timeline.phase(j)
-        rows.append((kind, i, theta))
-        for m in (i, i + 1) if kind == DS else (i,):
-            if m not in present:
-                present.append(m)
-    variable = [m for m in sorted(present) if variable_feet and not landed[m]]
-    var_index = {m: n for n, m in enumerate(variable)}
+    last = len(timeline.kind) - 1
+    idx = np.minimum(np.arange(k + 1, k + N + 1), last)
+    kind = timeline.kind[idx]
+    first = timeline.step[idx]
+    theta = timeline.theta[idx]
+    ds = kind == DS
+    second = np.where(ds, first + 1, first)
+    landed = timeline.touchdown <= k
+    present = np.union1d(first, second)
+    variable = present[~landed[present]] if variable_feet else present[:0]
+    var_index = -np.ones(len(landed), dtype=int)
+    var_index[variable] = np.arange(len(variable))
 
-    def fixed_position(m: int) -> np.ndarray:
-        return steps[m].position_in_world if m in var_index else planned[m]
+    # Fixed part of each step's position: its reference if variable, else where it is.
+    fixed_pos = planned.copy()
+    fixed_pos[variable] = table.reference[variable]
+    # ZMP reference: landed feet where they are, the others on their reference (Sec. V).
+    ref_pos = np.where(landed[:, None], planned, table.reference) + table.box_centre_offset
 
-    def ref_position(m: int) -> np.ndarray:
-        # ZMP reference: landed feet where they are, the others on their reference (Sec. V).
-        return planned[m] if landed[m] else steps[m].position_in_world
-
-    boxes = {m: params.zmp_box(steps[m].side) for m in present}
-    centres = {
-        m: ref_position(m) + rotation(steps[m].yaw) @ np.array([(b[0] + b[1]) / 2, (b[2] + b[3]) / 2])
-        for m, b in boxes.items()
-    }
-    yaw = np.zeros(N)
-    lo = np.zeros((N, 2))
-    hi = np.zeros((N, 2))
-    centre = np.zeros((N, 2))
+    yaw = table.yaw[first]
+    box = table.box[first]
+    lo = box[:, [0, 2]].copy()
+    hi = box[:, [1, 3]].copy()
+    lo[ds] += params.ds_margin
+    hi[ds] -= params.ds_margin
+    w1 = np.where(ds, 1.0 - theta, 1.0)
+    w2 = np.where(ds, theta, 0.0)
+    centre = w1[:, None] * fixed_pos[first] + w2[:, None] * fixed_pos[second]
+    zmp_ref = w1[:, None] * ref_pos[first] + w2[:, None] * ref_pos[second]
     coef = np.zeros((N, len(variable)))
+    rows = np.arange(N)
+    v1, v2 = var_index[first], var_index[second]
+    coef[rows[v1 >= 0], v1[v1 >= 0]] += w1[v1 >= 0]
+    m2 = ds & (v2 >= 0)
+    coef[rows[m2], v2[m2]] += w2[m2]
+
+    # F-F (III-B.1): double support on two landed feet, i.e. the one the window starts in.
+    # The box of foot i is swept towards foot i + 1 by a free theta in [0, theta_max]; when the
+    # feet stand side by side the swept box is itself a box and no theta is needed.
     ff = np.zeros(N, dtype=bool)
-    ff_box = np.zeros(N, dtype=bool)
     ff_dir = np.zeros((N, 2))
-    zmp_ref = np.zeros((N, 2))
-    for n, (kind, i, theta) in enumerate(rows):
-        b = boxes[i]
-        yaw[n] = steps[i].yaw
-        if kind == SS:
-            lo[n], hi[n] = b[[0, 2]], b[[1, 3]]
-            centre[n] = fixed_position(i)
-            if i in var_index:
-                coef[n, var_index[i]] = 1.0
-            zmp_ref[n] = centres[i]
-            continue
-        margin = params.ds_margin
-        lo[n], hi[n] = b[[0, 2]] + margin, b[[1, 3]] - margin
-        zmp_ref[n] = (1 - theta) * centres[i] + theta * centres[i + 1]
-        if landed[i] and landed[i + 1] and (n == 0 or ff[n - 1] or ff_box[n - 1]):
-            # F-F: the box of foot i swept towards foot i + 1 by a free theta in [0, theta_max].
-            centre[n] = planned[i]
-            sweep = planned[i + 1] - planned[i]
-            sweep_local = rotation(yaw[n]).T @ sweep * params.theta_max
-            if abs(sweep_local[0]) <= 1e-12:
-                # Feet side by side: the swept box is a box, no theta needed.
-                ff_box[n] = True
-                lo[n, 1] += min(sweep_local[1], 0.0)
-                hi[n, 1] += max(sweep_local[1], 0.0)
-            else:
-                ff[n] = True
-                ff_dir[n] = sweep
-            continue
-        centre[n] = (1 - theta) * fixed_position(i) + theta * fixed_position(i + 1)
-        if i in var_index:
-            coef[n, var_index[i]] = 1 - theta
-        if i + 1 in var_index:
-            coef[n, var_index[i + 1]] = theta
+    for n in np.flatnonzero(ds & landed[first] & landed[np.minimum(second, len(landed) - 1)]):
+        i = first[n]
+        centre[n] = planned[i]
+        coef[n] = 0.0
+        sweep = planned[i + 1] - planned[i]
+        sweep_local = rotation(yaw[n]).T @ sweep * params.theta_max
+        if abs(sweep_local[0]) <= 1e-12:
+            lo[n, 1] += min(sweep_local[1], 0.0)
+            hi[n, 1] += max(sweep_local[1], 0.0)
+        else:
+            ff[n] = True
+            ff_dir[n] = sweep
 
     swing = -1
     swing_lo = np.full(2, -np.inf)
     swing_hi = np.full(2, np.inf)
     kind_now, i_now, _ = timeline.phase(k)
-    if kind_now == SS and i_now + 1 in var_index and timeline.liftoff[i_now - 1] <= k:
-        swing = var_index[i_now + 1]
+    if kind_now == SS and var_index[min(i_now + 1, len(landed) - 1)] >= 0 and timeline.liftoff[i_now - 1] <= k:
+        swing = int(var_index[i_now + 1])
         step = params.max_swing_speed * T
-        offset = planned[i_now + 1] - steps[i_now + 1].position_in_world
+        offset = planned[i_now + 1] - table.reference[i_now + 1]
         swing_lo, swing_hi = offset - step, offset + step
 
     zones = []
-    if variable_feet and params.safety_zone is not None:
+    if params.safety_zone is not None and len(variable):
         x0, x1, in0, out1 = params.safety_zone
-        for m in sorted(present):
-            nxt = m + 1
-            if nxt not in var_index or m not in present:
+        for nxt in variable:
+            m = nxt - 1
+            if m not in present:
                 continue
-            left = steps[m].side == "left"
+            left = bool(table.left[m])
             nominal = np.array([0.0, -step_width if left else step_width])
             ylo, yhi = (-out1, -in0) if left else (in0, out1)
             zones.append(
                 SafetyZone(
-                    prev_var=var_index.get(m, -1),
-                    prev_fixed=fixed_position(m),
-                    next_var=var_index[nxt],
-                    next_fixed=fixed_position(nxt),
-                    yaw=steps[m].yaw,
+                    prev_var=int(var_index[m]),
+                    prev_fixed=fixed_pos[m],
+                    next_var=int(var_index[nxt]),
+                    next_fixed=fixed_pos[nxt],
+                    yaw=float(table.yaw[m]),
                     lo=nominal + np.array([x0, ylo]),
                     hi=nominal + np.array([x1, yhi]),
                 )
             )
-    reference = np.array([steps[m].position_in_world for m in variable]).reshape(-1, 2)
     return Window(
-        k, yaw, lo, hi, centre, coef, ff, ff_dir, params.theta_max, zmp_ref, variable,
-        reference, swing, swing_lo, swing_hi, zones,
+        k, yaw, lo, hi, centre, coef, ff, ff_dir, params.theta_max, zmp_ref, variable.tolist(),
+        table.reference[variable], swing, swing_lo, swing_hi, zones,
     )
 
 
