@@ -57,8 +57,12 @@ def run_scenario(scenario: Scenario, formulation: str, push: bool = True, record
     return run_mujoco(scenario, formulation, push, recorder)
 
 
-def run_lipm(scenario: Scenario, formulation: str, push: bool = True) -> RunResult:
-    """The receding horizon on the ideal plant: the LIPM integrates the first jerk of each plan."""
+def run_lipm(scenario: Scenario, formulation: str, push: bool = True, on_sample=None) -> RunResult:
+    """The receding horizon on the ideal plant: the LIPM integrates the first jerk of each plan.
+
+    ``on_sample(pg, plan, state)``, if given, is called after every plan with the pattern
+    generator and the CoM state (3, 2) the plan was made from (figures, tests).
+    """
     start_wall = time.perf_counter()
     lipm = scenario.lipm
     pushes = scenario.pushes if push else []
@@ -72,6 +76,8 @@ def run_lipm(scenario: Scenario, formulation: str, push: bool = True) -> RunResu
     k = 0
     for k in range(n_samples):
         plan = pg.plan(k, plant.state)
+        if on_sample is not None:
+            on_sample(pg, plan, plant.state.copy())
         times.append(plan.build_us + plan.solve_us)
         if plan.found:
             last_plan, consecutive = plan, 0

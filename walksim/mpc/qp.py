@@ -90,7 +90,9 @@ def build_fixed(window: Window, objective: Objective, state: np.ndarray) -> QP:
     H_z = objective.H
     scale = objective.cost_scale
     g_z = objective.g(state, window.zmp_ref)
-    centre_local = np.einsum("kji,kj->ki", _rot_stack(window.yaw), window.centre).reshape(-1)
+    c, s = np.cos(window.yaw), np.sin(window.yaw)
+    cx, cy = window.centre[:, 0], window.centre[:, 1]
+    centre_local = np.column_stack([c * cx + s * cy, c * cy - s * cx]).reshape(-1)  # R_k^T centre_k
     lb = np.concatenate([window.lo.reshape(-1) + centre_local, np.zeros(n_ff)])
     ub = np.concatenate([window.hi.reshape(-1) + centre_local, np.full(n_ff, window.theta_max)])
     n = 2 * N + n_ff
@@ -109,11 +111,6 @@ def build_fixed(window: Window, objective: Objective, state: np.ndarray) -> QP:
         np.hstack([np.zeros((n_ff, 2 * N)), np.eye(n_ff)]),
         scale,
     )
-
-
-def _rot_stack(yaw: np.ndarray) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
 
 
 def build_general(

@@ -136,7 +136,7 @@ def build_window(
     ds = kind == DS
     second = np.where(ds, first + 1, first)
     landed = timeline.touchdown <= k
-    present = np.union1d(first, second)
+    present = np.arange(first[0], second[-1] + 1)  # the timeline is monotone: a contiguous range
     variable = present[~landed[present]] if variable_feet else present[:0]
     var_index = -np.ones(len(landed), dtype=int)
     var_index[variable] = np.arange(len(variable))
