@@ -1,0 +1,93 @@
+"""The NAO-scale MJCF model in MuJoCo and Pinocchio."""
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from walksim.robot import Robot
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return Robot.load("nao_scale")
+
+
+def test_scene_stands_holding_home_without_warnings(robot):
+    """The scene compiles, and 3 s holding `home` raise no MuJoCo warning and the robot stays up."""
+    m = robot.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    mujoco.mj_forward(m, d)
+    com0 = d.subtree_com[1].copy()
+    for _ in range(int(3.0 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    assert all(w.number == 0 for w in d.warning), [w.number for w in d.warning]
+    z_axis = d.xmat[m.body("torso").id].reshape(3, 3)[:, 2]
+    assert np.degrees(np.arccos(z_axis[2])) < 5.0
+    assert abs(d.subtree_com[1][2] - com0[2]) < 0.01
+    assert np.linalg.norm(d.subtree_com[1][:2] - com0[:2]) < 0.01
+    # Only the soles touch the floor.
+    floor = m.geom("floor").id
+    for c in d.contact[: d.ncon]:
+        other = c.geom2 if c.geom1 == floor else c.geom1
+        assert m.geom(other).name in ("l_sole", "r_sole")
+
+
+def test_home_keyframe_is_a_walking_crouch(robot):
+    """`home`: CoM at about 0.26 m, soles flat on the floor."""
+    m = robot.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    mujoco.mj_forward(m, d)
+    assert abs(d.subtree_com[1][2] - 0.26) < 0.005
+    for side in ("l_sole", "r_sole"):
+        assert abs(d.site(side).xpos[2]) < 1e-6
+        np.testing.assert_allclose(d.site(side).xmat.reshape(3, 3), np.eye(3), atol=1e-9)
+
+
+def test_every_joint_has_a_named_position_actuator_with_damping(robot):
+    m = robot.mj_model
+    assert robot.joint_names == [m.actuator(a).name for a in range(m.nu)]
+    for name in robot.joint_names:
+        j = m.joint(name)
+        assert j.armature[0] > 0 and j.damping[0] > 0
+
+
+def test_mujoco_and_pinocchio_agree(robot):
+    """Over seeded random configurations and velocities: total mass, CoM, CoM velocity and sole
+    poses agree between the two engines to 1e-9."""
+    m = robot.mj_model
+    d = mujoco.MjData(m)
+    pm = robot.pin_model
+    pd = pm.createData()
+    assert abs(pin.computeTotalMass(pm) - robot.mass) < 1e-9
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        qpos = robot.home_qpos.copy()
+        qpos[:3] = rng.normal(size=3) * 0.1
+        quat = rng.normal(size=4)
+        qpos[3:7] = quat / np.linalg.norm(quat)
+        lo, hi = robot.joint_lower, robot.joint_upper
+        qpos[robot.mj_qpos_index] = rng.uniform(lo, hi)
+        qvel = rng.normal(size=m.nv)
+        d.qpos[:], d.qvel[:] = qpos, qvel
+        mujoco.mj_forward(m, d)
+        mj_com_vel = np.zeros(3)
+        # CoM velocity in MuJoCo: mass-weighted body CoM velocities.
+        for b in range(1, m.nbody):
+            vel = np.zeros(6)
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, b, vel, 0)
+            lin_origin = vel[3:]
+            offset = d.xipos[b] - d.xpos[b]
+            mj_com_vel += m.body_mass[b] * (lin_origin + np.cross(vel[:3], offset))
+        mj_com_vel /= robot.mass
+        q, v = robot.mujoco_to_pinocchio(qpos, qvel)
+        pin.centerOfMass(pm, pd, q, v)
+        pin.framesForwardKinematics(pm, pd, q)
+        np.testing.assert_allclose(pd.com[0], d.subtree_com[1], atol=1e-9)
+        np.testing.assert_allclose(pd.vcom[0], mj_com_vel, atol=1e-9)
+        for side in ("l_sole", "r_sole"):
+            pose = pd.oMf[pm.getFrameId(side)]
+            np.testing.assert_allclose(pose.translation, d.site(side).xpos, atol=1e-9)
+            np.testing.assert_allclose(pose.rotation, d.site(side).xmat.reshape(3, 3), atol=1e-9)

@@ -1,0 +1,162 @@
+"""Whole-body differential inverse kinematics on Pinocchio.
+
+Tasks, all in the world frame: CoM position (3), each sole's pose (6 + 6), torso orientation (3),
+and a posture regularisation towards a reference configuration. Each iteration solves the
+weighted least-squares step
+
+    minimize_dv   sum_i w_i |J_i dv - e_i|^2 + w_post |dq_joints - (q_ref - q)_joints|^2 + damping |dv|^2
+    subject to    q_min <= q_joints + dv_joints <= q_max
+
+a bound-constrained QP (solved exactly by ``boxqp``), so joint limits hold at every iterate,
+whatever the targets. An unreachable target is met as closely as the limits allow; the
+residuals are reported. Warm-started from the previous tick, it converges in a few iterations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .mpc.boxqp import solve_box_qp
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True)
+class IkWeights:
+    """Task weights (per unit of error: m or rad) and regularisation."""
+
+    com: float = 100.0
+    foot_position: float = 100.0
+    foot_orientation: float = 30.0
+    torso: float = 10.0
+    posture: float = 1e-4
+    damping: float = 1e-8
+
+
+@dataclass
+class IkTargets:
+    """Targets in the world frame.
+
+    Attributes:
+        com: (3,) CoM position [m].
+        feet: frame name -> SE3 pose of the sole.
+        torso_rotation: (3, 3) orientation of the torso frame.
+    """
+
+    com: np.ndarray
+    feet: dict[str, pin.SE3]
+    torso_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+
+
+@dataclass
+class IkResult:
+    """q (nq,) Pinocchio configuration, residuals, iterations and whether it converged."""
+
+    q: np.ndarray
+    com_error: float  # [m]
+    foot_position_error: float  # [m], worst foot
+    foot_orientation_error: float  # [rad], worst foot
+    torso_error: float  # [rad]
+    iterations: int
+    converged: bool
+
+    @property
+    def residual(self) -> float:
+        """Largest position residual [m] (CoM and feet)."""
+        return max(self.com_error, self.foot_position_error)
+
+
+class WholeBodyIK:
+    """Differential IK of a floating-base robot (see the module docstring).
+
+    Args:
+        model: Pinocchio model with a free-flyer root joint.
+        foot_frames: names of the sole frames.
+        torso_frame: frame whose orientation is regulated.
+        q_reference: (nq,) posture reference (the ``home`` configuration).
+        weights: task weights.
+    """
+
+    def __init__(self, model: pin.Model, foot_frames: list[str], torso_frame: str, q_reference: np.ndarray,
+                 weights: IkWeights = IkWeights(), tolerance: float = 1e-5, max_iterations: int = 8):
+        self.model = model
+        self.data = model.createData()
+        for name in [*foot_frames, torso_frame]:
+            if not model.existFrame(name):
+                raise ValueError(f"frame {name!r} does not exist in the model. Available frame names: {[f.name for f in model.frames]}")
+        self.foot_ids = {name: model.getFrameId(name) for name in foot_frames}
+        self.torso_id = model.getFrameId(torso_frame)
+        self.q_reference = np.asarray(q_reference, dtype=float)
+        self.weights = weights
+        self.tolerance = tolerance
+        self.max_iterations = max_iterations
+        nv = model.nv
+        # Joint limits as bounds on the joint part of dv (the free flyer's 6 are unbounded).
+        self.lower = model.lowerPositionLimit[7:].copy()
+        self.upper = model.upperPositionLimit[7:].copy()
+        self.nv = nv
+
+    def _tasks(self, q: np.ndarray, targets: IkTargets):
+        """Stacked (J, e, w) of every task at q, and the residuals (com, foot pos, foot rot, torso)."""
+        model, data, w = self.model, self.data, self.weights
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        J_com = pin.jacobianCenterOfMass(model, data, q, False)
+        e_com = targets.com - data.com[0]
+        Js, es, ws = [J_com], [e_com], [np.full(3, w.com)]
+        pos_err, rot_err = 0.0, 0.0
+        for name, fid in self.foot_ids.items():
+            J = pin.getFrameJacobian(model, data, fid, LWA)
+            current = data.oMf[fid]
+            target = targets.feet[name]
+            e_pos = target.translation - current.translation
+            e_rot = pin.log3(target.rotation @ current.rotation.T)
+            Js.append(J)
+            es += [e_pos, e_rot]
+            ws += [np.full(3, w.foot_position), np.full(3, w.foot_orientation)]
+            pos_err = max(pos_err, float(np.linalg.norm(e_pos)))
+            rot_err = max(rot_err, float(np.linalg.norm(e_rot)))
+        J_torso = pin.getFrameJacobian(model, data, self.torso_id, LWA)[3:]
+        e_torso = pin.log3(targets.torso_rotation @ data.oMf[self.torso_id].rotation.T)
+        Js.append(J_torso)
+        es.append(e_torso)
+        ws.append(np.full(3, w.torso))
+        residuals = (float(np.linalg.norm(e_com)), pos_err, rot_err, float(np.linalg.norm(e_torso)))
+        return np.vstack(Js), np.concatenate(es), np.concatenate(ws), residuals
+
+    def solve(self, q: np.ndarray, targets: IkTargets) -> IkResult:
+        """Iterate from q (warm start: the previous tick's solution) towards the targets."""
+        q = np.array(q, dtype=float)
+        w = self.weights
+        converged = False
+        it = 0
+        for it in range(1, self.max_iterations + 1):
+            J, e, weights, res = self._tasks(q, targets)
+            if max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance:
+                converged = True
+                it -= 1
+                break
+            Jw = J * weights[:, None]
+            H = Jw.T @ J
+            g = -Jw.T @ e
+            H[np.diag_indices(self.nv)] += w.damping
+            posture = np.zeros(self.nv)
+            posture[6:] = self.q_reference[7:] - q[7:]
+            H[np.arange(6, self.nv), np.arange(6, self.nv)] += w.posture
+            g[6:] -= w.posture * posture[6:]
+            lb = np.full(self.nv, -np.inf)
+            ub = np.full(self.nv, np.inf)
+            lb[6:] = self.lower - q[7:]
+            ub[6:] = self.upper - q[7:]
+            step = solve_box_qp(H, g, np.minimum(lb, 0.0), np.maximum(ub, 0.0))
+            if not step.converged or not np.all(np.isfinite(step.x)):
+                break
+            q = pin.integrate(self.model, q, step.x)
+            q[7:] = np.clip(q[7:], self.lower, self.upper)  # round-off only: the QP kept the bounds
+        else:
+            J, e, weights, res = self._tasks(q, targets)
+            converged = max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance
+        return IkResult(q, res[0], res[1], res[2], res[3], it, converged)

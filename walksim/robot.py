@@ -1,0 +1,121 @@
+"""The robot model, loaded once from one MJCF file for MuJoCo and for Pinocchio.
+
+MuJoCo simulates the file and Pinocchio reads the same file for kinematics, so the two cannot
+drift apart. ``Robot.mujoco_to_pinocchio`` is the one place where MuJoCo's state becomes
+Pinocchio's: the free joint's quaternion (w, x, y, z) becomes (x, y, z, w), and its linear
+velocity, which MuJoCo gives in the world frame, is rotated into the base frame where Pinocchio
+expects it (the angular velocity is in the base frame in both).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from .errors import WalksimError
+
+MODELS = Path(__file__).resolve().parents[1] / "models"
+
+
+def model_dir(name: str) -> Path:
+    """Folder of a model under ``models/``."""
+    path = MODELS / name
+    if not (path / "scene.xml").is_file():
+        raise WalksimError(f"model {name!r} not found under {MODELS} (valid: {sorted(p.name for p in MODELS.iterdir() if p.is_dir())})")
+    return path
+
+
+@dataclass
+class Robot:
+    """MuJoCo model of the scene and Pinocchio model of the robot, with name-to-index maps.
+
+    Attributes:
+        name: model folder name.
+        mj_model: MuJoCo model of ``scene.xml`` (robot, floor, light).
+        pin_model: Pinocchio model of the robot file (free-flyer root).
+        joint_names: actuated joint names, in actuator order.
+    """
+
+    name: str
+    mj_model: mujoco.MjModel
+    pin_model: pin.Model
+    joint_names: list[str] = field(default_factory=list)
+
+    @classmethod
+    def load(cls, name: str = "nao_scale") -> "Robot":
+        folder = model_dir(name)
+        mj_model = mujoco.MjModel.from_xml_path(str(folder / "scene.xml"))
+        pin_model = pin.buildModelFromMJCF(str(folder / f"{name}.xml"))
+        joints = [mj_model.joint(mj_model.actuator_trnid[a, 0]).name for a in range(mj_model.nu)]
+        return cls(name, mj_model, pin_model, joints)
+
+    # Index maps: MuJoCo qpos / qvel addresses and Pinocchio q / v indices of each actuated joint.
+    @cached_property
+    def mj_qpos_index(self) -> np.ndarray:
+        """(nu,) qpos address of each actuated joint, in actuator order."""
+        return np.array([self.mj_model.joint(n).qposadr[0] for n in self.joint_names])
+
+    @cached_property
+    def mj_qvel_index(self) -> np.ndarray:
+        """(nu,) qvel address of each actuated joint, in actuator order."""
+        return np.array([self.mj_model.joint(n).dofadr[0] for n in self.joint_names])
+
+    @cached_property
+    def pin_q_index(self) -> np.ndarray:
+        """(nu,) index in Pinocchio's q of each actuated joint, in actuator order."""
+        return np.array([self.pin_model.joints[self.pin_model.getJointId(n)].idx_q for n in self.joint_names])
+
+    @cached_property
+    def pin_v_index(self) -> np.ndarray:
+        """(nu,) index in Pinocchio's v of each actuated joint, in actuator order."""
+        return np.array([self.pin_model.joints[self.pin_model.getJointId(n)].idx_v for n in self.joint_names])
+
+    @cached_property
+    def body_names(self) -> list[str]:
+        """Names of the robot's bodies in the MuJoCo model (pushes may act on any of them)."""
+        return [self.mj_model.body(i).name for i in range(1, self.mj_model.nbody)]
+
+    @cached_property
+    def home_qpos(self) -> np.ndarray:
+        """MuJoCo qpos of the ``home`` keyframe, (nq,)."""
+        return self.mj_model.key("home").qpos.copy()
+
+    @cached_property
+    def joint_lower(self) -> np.ndarray:
+        """(nu,) lower joint limits [rad], in actuator order."""
+        return np.array([self.mj_model.joint(n).range[0] for n in self.joint_names])
+
+    @cached_property
+    def joint_upper(self) -> np.ndarray:
+        """(nu,) upper joint limits [rad], in actuator order."""
+        return np.array([self.mj_model.joint(n).range[1] for n in self.joint_names])
+
+    @property
+    def mass(self) -> float:
+        """Total mass [kg] (MuJoCo)."""
+        return float(self.mj_model.body_subtreemass[1])
+
+    def mujoco_to_pinocchio(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """MuJoCo (qpos (nq,), qvel (nv,)) to Pinocchio (q (nq,), v (nv,)).
+
+        MuJoCo's free joint: position in the world, quaternion (w, x, y, z), linear velocity in
+        the world frame, angular velocity in the base frame. Pinocchio's: quaternion (x, y, z, w),
+        both velocities in the base frame.
+        """
+        q = np.empty(self.pin_model.nq)
+        v = np.empty(self.pin_model.nv)
+        q[:3] = qpos[:3]
+        q[3:6] = qpos[4:7]
+        q[6] = qpos[3]
+        w, x, y, z = qpos[3:7]
+        rotation_base_to_world = pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
+        v[:3] = rotation_base_to_world.T @ qvel[:3]
+        v[3:6] = qvel[3:6]
+        q[self.pin_q_index] = qpos[self.mj_qpos_index]
+        v[self.pin_v_index] = qvel[self.mj_qvel_index]
+        return q, v
