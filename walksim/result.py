@@ -68,6 +68,7 @@ class RunResult:
     realtime_factor: float | None = None
     pushes: list[dict[str, Any]] = field(default_factory=list)
     expected: str | None = None
+    timing: dict[str, float] = field(default_factory=dict)  # wall seconds: physics, control, mpc, ik
 
     @property
     def outcome(self) -> str:

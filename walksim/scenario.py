@@ -112,6 +112,13 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
             "nu": Key("float", 0.001, "Weight of w^2 in (21).", "", 0.0, 1e15),
         },
     },
+    "sim": {
+        "control_rate": Key("float", 100.0, "Rate of the controller (swing feet, IK, joint targets); lipm.T must be a whole number of its periods.", "Hz", 20.0, 1000.0),
+        "swing_height": Key("float", 0.02, "Apex height of the swing foot.", "m", 0.0, 0.2),
+        "state_feedback": Key("float", 0.5, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state (1: measured only).", "", 0.0, 1.0),
+        "com_feedback": Key("float", 1.0, "Gain of the CoM tracking-error correction added to the IK's CoM target.", "", 0.0, 20.0),
+        "landing_freeze": Key("float", 0.8, "Fraction of the swing after which the landing point stops changing.", "", 0.0, 1.0),
+    },
     "fall": {
         "capture_point_margin": Key("float", 0.10, "LIPM plant: fall once the capture point is this far outside every foot box of the horizon.", "m", 0.001, 10.0),
         "tilt_max": Key("float", 45.0, "MuJoCo plant: fall once the torso tilts more than this.", "deg", 1.0, 90.0),

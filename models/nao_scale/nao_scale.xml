@@ -8,7 +8,7 @@
     <position kp="40" kv="0.0" inheritrange="1"/>
     <default class="leg">
       <joint damping="0.3" armature="0.005"/>
-      <position kp="40" forcerange="-5 5"/>
+      <position kp="150" forcerange="-8 8"/>
     </default>
     <default class="arm">
       <joint damping="0.1" armature="0.002"/>

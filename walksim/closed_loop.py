@@ -1,0 +1,163 @@
+"""The closed loop in headless MuJoCo: physics at the model's timestep, control at the control rate.
+
+Each control tick: (at every MPC sample) touch-downs are measured and the pattern generator
+re-plans from the measured CoM; the controller makes joint targets; MuJoCo steps with the pushes
+applied as external forces (the controller never sees them); the ZMP is measured from the
+soles' contact forces; the fall criteria are checked.
+"""
+
+from __future__ import annotations
+
+import time
+
+import mujoco
+import numpy as np
+
+from .controller import SOLE_FRAMES, WalkingController
+from .footsteps import SS
+from .result import FootstepRecord, RunResult, TimingStats
+from .robot import Robot
+from .run import foot_deviations
+from .scenario import Scenario
+from .sensing import convex_hull, polygon_margin, sole_contacts, zmp_from_contacts
+
+
+def _sole_pose(data: mujoco.MjData, site: str) -> np.ndarray:
+    """(x, y, yaw) of a sole site in the world."""
+    s = data.site(site)
+    R = s.xmat.reshape(3, 3)
+    return np.array([s.xpos[0], s.xpos[1], np.arctan2(R[1, 0], R[0, 0])])
+
+
+def _fall(model, data, robot: Robot, scenario: Scenario, floor: int, soles: set[int], com_z: float, nominal_z: float):
+    """The first fall criterion met now, or None."""
+    if not np.all(np.isfinite(data.qpos)):
+        return "non-finite state"
+    for c in data.contact[: data.ncon]:
+        if floor in (c.geom1, c.geom2):
+            other = c.geom2 if c.geom1 == floor else c.geom1
+            if other not in soles:
+                return f"geom '{model.geom(other).name}' of body '{model.body(model.geom_bodyid[other]).name}' touched the floor"
+    z_axis = data.xmat[model.body("torso").id].reshape(3, 3)[:, 2]
+    tilt = float(np.degrees(np.arccos(np.clip(z_axis[2], -1.0, 1.0))))
+    if tilt > scenario.fall.tilt_max:
+        return f"torso tilt {tilt:.0f} deg over {scenario.fall.tilt_max:.0f} deg"
+    if com_z < scenario.fall.com_height_ratio * nominal_z:
+        return f"CoM height {com_z:.3f} m under {scenario.fall.com_height_ratio:.2f} of its nominal {nominal_z:.3f} m"
+    return None
+
+
+def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder=None) -> RunResult:
+    """Run the scenario on the MuJoCo robot; see the module docstring."""
+    wall_start = time.perf_counter()
+    robot = Robot.load(scenario.model)
+    model = robot.mj_model
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    pushes = scenario.pushes if push else []
+    push_bodies = [model.body(p.body).id for p in pushes]
+
+    ctrl = WalkingController(robot, scenario, formulation, data.qpos.copy())
+    pg = ctrl.pg
+    for m in (0, 1):
+        ctrl.land(m, _sole_pose(data, SOLE_FRAMES[pg.steps[m].side]))
+    rate = scenario.raw["sim"]["control_rate"]
+    dt_control = 1.0 / rate
+    substeps = max(1, int(round(dt_control / model.opt.timestep)))
+    dt_control = substeps * model.opt.timestep
+    T = scenario.lipm.T
+    ticks_per_sample = int(round(T / dt_control))
+    if abs(ticks_per_sample * dt_control - T) > 1e-9:
+        raise ValueError(f"lipm.T = {T} s must be a whole number of control periods ({dt_control} s)")
+    n_ticks = int(round(scenario.duration / dt_control))
+    floor = model.geom("floor").id
+    sole_geoms = {side: model.geom(SOLE_FRAMES[side]).id for side in SOLE_FRAMES}
+    soles = set(sole_geoms.values())
+    nominal_z = ctrl.com_height
+    start_com = ctrl.measure_com(data.qpos, data.qvel)[0]
+
+    fell, fall_time, fall_reason = False, None, None
+    margins, ik_us, ik_res = [], [], []
+    physics_s = control_s = 0.0
+    tick = 0
+    for tick in range(n_ticks):
+        t = tick * dt_control
+        c0 = time.perf_counter()
+        if tick % ticks_per_sample == 0:
+            k = tick // ticks_per_sample
+            for m in np.flatnonzero(pg.timeline.touchdown == k):
+                if m >= 2:
+                    ctrl.land(int(m), _sole_pose(data, SOLE_FRAMES[pg.steps[m].side]))
+            com, com_vel = ctrl.measure_com(data.qpos, data.qvel)
+            plan = ctrl.replan(k, com, com_vel)
+            if ctrl.consecutive_failures >= 3:
+                fell, fall_time = True, t
+                fall_reason = f"MPC solver failed {ctrl.consecutive_failures} times in a row ({plan.solution.status})"
+                break
+        out = ctrl.control(t, data.subtree_com[1])
+        data.ctrl[:] = out.joint_targets
+        ik_us.append(out.ik_us)
+        ik_res.append(out.ik_residual)
+        c1 = time.perf_counter()
+        for sub in range(substeps):
+            ts = t + sub * model.opt.timestep
+            data.xfrc_applied[:] = 0.0
+            for p, body in zip(pushes, push_bodies):
+                if p.active(ts):
+                    data.xfrc_applied[body, :3] += p.force_in_world
+            mujoco.mj_step(model, data)
+        c2 = time.perf_counter()
+        control_s += c1 - c0
+        physics_s += c2 - c1
+        points, forces, _ = sole_contacts(model, data, sole_geoms)
+        zmp = zmp_from_contacts(points, forces)
+        if zmp is not None and len(points) >= 3:
+            margins.append(polygon_margin(zmp, convex_hull(points[:, :2])))
+        com_z = float(data.subtree_com[1][2])
+        reason = _fall(model, data, robot, scenario, floor, soles, com_z, nominal_z)
+        if reason is not None:
+            fell, fall_time, fall_reason = True, (tick + 1) * dt_control, reason
+            break
+        if recorder is not None:
+            recorder.tick((tick + 1) * dt_control, data, ctrl, out, zmp)
+
+    sim_time = (tick + 1) * dt_control
+    done_sample = int(np.floor(sim_time / T + 1e-9))
+    records = []
+    for m, step in enumerate(pg.steps):
+        if m < 2 or pg.timeline.touchdown[m] > done_sample or m not in ctrl.landed_pose:
+            continue
+        planned = pg.planned_at_touchdown.get(m, pg.planned[m]) + ctrl.origin[:2]
+        ref = step.position_in_world + ctrl.origin[:2]
+        actual = ctrl.landed_pose[m]
+        records.append(FootstepRecord(m, step.side, [float(ref[0]), float(ref[1]), float(step.yaw)],
+                                      [float(planned[0]), float(planned[1]), float(step.yaw)],
+                                      [float(actual[0]), float(actual[1]), float(actual[2])]))
+    max_dev, final_dev = foot_deviations(records)
+    end_com = ctrl.measure_com(data.qpos, data.qvel)[0]
+    wall = time.perf_counter() - wall_start
+    ik_stats = TimingStats.from_samples(ik_us, 0)
+    return RunResult(
+        scenario=scenario.name,
+        formulation=formulation,
+        plant="mujoco",
+        fell=fell,
+        fall_time=fall_time,
+        fall_reason=fall_reason,
+        sim_time=sim_time,
+        footsteps=records,
+        max_foot_deviation=max_dev,
+        final_foot_deviation=final_dev,
+        mpc=TimingStats.from_samples(ctrl.mpc_us, ctrl.failures),
+        wall_time=wall,
+        distance=float(np.linalg.norm(end_com[:2] - start_com[:2])),
+        zmp_margin_min=float(min(margins)) if margins else None,
+        ik={"solve_us_median": ik_stats.solve_us_median, "solve_us_p99": ik_stats.solve_us_p99,
+            "solves": ik_stats.solves, "residual_max": float(max(ik_res)) if ik_res else 0.0},
+        realtime_factor=sim_time / wall if wall > 0 else None,
+        pushes=[{"force": p.force_in_world.tolist(), "start": p.start, "duration": p.duration, "body": p.body} for p in pushes],
+        expected=scenario.expect.get(formulation),
+        timing={"physics_s": physics_s, "control_s": control_s, "mpc_s": sum(ctrl.mpc_us) * 1e-6,
+                "ik_s": sum(ik_us) * 1e-6},
+    )

@@ -1,0 +1,184 @@
+"""The walking controller at the control rate: MPC -> swing-foot trajectories -> IK -> joint targets.
+
+Inputs are measurements only (the robot's joint and base state, the soles' contacts); the push
+schedule never reaches it. Frames: the pattern generator plans in the plan frame, the world
+translated by the midpoint of the feet at the start; everything else is in the world frame.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .footsteps import DS, SS
+from .ik import IkTargets, WholeBodyIK
+from .pattern_generator import Plan, PatternGenerator
+from .robot import Robot
+from .scenario import Scenario
+from .swing import swing_pose
+
+SOLE_FRAMES = {"left": "l_sole", "right": "r_sole"}
+MAX_CONSECUTIVE_FAILURES = 3
+
+
+@dataclass
+class ControlOutput:
+    """Joint position targets (nu,) [rad] in actuator order, and what produced them."""
+
+    joint_targets: np.ndarray
+    com_target_in_world: np.ndarray  # (3,) [m]
+    feet_targets_in_world: dict[str, np.ndarray]  # side -> (4,) x, y, z, yaw
+    ik_residual: float  # [m]
+    ik_us: float
+
+
+class WalkingController:
+    """Receding-horizon MPC re-planned every T from the measured CoM, with swing feet and IK.
+
+    Args:
+        robot: the model (Pinocchio part used for estimation and IK).
+        scenario: gait, MPC parameters and swing parameters.
+        formulation: "fixed", "l2", "l1" or "linf".
+        qpos0: MuJoCo qpos at the start (feet flat, standing).
+    """
+
+    def __init__(self, robot: Robot, scenario: Scenario, formulation: str, qpos0: np.ndarray):
+        self.robot = robot
+        self.scenario = scenario
+        self.lipm = scenario.lipm
+        self.pg = PatternGenerator(self.lipm, scenario.mpc, scenario.gains[formulation], scenario.gait)
+        model = robot.pin_model
+        self.data = model.createData()
+        q0, _ = robot.mujoco_to_pinocchio(qpos0, np.zeros(robot.mj_model.nv))
+        pin.framesForwardKinematics(model, self.data, q0)
+        feet = {side: self.data.oMf[model.getFrameId(f)].translation.copy() for side, f in SOLE_FRAMES.items()}
+        self.origin = np.r_[(feet["left"][:2] + feet["right"][:2]) / 2, 0.0]
+        self.com_height = float(pin.centerOfMass(model, self.data, q0)[2])
+        self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0)
+        self.q_ik = q0
+        sim = scenario.raw["sim"]
+        self.swing_height = sim["swing_height"]
+        self.landing_freeze = sim["landing_freeze"]
+        self.com_feedback = sim["com_feedback"]
+        self.state_feedback = sim["state_feedback"]
+        self.plan: Plan | None = None
+        self.plan_state: np.ndarray | None = None  # (3, 2) state the plan started from
+        self.plan_time = 0.0
+        self.failures = 0
+        self.consecutive_failures = 0
+        self.mpc_us: list[float] = []
+        self.frozen_target: dict[int, np.ndarray] = {}
+        self.landed_pose: dict[int, np.ndarray] = {}  # step -> (x, y, yaw) measured in the world
+
+    # -- estimation -------------------------------------------------------------------------
+    def measure_com(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Measured CoM position and velocity (3,) in the world [m, m/s]."""
+        q, v = self.robot.mujoco_to_pinocchio(qpos, qvel)
+        pin.centerOfMass(self.robot.pin_model, self.data, q, v)
+        return self.data.com[0].copy(), self.data.vcom[0].copy()
+
+    # -- footsteps --------------------------------------------------------------------------
+    def land(self, step: int, sole_pose_in_world: np.ndarray) -> None:
+        """A step touched down where the sole is now (x, y, yaw in the world)."""
+        self.landed_pose[step] = sole_pose_in_world.copy()
+        self.pg.land(step, sole_pose_in_world[:2] - self.origin[:2])
+
+    def _step_pose(self, m: int) -> np.ndarray:
+        """(x, y, yaw) in the world of step m: where it landed, or its plan."""
+        if m in self.landed_pose:
+            return self.landed_pose[m]
+        return np.r_[self.pg.planned[m] + self.origin[:2], self.pg.steps[m].yaw]
+
+    def feet_targets(self, t: float) -> dict[str, np.ndarray]:
+        """Target (x, y, z, yaw) in the world of each sole at time t."""
+        T = self.lipm.T
+        k = int(np.floor(t / T + 1e-9))
+        timeline = self.pg.timeline
+        kind, i, _ = timeline.phase(k)
+        targets = {}
+        support = [i, i + 1] if kind == DS else [i]
+        for m in support:
+            pose = self._step_pose(m)
+            targets[self.pg.steps[m].side] = np.r_[pose[:2], 0.0, pose[2]]
+        if kind == SS:
+            swing = i + 1
+            start = self._step_pose(i - 1)
+            t_lift = timeline.liftoff[i - 1] * T
+            t_land = timeline.touchdown[swing] * T
+            s = (t - t_lift) / (t_land - t_lift)
+            if s >= self.landing_freeze:
+                target = self.frozen_target.setdefault(swing, self._step_pose(swing))
+            else:
+                target = self._step_pose(swing)
+            xyz, yaw = swing_pose(start[:2], start[2], target[:2], target[2], s, self.swing_height)
+            targets[self.pg.steps[swing].side] = np.r_[xyz, yaw]
+        return targets
+
+    # -- the control tick -------------------------------------------------------------------
+    def predicted_state(self, t: float) -> np.ndarray | None:
+        """CoM state (3, 2) in the plan frame that the current plan predicts at time t."""
+        if self.plan is None:
+            return None
+        tau = t - self.plan_time
+        A = np.array([[1.0, tau, tau * tau / 2], [0.0, 1.0, tau], [0.0, 0.0, 1.0]])
+        B = np.array([tau**3 / 6, tau * tau / 2, tau])
+        return A @ self.plan_state + np.outer(B, self.plan.jerks[0])
+
+    def replan(self, k: int, com: np.ndarray, com_velocity: np.ndarray) -> Plan:
+        """Re-plan at sample k from the measured CoM.
+
+        The state is the plan's prediction corrected by ``state_feedback`` times the measured
+        error of CoM position and velocity (1: the measurement itself); the acceleration is the
+        plan's own (not measured).
+        """
+        t = k * self.lipm.T
+        measured = np.array([com[:2] - self.origin[:2], com_velocity[:2]])
+        predicted = self.predicted_state(t)
+        if predicted is None:
+            state = np.vstack([measured, np.zeros((1, 2))])
+        else:
+            state = predicted.copy()
+            state[:2] += self.state_feedback * (measured - predicted[:2])
+        plan = self.pg.plan(k, state)
+        self.mpc_us.append(plan.build_us + plan.solve_us)
+        if plan.found:
+            self.plan, self.plan_state, self.plan_time = plan, state, t
+            self.consecutive_failures = 0
+        else:
+            self.failures += 1
+            self.consecutive_failures += 1
+        return plan
+
+    def com_target(self, t: float) -> np.ndarray:
+        """Planned CoM (3,) in the world at time t [m], at the constant CoM height."""
+        tau = t - self.plan_time
+        A = np.array([1.0, tau, tau * tau / 2])
+        B = tau**3 / 6
+        xy = A @ self.plan_state + B * self.plan.jerks[0]
+        return np.r_[xy + self.origin[:2], self.com_height]
+
+    def control(self, t: float, com_measured: np.ndarray | None = None) -> ControlOutput:
+        """Joint targets at time t (after ``replan`` at the sample that t belongs to).
+
+        ``com_measured`` (3,) [m], if given, adds a proportional correction of the CoM tracking
+        error to the IK's CoM target (the position-controlled joints lag behind the plan).
+        """
+        com = self.com_target(t)
+        com_ik = com.copy()
+        if com_measured is not None:
+            com_ik[:2] += self.com_feedback * (com[:2] - com_measured[:2])
+        feet = self.feet_targets(t)
+        yaw = float(np.mean([f[3] for f in feet.values()]))
+        targets = IkTargets(
+            com_ik,
+            {SOLE_FRAMES[side]: pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, f[3]), f[:3]) for side, f in feet.items()},
+            pin.rpy.rpyToMatrix(0.0, 0.0, yaw),
+        )
+        start = time.perf_counter()
+        result = self.ik.solve(self.q_ik, targets)
+        ik_us = (time.perf_counter() - start) * 1e6
+        self.q_ik = result.q
+        return ControlOutput(result.q[self.robot.pin_q_index], com, feet, result.residual, ik_us)

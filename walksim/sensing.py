@@ -1,0 +1,71 @@
+"""What a robot could measure, computed from the MuJoCo state: CoM, contact forces, ZMP.
+
+The controller reads the simulated robot only through these functions (joint and base state,
+contact forces); it never sees the push schedule.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+
+def sole_contacts(model: mujoco.MjModel, data: mujoco.MjData, sole_geoms: dict[str, int]):
+    """Contact points (k, 3) in the world [m], normal forces (k,) [N] and side of each sole contact."""
+    points, forces, sides = [], [], []
+    wrench = np.zeros(6)
+    ids = {g: s for s, g in sole_geoms.items()}
+    for i in range(data.ncon):
+        c = data.contact[i]
+        side = ids.get(c.geom1, ids.get(c.geom2))
+        if side is None:
+            continue
+        mujoco.mj_contactForce(model, data, i, wrench)
+        frame = c.frame.reshape(3, 3)
+        force_world = frame.T @ wrench[:3]
+        points.append(c.pos.copy())
+        forces.append(abs(force_world[2]))
+        sides.append(side)
+    return np.array(points).reshape(-1, 3), np.array(forces), sides
+
+
+def zmp_from_contacts(points: np.ndarray, forces: np.ndarray) -> np.ndarray | None:
+    """ZMP on a flat floor: the normal-force-weighted mean of the contact points, (2,) [m]."""
+    total = forces.sum()
+    if total <= 1e-6:
+        return None
+    return (points[:, :2] * forces[:, None]).sum(axis=0) / total
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (monotone chain) of planar points (k, 2)."""
+    pts = sorted(map(tuple, np.round(points, 12)))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def polygon_margin(point: np.ndarray, hull: np.ndarray) -> float:
+    """Signed distance [m] of a point inside a convex CCW polygon (positive inside, negative outside)."""
+    if len(hull) < 3:
+        return -np.inf
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
+    signed = np.einsum("ij,ij->i", normals, point - hull)  # > 0 outside an edge's line
+    if np.all(signed <= 0):
+        return float(-signed.max())
+    t = np.clip(np.einsum("ij,ij->i", point - hull, edges) / np.einsum("ij,ij->i", edges, edges), 0.0, 1.0)
+    return -float(np.min(np.linalg.norm(point - (hull + t[:, None] * edges), axis=1)))

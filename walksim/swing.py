@@ -1,0 +1,27 @@
+"""Swing-foot trajectories: lift, carry and land flat on the latest planned footstep."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def min_jerk(s: float) -> float:
+    """Minimum-jerk profile 10 s^3 - 15 s^4 + 6 s^5 on s in [0, 1] (zero velocity and
+    acceleration at both ends)."""
+    s = min(max(s, 0.0), 1.0)
+    return s**3 * (10 - 15 * s + 6 * s * s)
+
+
+def swing_pose(start_xy: np.ndarray, start_yaw: float, target_xy: np.ndarray, target_yaw: float,
+               s: float, height: float) -> tuple[np.ndarray, float]:
+    """Sole position (3,) in the world [m] and yaw [rad] at swing fraction s in [0, 1].
+
+    Horizontal motion and yaw follow a minimum-jerk profile from the lift-off pose to the target;
+    the height is ``height * 16 s^2 (1 - s)^2`` (zero vertical velocity at lift-off and landing),
+    so the sole lands flat on the target.
+    """
+    p = min_jerk(s)
+    xy = (1 - p) * np.asarray(start_xy) + p * np.asarray(target_xy)
+    s = min(max(s, 0.0), 1.0)
+    z = height * 16 * s * s * (1 - s) ** 2
+    return np.array([xy[0], xy[1], z]), (1 - p) * start_yaw + p * target_yaw
