@@ -24,7 +24,8 @@ class Solution:
         y: (n_in,) multipliers of the general constraints; z: (n,) of the bounds.
         status: proxsuite's status name.
         iterations: proxsuite iterations of the accepted solve.
-        retried: whether the first solve failed and a re-initialised solve was needed.
+        retried: whether the first solve failed and a re-initialised solve (larger rho, looser
+            tolerance) was needed.
         solve_us: wall time of build-independent solving [us].
     """
 
@@ -39,18 +40,18 @@ class Solution:
 
 
 class Solver:
-    """proxsuite's dense QP, one object per problem shape, re-initialised at every solve.
+    """The dedicated box solver for bound-only QPs, proxsuite's dense QP for the others.
 
-    Calling ``init`` with the new matrices at every sample avoids proxsuite 0.8's trap of a second
-    ``solve()`` without ``update()``; a failed solve is retried once from a cold start with fresh
-    settings, and a failure after that is reported, never used.
+    A fresh proxsuite object is initialised for every solve (this avoids proxsuite 0.8's trap of a
+    second ``solve()`` without ``update()``, and re-using an object stalled); a failed solve is
+    retried from scratch with a larger proximal step and a looser tolerance, and a failure after
+    that is reported, never used.
     """
 
     def __init__(self, eps_abs: float | None = None, max_iter: int = 1000, box_solver: bool = True) -> None:
         self.box_solver = box_solver
         self.eps_abs = eps_abs
         self.max_iter = max_iter
-        self._cache: dict[tuple[int, int], proxsuite.proxqp.dense.QP] = {}
 
     def _new(self, n: int, n_in: int, eps_abs: float) -> proxsuite.proxqp.dense.QP:
         qp = proxsuite.proxqp.dense.QP(n, 0, n_in, True)
@@ -72,7 +73,6 @@ class Solver:
         """
         n, n_in = problem.n, len(problem.l)
         eps_abs = self.eps_abs if self.eps_abs is not None else problem.eps_abs
-        key = (n, n_in, eps_abs)
         start = time.perf_counter()
         if n_in == 0 and self.box_solver:
             box = solve_box_qp(problem.H, problem.g, problem.lb, problem.ub, x0)
@@ -80,11 +80,10 @@ class Solver:
                 elapsed = (time.perf_counter() - start) * 1e6
                 return Solution(True, box.x, np.zeros(0), box.z, "BOX_SOLVED", box.iterations, False, elapsed)
         retried = False
-        for attempt in range(2):
-            qp = None  # a fresh object each solve: reusing one after init() can stall for seconds
-            if qp is None:
-                qp = self._new(n, n_in, eps_abs)
-                self._cache[key] = qp
+        # A fresh object each solve (re-using one after init() stalled for seconds). On failure,
+        # retry with a larger proximal step and a looser tolerance (at most 100x: ~1e-6 m of ZMP).
+        for eps_factor, rho in ((1.0, 1e-9), (10.0, 1e-7), (100.0, 1e-6)):
+            qp = self._new(n, n_in, eps_abs * eps_factor)
             qp.init(
                 problem.H, problem.g, None, None,
                 problem.C if n_in else None,
@@ -92,7 +91,7 @@ class Solver:
                 problem.u if n_in else None,
                 problem.lb, problem.ub,
                 compute_preconditioner=problem.precondition,
-                rho=1e-9,
+                rho=rho,
             )
             qp.solve()
             info = qp.results.info
