@@ -81,7 +81,7 @@ class WholeBodyIK:
     """
 
     def __init__(self, model: pin.Model, foot_frames: list[str], torso_frame: str, q_reference: np.ndarray,
-                 weights: IkWeights = IkWeights(), tolerance: float = 1e-5, max_iterations: int = 8):
+                 weights: IkWeights = IkWeights(), tolerance: float = 1e-4, max_iterations: int = 8):
         self.model = model
         self.data = model.createData()
         for name in [*foot_frames, torso_frame]:

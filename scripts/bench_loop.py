@@ -1,0 +1,40 @@
+"""Where the time of one simulated second goes in the closed loop, and the real-time factor.
+
+    python scripts/bench_loop.py [--scenario scenarios/walk_forward.toml] [--formulation l1] [--seconds 10]
+
+Runs the scenario without logging and prints, per simulated second: physics (mj_step), MPC
+(window + QP + solve), IK, and the rest of the control tick (sensing, swing feet, fall checks),
+with the real-time factor (simulated over wall seconds).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from walksim.run import run_scenario
+from walksim.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--scenario", default=str(ROOT / "scenarios" / "walk_forward.toml"))
+    parser.add_argument("--formulation", default="l1")
+    parser.add_argument("--seconds", type=float, default=10.0)
+    args = parser.parse_args()
+    scenario = load_scenario(args.scenario, [f"duration={args.seconds}"])
+    result = run_scenario(scenario, args.formulation, push=False)
+    sim = result.sim_time
+    t = result.timing
+    other = result.wall_time - t["physics_s"] - t["mpc_s"] - t["ik_s"]
+    print(f"{Path(args.scenario).name}, {args.formulation}, {sim:.1f} s simulated ({'fell' if result.fell else 'walked'})")
+    print(f"{'part':<10}{'ms per simulated s':>20}{'share':>8}")
+    for name, seconds in (("physics", t["physics_s"]), ("MPC", t["mpc_s"]), ("IK", t["ik_s"]), ("rest", other)):
+        print(f"{name:<10}{seconds / sim * 1e3:>20.1f}{seconds / result.wall_time * 100:>7.0f}%")
+    print(f"real-time factor {result.realtime_factor:.1f} (wall {result.wall_time:.2f} s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,63 @@
+"""The closed loop on the real MuJoCo plant: walking, determinism, the result's fields."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from walksim.run import run_scenario
+from walksim.scenario import load_scenario
+from walksim.sensing import convex_hull, polygon_margin
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+@pytest.mark.parametrize("formulation", ["fixed", "l2", "l1", "linf"])
+def test_walks_forward_without_a_fall(formulation):
+    """6 s of forward walking on the MuJoCo robot: no fall, the robot advances, no MPC failure,
+    and every landed step is within 2 cm of where the controller put it."""
+    scenario = load_scenario(SCENARIOS / "walk_forward.toml", ["duration=6.0"])
+    result = run_scenario(scenario, formulation)
+    assert not result.fell, result.fall_reason
+    assert result.distance > 0.25
+    assert result.mpc.failures == 0
+    assert len(result.footsteps) >= 7
+    for step in result.footsteps:
+        assert np.hypot(step.actual[0] - step.planned[0], step.actual[1] - step.planned[1]) < 0.02
+
+
+@pytest.mark.slow
+def test_push_beyond_the_fixed_limit_makes_fixed_fall():
+    """A 2 N s lateral push at mid single support (beyond the LIPM bound of fixed footsteps with
+    NAO's sole, 1.2 N s) makes `fixed` fall, with its reason and time."""
+    scenario = load_scenario(SCENARIOS / "push_lateral.toml", ["pushes.0.force=[0.0, 20.0, 0.0]"])
+    result = run_scenario(scenario, "fixed")
+    assert result.fell and result.fall_time > scenario.pushes[0].start
+    assert result.fall_reason
+
+
+def test_same_scenario_twice_gives_identical_footsteps(tmp_path):
+    """Two runs of the same scenario (two processes) give identical footsteps and outcome."""
+    outs = []
+    for i in range(2):
+        out = tmp_path / f"r{i}.json"
+        subprocess.run([sys.executable, "-m", "walksim.cli", "run", str(SCENARIOS / "push_lateral.toml"),
+                        "--formulation", "l1", "--set", "duration=3.0", "--json", str(out)], capture_output=True)
+        outs.append(json.loads(out.read_text()))
+    assert outs[0]["footsteps"] == outs[1]["footsteps"]
+    assert outs[0]["fell"] == outs[1]["fell"] and outs[0]["fall_time"] == outs[1]["fall_time"]
+    for key in ("distance", "zmp_margin_min", "ik", "realtime_factor"):
+        assert key in outs[0]
+    assert outs[0]["ik"]["solve_us_median"] > 0
+
+
+def test_polygon_margin_signed_distance():
+    """The ZMP margin is the signed distance to the support polygon (inside > 0)."""
+    hull = convex_hull(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 0.5]]))
+    assert len(hull) == 4
+    assert polygon_margin(np.array([0.5, 0.2]), hull) == pytest.approx(0.2)
+    assert polygon_margin(np.array([2.0, 0.5]), hull) == pytest.approx(-1.0)
+    assert polygon_margin(np.array([2.0, 2.0]), hull) == pytest.approx(-np.sqrt(2))
