@@ -19,22 +19,18 @@ from walksim.ik import IkTargets, WholeBodyIK
 from walksim.robot import Robot
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--rate", type=float, default=100.0, help="control rate [Hz]")
-    parser.add_argument("--seconds", type=float, default=10.0)
-    args = parser.parse_args()
-    robot = Robot.load()
+def walk(robot: Robot, solver: str, rate: float, seconds: float):
+    """Solve times [us], iterations and the worst residual [m] along the walking trajectory."""
     model = robot.pin_model
     q, _ = robot.mujoco_to_pinocchio(robot.home_qpos, np.zeros(robot.mj_model.nv))
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
     com0 = pin.centerOfMass(model, data, q)
     feet0 = {f: data.oMf[model.getFrameId(f)].copy() for f in ("l_sole", "r_sole")}
-    ik = WholeBodyIK(model, list(feet0), "torso", q)
-    dt = 1.0 / args.rate
+    ik = WholeBodyIK(model, list(feet0), "torso", q, qp_solver=solver)
+    dt = 1.0 / rate
     times, iters, worst = [], [], 0.0
-    for k in range(int(args.seconds * args.rate)):
+    for k in range(int(seconds * rate)):
         t = k * dt
         step, phase = divmod(t / 0.5, 1.0)
         swing = "l_sole" if int(step) % 2 == 0 else "r_sole"
@@ -49,9 +45,28 @@ def main() -> None:
         iters.append(result.iterations)
         worst = max(worst, result.residual)
         q = result.q
-    t = np.array(times)
-    print(f"IK solve at {args.rate:.0f} Hz over {args.seconds:.0f} s of walking ({len(t)} solves)")
-    print(f"median {np.median(t):.0f} us, p99 {np.percentile(t, 99):.0f} us, iterations median {np.median(iters):.0f} max {max(iters)}, worst residual {worst * 1e3:.3f} mm")
+    return times, iters, worst
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--rate", type=float, default=100.0, help="control rate [Hz]")
+    parser.add_argument("--seconds", type=float, default=5.0)
+    parser.add_argument("--passes", type=int, default=3, help="alternating passes of each solver")
+    args = parser.parse_args()
+    robot = Robot.load()
+    solvers = ("box", "proxsuite")  # the QP of each IK step: dedicated box solver, proxsuite's box QP
+    stats = {s: ([], [], 0.0) for s in solvers}
+    for _ in range(args.passes):
+        for s in solvers:
+            t, it, worst = walk(robot, s, args.rate, args.seconds)
+            stats[s] = (stats[s][0] + t, stats[s][1] + it, max(stats[s][2], worst))
+    print(f"IK solve at {args.rate:.0f} Hz along {args.seconds:.0f} s of walking, {args.passes} alternating passes")
+    base = float(np.median(stats["box"][0]))
+    for s, (t, it, worst) in stats.items():
+        med = float(np.median(t))
+        print(f"{s:<10} median {med:6.0f} us  p99 {np.percentile(t, 99):6.0f} us  x{med / base:4.2f}  "
+              f"iterations median {np.median(it):.0f} max {max(it)}  worst residual {worst * 1e3:.3f} mm")
 
 
 if __name__ == "__main__":

@@ -29,6 +29,7 @@ class ControlOutput:
     """Joint position targets (nu,) [rad] in actuator order, and what produced them."""
 
     joint_targets: np.ndarray
+    joint_velocities: np.ndarray  # (nu,) [rad/s]: IK joint motion over the last control period
     com_target_in_world: np.ndarray  # (3,) [m]
     feet_targets_in_world: dict[str, np.ndarray]  # side -> (4,) x, y, z, yaw
     ik_residual: float  # [m]
@@ -60,6 +61,7 @@ class WalkingController:
         self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0)
         self.q_ik = q0
         sim = scenario.raw["sim"]
+        self.control_period = 1.0 / sim["control_rate"]
         self.swing_height = sim["swing_height"]
         self.landing_freeze = sim["landing_freeze"]
         self.com_feedback = sim["com_feedback"]
@@ -180,5 +182,7 @@ class WalkingController:
         start = time.perf_counter()
         result = self.ik.solve(self.q_ik, targets)
         ik_us = (time.perf_counter() - start) * 1e6
+        idx = self.robot.pin_q_index
+        velocities = (result.q[idx] - self.q_ik[idx]) / self.control_period
         self.q_ik = result.q
-        return ControlOutput(result.q[self.robot.pin_q_index], com, feet, result.residual, ik_us)
+        return ControlOutput(result.q[idx], velocities, com, feet, result.residual, ik_us)

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
+import proxsuite
 
 from .mpc.boxqp import solve_box_qp
 
@@ -81,7 +82,8 @@ class WholeBodyIK:
     """
 
     def __init__(self, model: pin.Model, foot_frames: list[str], torso_frame: str, q_reference: np.ndarray,
-                 weights: IkWeights = IkWeights(), tolerance: float = 1e-4, max_iterations: int = 8):
+                 weights: IkWeights = IkWeights(), tolerance: float = 1e-4, max_iterations: int = 8,
+                 qp_solver: str = "box"):
         self.model = model
         self.data = model.createData()
         for name in [*foot_frames, torso_frame]:
@@ -98,6 +100,7 @@ class WholeBodyIK:
         self.lower = model.lowerPositionLimit[7:].copy()
         self.upper = model.upperPositionLimit[7:].copy()
         self.nv = nv
+        self.qp_solver = qp_solver
 
     def _tasks(self, q: np.ndarray, targets: IkTargets):
         """Stacked (J, e, w) of every task at q, and the residuals (com, foot pos, foot rot, torso)."""
@@ -127,6 +130,20 @@ class WholeBodyIK:
         residuals = (float(np.linalg.norm(e_com)), pos_err, rot_err, float(np.linalg.norm(e_torso)))
         return np.vstack(Js), np.concatenate(es), np.concatenate(ws), residuals
 
+    def _step(self, H, g, lb, ub) -> np.ndarray | None:
+        """The QP step dv, or None if the solver failed."""
+        if self.qp_solver == "proxsuite":
+            qp = proxsuite.proxqp.dense.QP(self.nv, 0, 0, True)
+            qp.settings.eps_abs = 1e-9
+            qp.settings.verbose = False
+            qp.init(H, g, None, None, None, None, None, lb, ub)
+            qp.solve()
+            if qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+                return None
+            return np.array(qp.results.x)
+        step = solve_box_qp(H, g, lb, ub)
+        return step.x if step.converged and np.all(np.isfinite(step.x)) else None
+
     def solve(self, q: np.ndarray, targets: IkTargets) -> IkResult:
         """Iterate from q (warm start: the previous tick's solution) towards the targets."""
         q = np.array(q, dtype=float)
@@ -151,10 +168,10 @@ class WholeBodyIK:
             ub = np.full(self.nv, np.inf)
             lb[6:] = self.lower - q[7:]
             ub[6:] = self.upper - q[7:]
-            step = solve_box_qp(H, g, np.minimum(lb, 0.0), np.maximum(ub, 0.0))
-            if not step.converged or not np.all(np.isfinite(step.x)):
+            dv = self._step(H, g, np.minimum(lb, 0.0), np.maximum(ub, 0.0))
+            if dv is None:
                 break
-            q = pin.integrate(self.model, q, step.x)
+            q = pin.integrate(self.model, q, dv)
             q[7:] = np.clip(q[7:], self.lower, self.upper)  # round-off only: the QP kept the bounds
         else:
             J, e, weights, res = self._tasks(q, targets)
