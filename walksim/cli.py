@@ -13,6 +13,7 @@ EXAMPLES = """examples:
   walksim run scenarios/push_lateral.toml --formulation l1
   walksim run scenarios/paper.toml --plant lipm --formulation fixed --json out.json
   walksim run scenarios/walk_forward.toml --set gait.step_length=0.05 --no-push
+  walksim check scenarios/
   walksim list scenarios/
 """
 
@@ -42,6 +43,36 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--json", metavar="OUT", help="write the result as JSON")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable), e.g. gait.step_length=0.05")
 
+    chk = sub.add_parser(
+        "check",
+        help="run every (scenario, formulation) that has an expectation, in parallel; exit 1 on a mismatch",
+        epilog="examples:\n  walksim check scenarios/\n  walksim check scenarios/paper.toml scenarios/walk_forward.toml --json check.json\n"
+        "exit status: 0 when every outcome matches, 1 on any mismatch (a crashed run is one), 2 on bad input",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    chk.add_argument("paths", nargs="*", default=["scenarios"], help="scenario files or directories (default: scenarios)")
+    chk.add_argument("--json", metavar="OUT", help="write the table as JSON")
+    chk.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
+    chk.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a key in every scenario")
+
+    sw = sub.add_parser(
+        "sweep",
+        help="largest survivable push impulse per formulation, direction and phase (bisection)",
+        epilog="examples:\n  walksim sweep scenarios/push_lateral.toml --formulations fixed,l1,linf --directions 8 --phases 0.5\n"
+        "  walksim sweep scenarios/push_lateral.toml --directions 4 --phases 0.25,0.75 --out out/frontier\n"
+        "writes OUT.csv, OUT.json and OUT.png (polar plot of the recovery frontier)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sw.add_argument("scenario", help="scenario TOML file with one [[pushes]] timed by step")
+    sw.add_argument("--formulations", default="fixed,l1,linf", help="comma-separated (default: fixed,l1,linf)")
+    sw.add_argument("--directions", type=int, default=8, help="push directions, evenly spaced over 360 deg (default: 8)")
+    sw.add_argument("--phases", default="0.5", help="comma-separated fractions of the single support (default: 0.5)")
+    sw.add_argument("--duration", type=float, default=0.1, help="push duration [s] (default: 0.1)")
+    sw.add_argument("--resolution", type=float, default=0.1, help="impulse resolution [N s] (default: 0.1)")
+    sw.add_argument("--out", default="sweep", help="output stem (default: sweep)")
+    sw.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
+    sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
+
     lst = sub.add_parser("list", help="list scenarios with their descriptions", epilog="example:\n  walksim list scenarios/", formatter_class=argparse.RawDescriptionHelpFormatter)
     lst.add_argument("directory", nargs="?", default="scenarios")
     return p
@@ -66,6 +97,39 @@ def _cmd_run(args) -> int:
     return 0 if result.matches_expectation else 1
 
 
+def _cmd_check(args) -> int:
+    from .check import format_table, run_check, write_json
+
+    rows = run_check(args.paths, args.set, args.jobs)
+    print(format_table(rows))
+    if args.json:
+        write_json(rows, args.json)
+    return 0 if all(r.ok for r in rows) else 1
+
+
+def _cmd_sweep(args) -> int:
+    from .sweep import run_sweep, write_outputs
+
+    formulations = [f for f in args.formulations.split(",") if f]
+    bad = [f for f in formulations if f not in FORMULATIONS]
+    if bad:
+        raise ScenarioError(f"--formulations: unknown {', '.join(bad)} (valid: {', '.join(FORMULATIONS)})")
+    try:
+        phases = [float(p) for p in args.phases.split(",")]
+    except ValueError:
+        raise ScenarioError(f"--phases: {args.phases!r} is not a list of numbers (valid: fractions in [0, 1])") from None
+    if not all(0.0 <= p <= 1.0 for p in phases):
+        raise ScenarioError(f"--phases: {args.phases} (valid: fractions in [0, 1])")
+    if not 1 <= args.directions <= 360 or not args.resolution > 0 or not args.duration > 0:
+        raise ScenarioError("--directions must be in [1, 360], --resolution and --duration > 0")
+    cells = run_sweep(args.scenario, formulations, args.directions, phases, args.duration, args.resolution, args.set, args.jobs)
+    print(f"{'formulation':<12}{'direction':>10}{'phase':>7}{'impulse [N s]':>15}")
+    for c in cells:
+        print(f"{c.formulation:<12}{c.direction_deg:>9.0f}\u00b0{c.phase:>7.2f}{c.impulse_max:>15.2f}")
+    print("wrote " + ", ".join(write_outputs(cells, args.out)))
+    return 0
+
+
 def _cmd_list(args) -> int:
     from pathlib import Path
 
@@ -85,7 +149,7 @@ def _cmd_list(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"run": _cmd_run, "list": _cmd_list}[args.command](args)
+        return {"run": _cmd_run, "check": _cmd_check, "sweep": _cmd_sweep, "list": _cmd_list}[args.command](args)
     except WalksimError as exc:
         print(f"walksim: error: {exc}", file=sys.stderr)
         return 2

@@ -19,7 +19,7 @@ from .result import FootstepRecord, RunResult, TimingStats
 from .robot import Robot
 from .run import foot_deviations
 from .scenario import Scenario
-from .sensing import convex_hull, polygon_margin, sole_contacts, zmp_from_contacts
+from .sensing import convex_hull, polygon_margin, sole_contacts, sole_corners, zmp_from_contacts
 
 
 def _sole_pose(data: mujoco.MjData, site: str) -> np.ndarray:
@@ -37,7 +37,8 @@ def _fall(model, data, robot: Robot, scenario: Scenario, floor: int, soles: set[
         if floor in (c.geom1, c.geom2):
             other = c.geom2 if c.geom1 == floor else c.geom1
             if other not in soles:
-                return f"geom '{model.geom(other).name}' of body '{model.body(model.geom_bodyid[other]).name}' touched the floor"
+                geom_name = model.geom(other).name or f"#{other}"
+                return f"geom {geom_name} of body '{model.body(model.geom_bodyid[other]).name}' touched the floor"
     z_axis = data.xmat[model.body("torso").id].reshape(3, 3)[:, 2]
     tilt = float(np.degrees(np.arccos(np.clip(z_axis[2], -1.0, 1.0))))
     if tilt > scenario.fall.tilt_max:
@@ -110,10 +111,12 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         c2 = time.perf_counter()
         control_s += c1 - c0
         physics_s += c2 - c1
-        points, forces, _ = sole_contacts(model, data, sole_geoms)
+        points, forces, sides = sole_contacts(model, data, sole_geoms)
         zmp = zmp_from_contacts(points, forces)
-        if zmp is not None and len(points) >= 3:
-            margins.append(polygon_margin(zmp, convex_hull(points[:, :2])))
+        if zmp is not None:
+            # Support polygon: the hull of the soles in contact (their outline, not the contact points).
+            corners = np.vstack([sole_corners(model, data, sole_geoms[side]) for side in set(sides)])
+            margins.append(polygon_margin(zmp, convex_hull(corners)))
         com_z = float(data.subtree_com[1][2])
         reason = _fall(model, data, robot, scenario, floor, soles, com_z, nominal_z)
         if reason is not None:

@@ -301,6 +301,8 @@ def load_scenario(path: str | Path, overrides: list[str] = (), body_names: list[
 def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str] | None = None) -> Scenario:
     """Validate a parsed document into a Scenario (see ``load_scenario``)."""
     raw = _merge(path, "", SCHEMA, doc)
+    if body_names is None and raw["plant"] == "mujoco" and doc.get("pushes"):
+        body_names = _model_bodies(raw["model"])
     pushes_doc = doc.get("pushes", [])
     if not isinstance(pushes_doc, list):
         raise _error(path, "pushes", "expected an array of tables [[pushes]]")
@@ -354,6 +356,16 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
         path, raw["name"] or Path(path).stem, raw["description"], raw["plant"], raw["duration"], raw["model"],
         lipm, lipm_raw["mass"], gait, mpc, gains, pushes, FallCriteria(**raw["fall"]), expect, raw,
     )
+
+
+def _model_bodies(model: str) -> list[str]:
+    """Body names of a model's MJCF (for checking where pushes act)."""
+    import mujoco
+
+    from .robot import model_dir
+
+    m = mujoco.MjModel.from_xml_path(str(model_dir(model) / f"{model}.xml"))
+    return [m.body(i).name for i in range(1, m.nbody)]
 
 
 def schema_markdown() -> str:

@@ -29,6 +29,14 @@ def sole_contacts(model: mujoco.MjModel, data: mujoco.MjData, sole_geoms: dict[s
     return np.array(points).reshape(-1, 3), np.array(forces), sides
 
 
+def sole_corners(model: mujoco.MjModel, data: mujoco.MjData, geom: int) -> np.ndarray:
+    """(4, 2) planar corners in the world of a box sole geom's bottom face [m]."""
+    half = model.geom_size[geom]
+    R = data.geom_xmat[geom].reshape(3, 3)
+    local = np.array([[sx * half[0], sy * half[1], -half[2]] for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
+    return (data.geom_xpos[geom] + local @ R.T)[:, :2]
+
+
 def zmp_from_contacts(points: np.ndarray, forces: np.ndarray) -> np.ndarray | None:
     """ZMP on a flat floor: the normal-force-weighted mean of the contact points, (2,) [m]."""
     total = forces.sum()

@@ -1,0 +1,98 @@
+"""``walksim check``: every (scenario, formulation) with an expectation, in parallel, as a table."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import traceback
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from .errors import ScenarioError
+from .scenario import load_scenario
+
+
+@dataclass
+class CheckRow:
+    """One checked run: what was expected and what happened."""
+
+    scenario: str
+    file: str
+    formulation: str
+    expected: str
+    got: str  # "fall", "no_fall" or "error"
+    fall_time: float | None
+    detail: str  # the fall reason, the minimum ZMP margin, or the error
+    wall_time: float
+
+    @property
+    def ok(self) -> bool:
+        return self.got == self.expected
+
+
+def scenario_files(paths: list[str]) -> list[Path]:
+    """The .toml files named, or found in the directories named (sorted)."""
+    files: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            files += sorted(p.glob("*.toml"))
+        elif p.is_file():
+            files.append(p)
+        else:
+            raise ScenarioError(f"{p}: no such file or directory")
+    return files
+
+
+def _run_one(job: tuple[str, str, str, list[str]]) -> CheckRow:
+    from .run import run_scenario
+
+    file, name, formulation, overrides = job
+    start = time.perf_counter()
+    scenario = load_scenario(file, overrides)
+    expected = scenario.expect[formulation]
+    try:
+        r = run_scenario(scenario, formulation)
+        if r.fell:
+            detail = r.fall_reason or ""
+        elif r.zmp_margin_min is not None:
+            detail = f"min ZMP margin {r.zmp_margin_min * 1e3:.1f} mm"
+        else:
+            detail = f"max foot deviation {r.max_foot_deviation * 1e3:.1f} mm"
+        return CheckRow(name, file, formulation, expected, r.outcome, r.fall_time, detail, time.perf_counter() - start)
+    except Exception as exc:  # a crashing run is a reported mismatch, not a crash of check
+        last = traceback.format_exception_only(type(exc), exc)[-1].strip()
+        return CheckRow(name, file, formulation, expected, "error", None, last, time.perf_counter() - start)
+
+
+def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = None) -> list[CheckRow]:
+    """Validate every scenario first (bad input raises ScenarioError), then run them all."""
+    work = []
+    for f in scenario_files(paths):
+        sc = load_scenario(f, overrides)
+        for formulation in sc.expect:
+            work.append((str(f), sc.name, formulation, list(overrides)))
+    jobs = jobs or os.cpu_count() or 1
+    # The heaviest runs first, so that the pool ends together.
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        return list(pool.map(_run_one, work))
+
+
+def format_table(rows: list[CheckRow]) -> str:
+    head = f"{'scenario':<22}{'formulation':<12}{'expected':<10}{'got':<9}{'fall t [s]':>10}  {'wall [s]':>8}  detail"
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        mark = "" if r.ok else "  <-- MISMATCH"
+        ft = f"{r.fall_time:.2f}" if r.fall_time is not None else "-"
+        lines.append(f"{r.scenario:<22}{r.formulation:<12}{r.expected:<10}{r.got:<9}{ft:>10}  {r.wall_time:>8.1f}  {r.detail}{mark}")
+    bad = sum(not r.ok for r in rows)
+    lines.append(f"{len(rows) - bad} passed, {bad} failed")
+    return "\n".join(lines)
+
+
+def write_json(rows: list[CheckRow], path: str) -> None:
+    tmp = f"{path}.tmp"
+    with open(tmp, "w") as f:
+        json.dump([asdict(r) | {"ok": r.ok} for r in rows], f, indent=2)
+    os.replace(tmp, path)

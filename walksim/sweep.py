@@ -1,0 +1,131 @@
+"""``walksim sweep``: the largest survivable push impulse per (formulation, direction, phase).
+
+Each cell is a bisection on the impulse of the scenario's first push (its body and step are
+kept; its direction, phase and duration are the cell's): the largest impulse [N s] that the
+formulation survives, to the given resolution. Cells run in parallel across the cores.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+
+from .errors import ScenarioError
+from .scenario import load_scenario
+
+
+@dataclass
+class SweepCell:
+    """One cell: the largest survived impulse [N s] (0 if even the resolution falls) and how many runs it took."""
+
+    formulation: str
+    direction_deg: float
+    phase: float
+    impulse_max: float
+    runs: int
+
+
+def _overrides(direction_deg: float, phase: float, duration: float, impulse: float) -> list[str]:
+    force = impulse / duration
+    fx, fy = force * math.cos(math.radians(direction_deg)), force * math.sin(math.radians(direction_deg))
+    return [f"pushes.0.force=[{fx:.9g}, {fy:.9g}, 0.0]", f"pushes.0.duration={duration}", f"pushes.0.phase={phase}"]
+
+
+def _survives(path, base, formulation, direction, phase, duration, impulse) -> bool:
+    from .run import run_scenario
+
+    scenario = load_scenario(path, base + _overrides(direction, phase, duration, impulse))
+    return not run_scenario(scenario, formulation).fell
+
+
+def _cell(job) -> SweepCell:
+    path, base, formulation, direction, phase, duration, resolution, start = job
+    runs = 0
+
+    def ok(impulse):
+        nonlocal runs
+        runs += 1
+        return _survives(path, base, formulation, direction, phase, duration, impulse)
+
+    lo, hi = 0.0, start
+    if not ok(resolution):
+        return SweepCell(formulation, direction, phase, 0.0, runs)
+    lo = resolution
+    while ok(hi):
+        lo, hi = hi, 2 * hi
+        if hi > 1e3:
+            break
+    while hi - lo > resolution:
+        mid = (lo + hi) / 2
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return SweepCell(formulation, direction, phase, lo, runs)
+
+
+def run_sweep(path: str, formulations: list[str], directions: int, phases: list[float], duration: float,
+              resolution: float, overrides: list[str] = (), jobs: int | None = None, progress=sys.stderr) -> list[SweepCell]:
+    """Every cell of the grid; validates the scenario first (it must have a push to vary)."""
+    scenario = load_scenario(path, list(overrides))
+    if not scenario.pushes:
+        raise ScenarioError(f"{path}: pushes: the sweep varies the scenario's first push; add one [[pushes]] with a step")
+    if scenario.raw["pushes"][0]["step"] is None:
+        raise ScenarioError(f"{path}: pushes.0.step: the sweep times the push by step and phase; give the step (valid: 1 to {scenario.gait.n_steps + 1})")
+    jobs_list = [
+        (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0)
+        for f in formulations for i in range(directions) for p in phases
+    ]
+    cells = []
+    with ProcessPoolExecutor(max_workers=jobs or os.cpu_count() or 1) as pool:
+        futures = [pool.submit(_cell, j) for j in jobs_list]
+        for n, fut in enumerate(as_completed(futures), 1):
+            cells.append(fut.result())
+            if progress is not None:
+                bar = "#" * int(30 * n / len(futures))
+                progress.write(f"\rsweep [{bar:<30}] {n}/{len(futures)} cells")
+                progress.flush()
+    if progress is not None:
+        progress.write("\n")
+    order = {(j[2], j[3], j[4]): i for i, j in enumerate(jobs_list)}
+    return sorted(cells, key=lambda c: order[(c.formulation, c.direction_deg, c.phase)])
+
+
+def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
+    """``stem``.csv, .json and .png (a polar plot of the recovery frontier per formulation)."""
+    paths = [f"{stem}.csv", f"{stem}.json", f"{stem}.png"]
+    with open(paths[0] + ".tmp", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["formulation", "direction_deg", "phase", "impulse_max_Ns", "runs"])
+        for c in cells:
+            w.writerow([c.formulation, c.direction_deg, c.phase, c.impulse_max, c.runs])
+    os.replace(paths[0] + ".tmp", paths[0])
+    with open(paths[1] + ".tmp", "w") as f:
+        json.dump([asdict(c) for c in cells], f, indent=2)
+    os.replace(paths[1] + ".tmp", paths[1])
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig = plt.figure(figsize=(5, 5))
+    ax = fig.add_subplot(projection="polar")
+    for phase in sorted({c.phase for c in cells}):
+        for form in dict.fromkeys(c.formulation for c in cells):
+            sel = [c for c in cells if c.formulation == form and c.phase == phase]
+            ang = np.radians([c.direction_deg for c in sel] + [sel[0].direction_deg])
+            val = [c.impulse_max for c in sel] + [sel[0].impulse_max]
+            ax.plot(ang, val, marker="o", label=f"{form} (phase {phase:g})")
+    ax.set_title("largest survived impulse [N s] by push direction (world frame)", fontsize=9)
+    ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.1, -0.15))
+    fig.tight_layout()
+    fig.savefig(paths[2], dpi=120)
+    plt.close(fig)
+    return paths
