@@ -34,6 +34,20 @@ def main() -> None:
     for name, seconds in (("physics", t["physics_s"]), ("MPC", t["mpc_s"]), ("IK", t["ik_s"]), ("rest", other)):
         print(f"{name:<10}{seconds / sim * 1e3:>20.1f}{seconds / result.wall_time * 100:>7.0f}%")
     print(f"real-time factor {result.realtime_factor:.1f} (wall {result.wall_time:.2f} s)")
+    # Logging cost: the same run, alternately without and with a rerun recording.
+    import tempfile
+
+    from walksim.log import Recorder
+
+    plain, logged, size = [], [], 0
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(3):
+            plain.append(run_scenario(scenario, args.formulation, push=False).wall_time)
+            path = f"{tmp}/run{i}.rrd"
+            logged.append(run_scenario(scenario, args.formulation, push=False, recorder=Recorder(path)).wall_time)
+            size = Path(path).stat().st_size
+    p, q = sorted(plain)[1], sorted(logged)[1]
+    print(f"logging: median wall {p:.2f} s without, {q:.2f} s with a recording (x{q / p:.2f}); recording {size / 1e6:.1f} MB for {sim:.0f} s")
 
 
 if __name__ == "__main__":

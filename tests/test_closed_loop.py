@@ -61,3 +61,16 @@ def test_polygon_margin_signed_distance():
     assert polygon_margin(np.array([0.5, 0.2]), hull) == pytest.approx(0.2)
     assert polygon_margin(np.array([2.0, 0.5]), hull) == pytest.approx(-1.0)
     assert polygon_margin(np.array([2.0, 2.0]), hull) == pytest.approx(-np.sqrt(2))
+
+
+@pytest.mark.slow
+def test_check_regression_of_every_scenario(tmp_path):
+    """`walksim check scenarios/`: every (scenario, formulation) outcome matches its expectation
+    (the fall / no-fall regression that CI keeps), and the table is written as JSON."""
+    out = tmp_path / "check.json"
+    proc = subprocess.run([sys.executable, "-m", "walksim.cli", "check", str(SCENARIOS), "--json", str(out)],
+                          capture_output=True, text=True)
+    rows = json.loads(out.read_text())
+    assert len(rows) >= 48
+    bad = [(r["scenario"], r["formulation"], r["expected"], r["got"], r["detail"]) for r in rows if not r["ok"]]
+    assert proc.returncode == 0 and not bad, bad

@@ -42,6 +42,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-push", action="store_true", help="drop the scenario's pushes")
     run.add_argument("--json", metavar="OUT", help="write the result as JSON")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable), e.g. gait.step_length=0.05")
+    run.add_argument("--rerun", metavar="OUT.rrd", help="write a rerun recording (MuJoCo plant; no viewer needed)")
+    run.add_argument("--spawn", action="store_true", help="open a rerun viewer (needs a display)")
 
     chk = sub.add_parser(
         "check",
@@ -85,7 +87,18 @@ def _cmd_run(args) -> int:
     scenario = load_scenario(args.scenario, args.set)
     if args.plant:
         scenario = scenario.with_plant(args.plant)
-    result = run_scenario(scenario, args.formulation, push=not args.no_push)
+    recorder = None
+    if args.rerun or args.spawn:
+        if scenario.plant != "mujoco":
+            raise ScenarioError(f"{args.scenario}: plant: --rerun and --spawn record the MuJoCo plant (valid: plant = 'mujoco')")
+        from pathlib import Path
+
+        from .log import Recorder
+
+        if args.rerun and not Path(args.rerun).resolve().parent.is_dir():
+            raise ScenarioError(f"{args.rerun}: no such directory for the recording")
+        recorder = Recorder(args.rerun, args.spawn, Path(args.scenario).read_text())
+    result = run_scenario(scenario, args.formulation, push=not args.no_push, recorder=recorder)
     if args.no_push:
         result.expected = None  # the expectation is for the scenario with its pushes
     print(result.summary())

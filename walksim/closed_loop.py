@@ -113,17 +113,25 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         physics_s += c2 - c1
         points, forces, sides = sole_contacts(model, data, sole_geoms)
         zmp = zmp_from_contacts(points, forces)
+        margin = None
         if zmp is not None:
             # Support polygon: the hull of the soles in contact (their outline, not the contact points).
-            corners = np.vstack([sole_corners(model, data, sole_geoms[side]) for side in set(sides)])
-            margins.append(polygon_margin(zmp, convex_hull(corners)))
+            corners = np.vstack([sole_corners(model, data, sole_geoms[side]) for side in sorted(set(sides))])
+            hull = convex_hull(corners)
+            margin = polygon_margin(zmp, hull)
+            margins.append(margin)
+            if recorder is not None and tick % ticks_per_sample == 0:
+                recorder.support_polygon((tick + 1) * dt_control, hull)
         com_z = float(data.subtree_com[1][2])
         reason = _fall(model, data, robot, scenario, floor, soles, com_z, nominal_z)
+        if recorder is not None:
+            recorder.tick((tick + 1) * dt_control, data, ctrl, out, zmp, margin)
+            for p, body in zip(pushes, push_bodies):
+                if p.active(t) or p.active(t - dt_control):
+                    recorder.push(t, data.xipos[body].copy(), p.force_in_world if p.active(t) else None)
         if reason is not None:
             fell, fall_time, fall_reason = True, (tick + 1) * dt_control, reason
             break
-        if recorder is not None:
-            recorder.tick((tick + 1) * dt_control, data, ctrl, out, zmp)
 
     sim_time = (tick + 1) * dt_control
     done_sample = int(np.floor(sim_time / T + 1e-9))
@@ -141,7 +149,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
     end_com = ctrl.measure_com(data.qpos, data.qvel)[0]
     wall = time.perf_counter() - wall_start
     ik_stats = TimingStats.from_samples(ik_us, 0)
-    return RunResult(
+    result = RunResult(
         scenario=scenario.name,
         formulation=formulation,
         plant="mujoco",
@@ -164,3 +172,6 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         timing={"physics_s": physics_s, "control_s": control_s, "mpc_s": sum(ctrl.mpc_us) * 1e-6,
                 "ik_s": sum(ik_us) * 1e-6},
     )
+    if recorder is not None:
+        recorder.finish(result)
+    return result

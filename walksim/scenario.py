@@ -115,8 +115,8 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
     "sim": {
         "control_rate": Key("float", 100.0, "Rate of the controller (swing feet, IK, joint targets); lipm.T must be a whole number of its periods.", "Hz", 20.0, 1000.0),
         "swing_height": Key("float", 0.02, "Apex height of the swing foot.", "m", 0.0, 0.2),
-        "state_feedback": Key("float", 0.5, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state (1: measured only).", "", 0.0, 1.0),
-        "com_feedback": Key("float", 1.0, "Gain of the CoM tracking-error correction added to the IK's CoM target.", "", 0.0, 20.0),
+        "state_feedback": Key("float", 0.3, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state (1: measured only).", "", 0.0, 1.0),
+        "com_feedback": Key("float", 2.0, "Gain of the CoM tracking-error correction added to the IK's CoM target.", "", 0.0, 20.0),
         "landing_freeze": Key("float", 0.8, "Fraction of the swing after which the landing point stops changing.", "", 0.0, 1.0),
     },
     "fall": {

@@ -1,0 +1,53 @@
+"""The rerun recording, read back without a viewer."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+from rerun.chunk import RrdReader
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+def _chunks(path):
+    by_entity = {}
+    for chunk in RrdReader(str(path)).stream().to_chunks():
+        by_entity.setdefault(str(chunk.entity_path), []).append(chunk.to_record_batch())
+    return by_entity
+
+
+def _column(batches, name):
+    return [v for b in batches if name in b.schema.names for v in b.column(name).to_pylist()]
+
+
+def test_recording_has_the_tree_and_agrees_with_the_result(tmp_path):
+    """`walksim run --rerun` writes a recording whose entity tree is there and whose values agree
+    with the JSON result: the last time on the timeline is the simulated time, and the actual
+    footsteps are where the result says the feet landed."""
+    rrd, out = tmp_path / "run.rrd", tmp_path / "run.json"
+    proc = subprocess.run([sys.executable, "-m", "walksim.cli", "run", str(SCENARIOS / "push_lateral.toml"),
+                           "--formulation", "fixed", "--set", "pushes.0.force=[0.0, 30.0, 0.0]",
+                           "--rerun", str(rrd), "--json", str(out)], capture_output=True, text=True)
+    assert proc.returncode in (0, 1), proc.stderr  # 1: the outcome differs from the scenario's expectation
+    result = json.loads(out.read_text())
+    chunks = _chunks(rrd)
+    for entity in ("/world/robot/torso", "/world/robot/l_foot", "/world/com/measured", "/world/com/planned",
+                   "/world/zmp/measured", "/world/zmp/planned", "/world/capture_point", "/world/footsteps/reference",
+                   "/world/footsteps/planned", "/world/footsteps/actual", "/world/support_polygon", "/world/mpc/zmp_boxes",
+                   "/world/push", "/plots/zmp_margin", "/plots/foot_deviation", "/plots/com_height", "/plots/torso_tilt",
+                   "/plots/mpc_us", "/plots/ik_us", "/meta/scenario", "/meta/result"):
+        assert entity in chunks, entity
+    times = [b.column("sim_time").cast(pa.int64()).to_numpy() for b in chunks["/plots/com_height"]]
+    last = np.concatenate(times).max() * 1e-9  # durations are stored in nanoseconds
+    assert abs(last - result["sim_time"]) < 1e-6
+    assert result["fell"]  # a 3 N s push makes `fixed` fall: the recording stops at the fall
+    # The last logged actual footsteps are those of the result.
+    centres = _column(chunks["/world/footsteps/actual"], "Boxes3D:centers")[-1]
+    assert len(centres) == len(result["footsteps"])
+    text = _column(chunks["/meta/result"], "TextDocument:text")[-1]
+    logged_meta = json.loads(text[0] if isinstance(text, list) else text)
+    assert logged_meta["fall_time"] == result["fall_time"]
+    assert logged_meta["footsteps"] == result["footsteps"]

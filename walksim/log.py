@@ -1,0 +1,224 @@
+"""The rerun recording of a closed-loop run, on one timeline of simulation time (``sim_time``).
+
+Entity tree (documented in the README):
+
+- ``world/robot/<body>``: body poses over time; ``world/robot/<body>/<geom>``: its geoms (static)
+- ``world/com/{measured,planned}``, ``world/zmp/{measured,planned}``, ``world/capture_point``
+- ``world/footsteps/{reference,planned,actual}``: foot rectangles (reference static; planned at
+  each MPC sample; actual at each touch-down)
+- ``world/support_polygon``, ``world/mpc/zmp_boxes`` (the ZMP boxes of the current window),
+  ``world/push`` (an arrow at the pushed body while a push acts)
+- ``plots/{zmp_margin,foot_deviation,com_height,torso_tilt,mpc_us,ik_us}``
+- ``meta/scenario``, ``meta/result``: text documents
+
+Dense per-tick data is buffered and sent once with ``send_columns``; the few per-sample items
+(10 per simulated second) are logged directly.
+"""
+
+from __future__ import annotations
+
+import json
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+TIMELINE = "sim_time"
+
+
+def blueprint() -> rrb.Blueprint:
+    """A 3D view beside the plots, so that a push and its recovery are seen at once."""
+    plots = [
+        rrb.TimeSeriesView(origin="plots/zmp_margin", name="ZMP margin [m]"),
+        rrb.TimeSeriesView(origin="plots/foot_deviation", name="foot deviation [m]"),
+        rrb.TimeSeriesView(contents=["plots/com_height", "plots/torso_tilt"], name="CoM height [m], torso tilt [deg]"),
+        rrb.TimeSeriesView(contents=["plots/mpc_us", "plots/ik_us"], name="solve time [us]"),
+    ]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="world", name="robot, CoM, ZMP, footsteps"),
+            rrb.Vertical(*plots),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+def _foot_boxes(positions_xy: np.ndarray, yaws: np.ndarray, half: np.ndarray, offset: np.ndarray):
+    """Flat Boxes3D of feet: centres (k, 3), half sizes, rotations from (x, y) ankle points."""
+    c, s = np.cos(yaws), np.sin(yaws)
+    centres = np.column_stack([positions_xy[:, 0] + c * offset[0] - s * offset[1],
+                               positions_xy[:, 1] + s * offset[0] + c * offset[1], np.full(len(yaws), 0.001)])
+    quats = [rr.Quaternion(xyzw=[0.0, 0.0, np.sin(y / 2), np.cos(y / 2)]) for y in yaws]
+    return centres, np.tile(half, (len(yaws), 1)), quats
+
+
+class Recorder:
+    """Records one run to an .rrd file (no viewer), or to a spawned viewer.
+
+    Args:
+        path: .rrd file to write, or None.
+        spawn: open a viewer (only where a display exists).
+        scenario_text: the scenario document, logged once as text.
+    """
+
+    def __init__(self, path: str | None, spawn: bool = False, scenario_text: str = "", application_id: str = "walksim"):
+        self.rec = rr.RecordingStream(application_id)
+        if path:
+            self.rec.save(path, default_blueprint=blueprint())
+        if spawn:
+            self.rec.spawn(default_blueprint=blueprint())
+        self.scenario_text = scenario_text
+        self.times: list[float] = []
+        self.body_pos: list[np.ndarray] = []
+        self.body_quat: list[np.ndarray] = []
+        self.series: dict[str, list] = {k: [] for k in (
+            "com_measured", "com_planned", "zmp_measured", "zmp_planned", "capture_point",
+            "zmp_margin", "foot_deviation", "com_height", "torso_tilt", "ik_us")}
+        self.mpc_times: list[float] = []
+        self.mpc_us: list[float] = []
+        self.started = False
+        self.last_k = -1
+        self.landed_logged: set[int] = set()
+
+    # -- static data ------------------------------------------------------------------------
+    def _start(self, model: mujoco.MjModel, ctrl) -> None:
+        rec = self.rec
+        rec.log("meta/scenario", rr.TextDocument(self.scenario_text, media_type="text/plain"), static=True)
+        self.bodies = list(range(1, model.nbody))
+        self._names = {b: model.body(b).name for b in self.bodies}
+        for b in self.bodies:
+            body = model.body(b).name
+            for g in np.flatnonzero(model.geom_bodyid == b):
+                name = model.geom(g).name or f"geom{g}"
+                path = f"world/robot/{body}/{name}"
+                pos, quat = model.geom_pos[g], model.geom_quat[g]
+                rec.log(path, rr.Transform3D(translation=pos, quaternion=rr.Quaternion(xyzw=[*quat[1:], quat[0]])), static=True)
+                size, kind = model.geom_size[g], model.geom_type[g]
+                colour = (np.array(model.geom_rgba[g][:3]) * 255).astype(np.uint8)
+                if kind == mujoco.mjtGeom.mjGEOM_BOX:
+                    shape = rr.Boxes3D(half_sizes=[size], colors=[colour], fill_mode="solid")
+                elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                    shape = rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]], translations=[[0, 0, -size[1]]], colors=[colour])
+                elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+                    shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[colour], fill_mode="solid")
+                else:
+                    continue
+                rec.log(path, shape, static=True)
+        pg = ctrl.pg
+        sole = model.geom("l_sole")
+        self.foot_half = np.array([sole.size[0], sole.size[1], 0.001])
+        self.foot_offset = {"left": sole.pos[:2].copy(), "right": sole.pos[:2] * np.array([1.0, -1.0])}
+        ref = pg.reference + ctrl.origin[:2]
+        yaws = np.array([s.yaw for s in pg.steps])
+        self._log_feet("world/footsteps/reference", ref, yaws, [s.side for s in pg.steps], [0, 0, 0], static=True)
+        rec.log("world/floor", rr.Boxes3D(half_sizes=[[2.0, 2.0, 0.0005]], centers=[[0, 0, -0.0005]], colors=[[60, 70, 80]]), static=True)
+        self.started = True
+
+    def _log_feet(self, path, xy, yaws, sides, colour, static=False) -> None:
+        centres, halves, quats = [], [], []
+        for p, y, side in zip(xy, yaws, sides):
+            c, h, q = _foot_boxes(np.array([p]), np.array([y]), self.foot_half, self.foot_offset[side])
+            centres.append(c[0])
+            halves.append(h[0])
+            quats += q
+        self.rec.log(path, rr.Boxes3D(centers=centres, half_sizes=halves, quaternions=quats, colors=[colour]), static=static)
+
+    # -- per tick ---------------------------------------------------------------------------
+    def tick(self, t: float, data: mujoco.MjData, ctrl, out, zmp, margin=None) -> None:
+        """Buffer one control tick at simulation time t [s]."""
+        model = ctrl.robot.mj_model
+        if not self.started:
+            self._start(model, ctrl)
+        self.times.append(t)
+        self.body_pos.append(data.xpos[self.bodies].copy())
+        self.body_quat.append(data.xquat[self.bodies].copy())
+        s = self.series
+        com = data.subtree_com[1].copy()
+        s["com_measured"].append(com)
+        s["com_planned"].append(out.com_target_in_world)
+        s["zmp_measured"].append(np.r_[zmp, 0.0] if zmp is not None else np.full(3, np.nan))
+        planned = ctrl.predicted_state(t)
+        if planned is not None:
+            zp = planned[0] - ctrl.lipm.com_height / ctrl.lipm.gravity * planned[2] + ctrl.origin[:2]
+        else:
+            zp = np.full(2, np.nan)
+        s["zmp_planned"].append(np.r_[zp, 0.0])
+        com_vel = ctrl.measure_com(data.qpos, data.qvel)[1]
+        s["capture_point"].append(np.r_[com[:2] + com_vel[:2] / ctrl.lipm.omega, 0.0])
+        s["zmp_margin"].append(np.nan if margin is None else margin)
+        dev = np.linalg.norm(ctrl.pg.planned - ctrl.pg.reference, axis=1).max()
+        s["foot_deviation"].append(dev)
+        s["com_height"].append(com[2])
+        z_axis = data.xmat[model.body("torso").id].reshape(3, 3)[:, 2]
+        s["torso_tilt"].append(np.degrees(np.arccos(np.clip(z_axis[2], -1, 1))))
+        s["ik_us"].append(out.ik_us)
+        k = int(np.floor(t / ctrl.lipm.T + 1e-9))
+        if k != self.last_k and ctrl.plan is not None:
+            self.last_k = k
+            self._per_sample(t, data, ctrl)
+
+    def _per_sample(self, t: float, data: mujoco.MjData, ctrl) -> None:
+        rec = self.rec
+        rec.set_time(TIMELINE, duration=t)
+        pg, plan = ctrl.pg, ctrl.plan
+        self.mpc_times.append(t)
+        self.mpc_us.append(ctrl.mpc_us[-1])
+        origin = ctrl.origin[:2]
+        future = [m for m in pg.horizon_steps(plan.k) if pg.timeline.touchdown[m] > plan.k]
+        if future:
+            self._log_feet("world/footsteps/planned", pg.planned[future] + origin, np.array([pg.steps[m].yaw for m in future]),
+                           [pg.steps[m].side for m in future], [220, 60, 60])
+        landed = [m for m in ctrl.landed_pose if m >= 2]
+        if landed and set(landed) != self.landed_logged:
+            self.landed_logged = set(landed)
+            poses = np.array([ctrl.landed_pose[m] for m in sorted(landed)])
+            self._log_feet("world/footsteps/actual", poses[:, :2], poses[:, 2], [pg.steps[m].side for m in sorted(landed)], [40, 160, 60])
+        w = plan.window
+        dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
+        centres = w.centre + w.coef @ dF + origin
+        local = (w.lo + w.hi) / 2
+        c, s = np.cos(w.yaw), np.sin(w.yaw)
+        centres = centres + np.column_stack([c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1]])
+        rec.log("world/mpc/zmp_boxes", rr.Boxes3D(
+            centers=np.column_stack([centres, np.full(w.N, 0.002)]),
+            half_sizes=np.column_stack([(w.hi - w.lo) / 2, np.full(w.N, 0.0005)]),
+            quaternions=[rr.Quaternion(xyzw=[0, 0, np.sin(y / 2), np.cos(y / 2)]) for y in w.yaw],
+            colors=[[80, 120, 230]]))
+
+    def push(self, t: float, position: np.ndarray, force: np.ndarray | None) -> None:
+        """The push arrow at the pushed body (None: no push acts, clear it)."""
+        self.rec.set_time(TIMELINE, duration=t)
+        if force is None:
+            self.rec.log("world/push", rr.Clear(recursive=False))
+        else:
+            self.rec.log("world/push", rr.Arrows3D(origins=[position - force * 0.01], vectors=[force * 0.01], colors=[[250, 150, 0]]))
+
+    def support_polygon(self, t: float, hull: np.ndarray) -> None:
+        self.rec.set_time(TIMELINE, duration=t)
+        pts = np.column_stack([np.vstack([hull, hull[:1]]), np.full(len(hull) + 1, 0.003)])
+        self.rec.log("world/support_polygon", rr.LineStrips3D([pts], colors=[[230, 200, 40]]))
+
+    # -- the end ----------------------------------------------------------------------------
+    def finish(self, result) -> None:
+        """Send the buffered columns and the result; close the recording."""
+        rec = self.rec
+        if self.times:
+            index = [rr.TimeColumn(TIMELINE, duration=np.array(self.times))]
+            pos = np.array(self.body_pos)
+            quat = np.array(self.body_quat)  # (ticks, bodies, 4) w, x, y, z
+            for j, b in enumerate(self.bodies):
+                rec.send_columns(f"world/robot/{self._names[b]}", indexes=index, columns=rr.Transform3D.columns(
+                    translation=pos[:, j], quaternion=quat[:, j][:, [1, 2, 3, 0]]))
+            for key in ("com_measured", "com_planned", "zmp_measured", "zmp_planned", "capture_point"):
+                path = "world/" + key.replace("_measured", "/measured").replace("_planned", "/planned")
+                rec.send_columns(path, indexes=index, columns=rr.Points3D.columns(positions=np.array(self.series[key])))
+            for key in ("zmp_margin", "foot_deviation", "com_height", "torso_tilt", "ik_us"):
+                rec.send_columns(f"plots/{key}", indexes=index, columns=rr.Scalars.columns(scalars=np.array(self.series[key], dtype=float)))
+        if self.mpc_times:
+            rec.send_columns("plots/mpc_us", indexes=[rr.TimeColumn(TIMELINE, duration=np.array(self.mpc_times))],
+                             columns=rr.Scalars.columns(scalars=np.array(self.mpc_us)))
+        rec.log("meta/result", rr.TextDocument(json.dumps(result.to_dict(), indent=2), media_type="text/plain"), static=True)
+        rec.flush()
+        rec.disconnect()
