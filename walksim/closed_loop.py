@@ -29,18 +29,21 @@ def _sole_pose(data: mujoco.MjData, site: str) -> np.ndarray:
     return np.array([s.xpos[0], s.xpos[1], np.arctan2(R[1, 0], R[0, 0])])
 
 
-def _fall(model, data, robot: Robot, scenario: Scenario, floor: int, soles: set[int], com_z: float, nominal_z: float):
+def _fall(model, data, scenario: Scenario, floor: int, soles: np.ndarray, torso: int, com_z: float, nominal_z: float):
     """The first fall criterion met now, or None."""
     if not np.all(np.isfinite(data.qpos)):
         return "non-finite state"
-    for c in data.contact[: data.ncon]:
-        if floor in (c.geom1, c.geom2):
-            other = c.geom2 if c.geom1 == floor else c.geom1
-            if other not in soles:
-                geom_name = model.geom(other).name or f"#{other}"
-                return f"geom {geom_name} of body '{model.body(model.geom_bodyid[other]).name}' touched the floor"
-    z_axis = data.xmat[model.body("torso").id].reshape(3, 3)[:, 2]
-    tilt = float(np.degrees(np.arccos(np.clip(z_axis[2], -1.0, 1.0))))
+    if data.ncon:
+        pairs = data.contact.geom  # (ncon, 2)
+        on_floor = (pairs == floor).any(axis=1)
+        others = np.where(pairs[:, 0] == floor, pairs[:, 1], pairs[:, 0])[on_floor]
+        bad = others[~np.isin(others, soles)]
+        if len(bad):
+            g = int(bad[0])
+            geom_name = model.geom(g).name or f"#{g}"
+            return f"geom {geom_name} of body '{model.body(model.geom_bodyid[g]).name}' touched the floor"
+    z_axis_z = data.xmat[torso][8]
+    tilt = float(np.degrees(np.arccos(np.clip(z_axis_z, -1.0, 1.0))))
     if tilt > scenario.fall.tilt_max:
         return f"torso tilt {tilt:.0f} deg over {scenario.fall.tilt_max:.0f} deg"
     if com_z < scenario.fall.com_height_ratio * nominal_z:
@@ -74,7 +77,8 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
     n_ticks = int(round(scenario.duration / dt_control))
     floor = model.geom("floor").id
     sole_geoms = {side: model.geom(SOLE_FRAMES[side]).id for side in SOLE_FRAMES}
-    soles = set(sole_geoms.values())
+    soles = np.array(sorted(sole_geoms.values()))
+    torso = model.body("torso").id
     nominal_z = ctrl.com_height
     start_com = ctrl.measure_com(data.qpos, data.qvel)[0]
 
@@ -123,7 +127,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
             if recorder is not None and tick % ticks_per_sample == 0:
                 recorder.support_polygon((tick + 1) * dt_control, hull)
         com_z = float(data.subtree_com[1][2])
-        reason = _fall(model, data, robot, scenario, floor, soles, com_z, nominal_z)
+        reason = _fall(model, data, scenario, floor, soles, torso, com_z, nominal_z)
         if recorder is not None:
             recorder.tick((tick + 1) * dt_control, data, ctrl, out, zmp, margin)
             for p, body in zip(pushes, push_bodies):

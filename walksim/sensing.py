@@ -12,21 +12,19 @@ import numpy as np
 
 def sole_contacts(model: mujoco.MjModel, data: mujoco.MjData, sole_geoms: dict[str, int]):
     """Contact points (k, 3) in the world [m], normal forces (k,) [N] and side of each sole contact."""
-    points, forces, sides = [], [], []
+    if data.ncon == 0:
+        return np.zeros((0, 3)), np.zeros(0), []
+    pairs = data.contact.geom
+    side_of = {g: s for s, g in sole_geoms.items()}
+    rows = [i for i in range(data.ncon) if pairs[i, 0] in side_of or pairs[i, 1] in side_of]
     wrench = np.zeros(6)
-    ids = {g: s for s, g in sole_geoms.items()}
-    for i in range(data.ncon):
-        c = data.contact[i]
-        side = ids.get(c.geom1, ids.get(c.geom2))
-        if side is None:
-            continue
+    forces = np.empty(len(rows))
+    frames = data.contact.frame
+    for n, i in enumerate(rows):
         mujoco.mj_contactForce(model, data, i, wrench)
-        frame = c.frame.reshape(3, 3)
-        force_world = frame.T @ wrench[:3]
-        points.append(c.pos.copy())
-        forces.append(abs(force_world[2]))
-        sides.append(side)
-    return np.array(points).reshape(-1, 3), np.array(forces), sides
+        forces[n] = abs(frames[i].reshape(3, 3)[:, 2] @ wrench[:3])  # world z of the contact force
+    sides = [side_of.get(pairs[i, 0], side_of.get(pairs[i, 1])) for i in rows]
+    return data.contact.pos[rows].copy(), forces, sides
 
 
 def sole_corners(model: mujoco.MjModel, data: mujoco.MjData, geom: int) -> np.ndarray:
