@@ -45,15 +45,23 @@ def scenario_files(paths: list[str]) -> list[Path]:
     return files
 
 
-def _run_one(job: tuple[str, str, str, list[str]]) -> CheckRow:
+def _run_one(job: tuple[str, str, str, list[str], str | None]) -> CheckRow:
     from .run import run_scenario
 
-    file, name, formulation, overrides = job
+    file, name, formulation, overrides, rerun_dir = job
     start = time.perf_counter()
     scenario = load_scenario(file, overrides)
     expected = scenario.expect[formulation]
+    recorder = recording = None
+    if rerun_dir and scenario.plant == "mujoco":
+        from .log import Recorder
+
+        recording = Path(rerun_dir) / f"{name}_{formulation}.rrd"
+        recorder = Recorder(str(recording), scenario_text=Path(file).read_text())
     try:
-        r = run_scenario(scenario, formulation)
+        r = run_scenario(scenario, formulation, recorder=recorder)
+        if recording is not None and r.outcome == expected:
+            recording.unlink(missing_ok=True)  # keep the recordings of failed checks only
         if r.fell:
             detail = r.fall_reason or ""
         elif r.zmp_margin_min is not None:
@@ -66,15 +74,22 @@ def _run_one(job: tuple[str, str, str, list[str]]) -> CheckRow:
         return CheckRow(name, file, formulation, expected, "error", None, last, time.perf_counter() - start)
 
 
-def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = None) -> list[CheckRow]:
-    """Validate every scenario first (bad input raises ScenarioError), then run them all."""
+def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = None,
+              rerun_dir: str | None = None) -> list[CheckRow]:
+    """Validate every scenario first (bad input raises ScenarioError), then run them all.
+
+    With ``rerun_dir``, the recording of every run whose outcome differs from its expectation is
+    kept there as SCENARIO_FORMULATION.rrd.
+    """
+    if rerun_dir is not None:
+        if not Path(rerun_dir).is_dir():
+            raise ScenarioError(f"--rerun-dir {rerun_dir}: no such directory")
     work = []
     for f in scenario_files(paths):
         sc = load_scenario(f, overrides)
         for formulation in sc.expect:
-            work.append((str(f), sc.name, formulation, list(overrides)))
+            work.append((str(f), sc.name, formulation, list(overrides), rerun_dir))
     jobs = jobs or os.cpu_count() or 1
-    # The heaviest runs first, so that the pool ends together.
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         return list(pool.map(_run_one, work))
 

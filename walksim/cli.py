@@ -56,6 +56,7 @@ def _parser() -> argparse.ArgumentParser:
     chk.add_argument("--json", metavar="OUT", help="write the table as JSON")
     chk.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
     chk.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a key in every scenario")
+    chk.add_argument("--rerun-dir", metavar="DIR", help="keep the rerun recordings of the runs that do not match")
 
     sw = sub.add_parser(
         "sweep",
@@ -113,7 +114,7 @@ def _cmd_run(args) -> int:
 def _cmd_check(args) -> int:
     from .check import format_table, run_check, write_json
 
-    rows = run_check(args.paths, args.set, args.jobs)
+    rows = run_check(args.paths, args.set, args.jobs, args.rerun_dir)
     print(format_table(rows))
     if args.json:
         write_json(rows, args.json)
