@@ -74,3 +74,17 @@ def test_check_regression_of_every_scenario(tmp_path):
     assert len(rows) >= 48
     bad = [(r["scenario"], r["formulation"], r["expected"], r["got"], r["detail"]) for r in rows if not r["ok"]]
     assert proc.returncode == 0 and not bad, bad
+
+
+def test_sweep_writes_its_frontier_and_the_found_impulse_survives(tmp_path):
+    """A one-cell sweep: CSV, JSON and PNG are written, the impulse it reports is survived and
+    the recording of the smallest impulse that fell is kept."""
+    from walksim.sweep import _survives, run_sweep, write_outputs
+
+    path = str(SCENARIOS / "push_lateral.toml")
+    cells = run_sweep(path, ["fixed"], 1, [0.5], 0.1, 0.5, ["duration=4.0"], jobs=1, progress=None, rerun_dir=str(tmp_path))
+    assert len(cells) == 1 and cells[0].impulse_max > 0
+    assert _survives(path, ["duration=4.0"], "fixed", 0.0, 0.5, 0.1, cells[0].impulse_max)
+    files = write_outputs(cells, str(tmp_path / "frontier"))
+    assert all(Path(f).stat().st_size > 0 for f in files)
+    assert list(tmp_path.glob("fixed_0deg_phase0.5_fall.rrd"))

@@ -75,6 +75,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", default="sweep", help="output stem (default: sweep)")
     sw.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
     sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
+    sw.add_argument("--rerun-dir", metavar="DIR", help="keep, per cell, the recording of the smallest impulse that fell")
 
     lst = sub.add_parser("list", help="list scenarios with their descriptions", epilog="example:\n  walksim list scenarios/", formatter_class=argparse.RawDescriptionHelpFormatter)
     lst.add_argument("directory", nargs="?", default="scenarios")
@@ -136,7 +137,8 @@ def _cmd_sweep(args) -> int:
         raise ScenarioError(f"--phases: {args.phases} (valid: fractions in [0, 1])")
     if not 1 <= args.directions <= 360 or not args.resolution > 0 or not args.duration > 0:
         raise ScenarioError("--directions must be in [1, 360], --resolution and --duration > 0")
-    cells = run_sweep(args.scenario, formulations, args.directions, phases, args.duration, args.resolution, args.set, args.jobs)
+    cells = run_sweep(args.scenario, formulations, args.directions, phases, args.duration, args.resolution, args.set,
+                      args.jobs, rerun_dir=args.rerun_dir)
     print(f"{'formulation':<12}{'direction':>10}{'phase':>7}{'impulse [N s]':>15}")
     for c in cells:
         print(f"{c.formulation:<12}{c.direction_deg:>9.0f}\u00b0{c.phase:>7.2f}{c.impulse_max:>15.2f}")

@@ -36,21 +36,44 @@ def _overrides(direction_deg: float, phase: float, duration: float, impulse: flo
     return [f"pushes.0.force=[{fx:.9g}, {fy:.9g}, 0.0]", f"pushes.0.duration={duration}", f"pushes.0.phase={phase}"]
 
 
-def _survives(path, base, formulation, direction, phase, duration, impulse) -> bool:
+def _survives(path, base, formulation, direction, phase, duration, impulse, recording=None) -> bool:
     from .run import run_scenario
 
     scenario = load_scenario(path, base + _overrides(direction, phase, duration, impulse))
-    return not run_scenario(scenario, formulation).fell
+    recorder = None
+    if recording is not None and scenario.plant == "mujoco":
+        from pathlib import Path
+
+        from .log import Recorder
+
+        recorder = Recorder(recording, scenario_text=Path(path).read_text())
+    return not run_scenario(scenario, formulation, recorder=recorder).fell
 
 
 def _cell(job) -> SweepCell:
-    path, base, formulation, direction, phase, duration, resolution, start = job
+    path, base, formulation, direction, phase, duration, resolution, start, rerun_dir = job
     runs = 0
+    keep = None
+    if rerun_dir is not None:
+        keep = os.path.join(rerun_dir, f"{formulation}_{direction:g}deg_phase{phase:g}_fall.rrd")
+        probe = keep + ".probe"
 
     def ok(impulse):
         nonlocal runs
         runs += 1
-        return _survives(path, base, formulation, direction, phase, duration, impulse)
+        survived = _survives(path, base, formulation, direction, phase, duration, impulse, probe if keep else None)
+        if keep:
+            # Keep the recording of the smallest impulse that fell: the failing side of the frontier.
+            if survived:
+                os.remove(probe)
+            elif not os.path.exists(keep) or impulse <= smallest_fall[0]:
+                os.replace(probe, keep)
+                smallest_fall[0] = impulse
+            else:
+                os.remove(probe)
+        return survived
+
+    smallest_fall = [math.inf]
 
     lo, hi = 0.0, start
     if not ok(resolution):
@@ -70,15 +93,21 @@ def _cell(job) -> SweepCell:
 
 
 def run_sweep(path: str, formulations: list[str], directions: int, phases: list[float], duration: float,
-              resolution: float, overrides: list[str] = (), jobs: int | None = None, progress=sys.stderr) -> list[SweepCell]:
-    """Every cell of the grid; validates the scenario first (it must have a push to vary)."""
+              resolution: float, overrides: list[str] = (), jobs: int | None = None, progress=sys.stderr,
+              rerun_dir: str | None = None) -> list[SweepCell]:
+    """Every cell of the grid; validates the scenario first (it must have a push to vary).
+
+    With ``rerun_dir``, each cell keeps the recording of the smallest impulse that fell there.
+    """
+    if rerun_dir is not None and not os.path.isdir(rerun_dir):
+        raise ScenarioError(f"--rerun-dir {rerun_dir}: no such directory")
     scenario = load_scenario(path, list(overrides))
     if not scenario.pushes:
         raise ScenarioError(f"{path}: pushes: the sweep varies the scenario's first push; add one [[pushes]] with a step")
     if scenario.raw["pushes"][0]["step"] is None:
         raise ScenarioError(f"{path}: pushes.0.step: the sweep times the push by step and phase; give the step (valid: 1 to {scenario.gait.n_steps + 1})")
     jobs_list = [
-        (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0)
+        (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0, rerun_dir)
         for f in formulations for i in range(directions) for p in phases
     ]
     cells = []
