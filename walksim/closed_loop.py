@@ -171,7 +171,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         ik={"solve_us_median": ik_stats.solve_us_median, "solve_us_p99": ik_stats.solve_us_p99,
             "solves": ik_stats.solves, "residual_max": float(max(ik_res)) if ik_res else 0.0},
         realtime_factor=sim_time / wall if wall > 0 else None,
-        pushes=[{"force": p.force_in_world.tolist(), "start": p.start, "duration": p.duration, "body": p.body} for p in pushes],
+        pushes=[p.to_dict() for p in pushes],
         expected=scenario.expect.get(formulation),
         timing={"physics_s": physics_s, "control_s": control_s, "mpc_s": sum(ctrl.mpc_us) * 1e-6,
                 "ik_s": sum(ik_us) * 1e-6},

@@ -36,6 +36,10 @@ class Push:
         """Norm of the impulse [N s]."""
         return float(np.linalg.norm(self.force_in_world) * self.duration)
 
+    def to_dict(self) -> dict:
+        """JSON form: force [N], start [s], duration [s], body."""
+        return {"force": self.force_in_world.tolist(), "start": self.start, "duration": self.duration, "body": self.body}
+
     def active(self, t: float) -> bool:
         """Whether the push acts at time t [s]."""
         return self.start <= t < self.end

@@ -125,6 +125,6 @@ def run_lipm(scenario: Scenario, formulation: str, push: bool = True, on_sample=
         mpc=TimingStats.from_samples(times, failures),
         wall_time=time.perf_counter() - start_wall,
         distance=float(np.linalg.norm(plant.state[0] - start_com)),
-        pushes=[{"force": p.force_in_world.tolist(), "start": p.start, "duration": p.duration, "body": p.body} for p in pushes],
+        pushes=[p.to_dict() for p in pushes],
         expected=scenario.expect.get(formulation),
     )
