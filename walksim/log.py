@@ -81,12 +81,16 @@ class Recorder:
         self.started = False
         self.last_k = -1
         self.landed_logged: set[int] = set()
+        self.foot_deviation = 0.0
 
     # -- static data ------------------------------------------------------------------------
     def _start(self, model: mujoco.MjModel, ctrl) -> None:
         rec = self.rec
         rec.log("meta/scenario", rr.TextDocument(self.scenario_text, media_type="text/plain"), static=True)
         self.bodies = list(range(1, model.nbody))
+        self.torso = model.body("torso").id
+        self.omega = ctrl.lipm.omega
+        self.h_over_g = ctrl.lipm.com_height / ctrl.lipm.gravity
         self._names = {b: model.body(b).name for b in self.bodies}
         for b in self.bodies:
             body = model.body(b).name
@@ -131,6 +135,10 @@ class Recorder:
         model = ctrl.robot.mj_model
         if not self.started:
             self._start(model, ctrl)
+        k = int(np.floor(t / ctrl.lipm.T + 1e-9))
+        if k != self.last_k and ctrl.plan is not None:
+            self.last_k = k
+            self._per_sample(t, data, ctrl)
         self.times.append(t)
         self.body_pos.append(data.xpos[self.bodies].copy())
         self.body_quat.append(data.xquat[self.bodies].copy())
@@ -138,31 +146,27 @@ class Recorder:
         com = data.subtree_com[1].copy()
         s["com_measured"].append(com)
         s["com_planned"].append(out.com_target_in_world)
-        s["zmp_measured"].append(np.r_[zmp, 0.0] if zmp is not None else np.full(3, np.nan))
-        planned = ctrl.predicted_state(t)
+        s["zmp_measured"].append((zmp[0], zmp[1], 0.0) if zmp is not None else (np.nan, np.nan, 0.0))
+        planned = ctrl.predicted_state(t)  # the plan's ZMP: c - (h / g) c_ddot, in the plan frame
         if planned is not None:
-            zp = planned[0] - ctrl.lipm.com_height / ctrl.lipm.gravity * planned[2] + ctrl.origin[:2]
+            zp = planned[0] - self.h_over_g * planned[2] + ctrl.origin[:2]
+            s["zmp_planned"].append((zp[0], zp[1], 0.0))
         else:
-            zp = np.full(2, np.nan)
-        s["zmp_planned"].append(np.r_[zp, 0.0])
-        com_vel = ctrl.measure_com(data.qpos, data.qvel)[1]
-        s["capture_point"].append(np.r_[com[:2] + com_vel[:2] / ctrl.lipm.omega, 0.0])
+            s["zmp_planned"].append((np.nan, np.nan, 0.0))
+        mujoco.mj_subtreeVel(model, data)
+        com_vel = data.subtree_linvel[1]
+        s["capture_point"].append((com[0] + com_vel[0] / self.omega, com[1] + com_vel[1] / self.omega, 0.0))
         s["zmp_margin"].append(np.nan if margin is None else margin)
-        dev = np.linalg.norm(ctrl.pg.planned - ctrl.pg.reference, axis=1).max()
-        s["foot_deviation"].append(dev)
+        s["foot_deviation"].append(self.foot_deviation)  # changes only when the MPC re-plans
         s["com_height"].append(com[2])
-        z_axis = data.xmat[model.body("torso").id].reshape(3, 3)[:, 2]
-        s["torso_tilt"].append(np.degrees(np.arccos(np.clip(z_axis[2], -1, 1))))
+        s["torso_tilt"].append(np.degrees(np.arccos(min(1.0, max(-1.0, data.xmat[self.torso][8])))))
         s["ik_us"].append(out.ik_us)
-        k = int(np.floor(t / ctrl.lipm.T + 1e-9))
-        if k != self.last_k and ctrl.plan is not None:
-            self.last_k = k
-            self._per_sample(t, data, ctrl)
 
     def _per_sample(self, t: float, data: mujoco.MjData, ctrl) -> None:
         rec = self.rec
         rec.set_time(TIMELINE, duration=t)
         pg, plan = ctrl.pg, ctrl.plan
+        self.foot_deviation = float(np.linalg.norm(pg.planned - pg.reference, axis=1).max())
         self.mpc_times.append(t)
         self.mpc_us.append(ctrl.mpc_us[-1])
         origin = ctrl.origin[:2]
