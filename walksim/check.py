@@ -65,7 +65,7 @@ def _run_one(job: tuple[str, str, str, list[str], str | None]) -> CheckRow:
         if r.fell:
             detail = r.fall_reason or ""
         elif r.zmp_margin_min is not None:
-            detail = f"min ZMP margin {r.zmp_margin_min * 1e3:.1f} mm"
+            detail = f"min ZMP margin {round(r.zmp_margin_min * 1e3, 1) + 0.0:.1f} mm"
         else:
             detail = f"max foot deviation {r.max_foot_deviation * 1e3:.1f} mm"
         return CheckRow(name, file, formulation, expected, r.outcome, r.fall_time, detail, time.perf_counter() - start)

@@ -109,7 +109,7 @@ class RunResult:
             f"distance walked {self.distance:.3f} m; foot deviation from reference: max {self.max_foot_deviation * 1e3:.2f} mm, final {self.final_foot_deviation * 1e3:.2f} mm",
         ]
         if self.zmp_margin_min is not None:
-            lines.append(f"minimum ZMP margin inside the support polygon: {self.zmp_margin_min * 1e3:.1f} mm")
+            lines.append(f"minimum ZMP margin inside the support polygon: {round(self.zmp_margin_min * 1e3, 1) + 0.0:.1f} mm")
         lines.append(
             f"MPC: {self.mpc.solves} solves, {self.mpc.failures} failures, median {self.mpc.solve_us_median:.0f} us, p99 {self.mpc.solve_us_p99:.0f} us"
         )
