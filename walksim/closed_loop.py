@@ -30,14 +30,14 @@ def _sole_pose(data: mujoco.MjData, site: str) -> np.ndarray:
 
 
 def _fall(model, data, scenario: Scenario, floor: int, soles: np.ndarray, torso: int, com_z: float, nominal_z: float):
-    """The first fall criterion met now, or None."""
+    """The first fall criterion met now, or None (``soles``: (ngeom,) bool mask of the sole geoms)."""
     if not np.all(np.isfinite(data.qpos)):
         return "non-finite state"
     if data.ncon:
         pairs = data.contact.geom  # (ncon, 2)
         on_floor = (pairs == floor).any(axis=1)
         others = np.where(pairs[:, 0] == floor, pairs[:, 1], pairs[:, 0])[on_floor]
-        bad = others[~np.isin(others, soles)]
+        bad = others[~soles[others]]
         if len(bad):
             g = int(bad[0])
             geom_name = model.geom(g).name or f"#{g}"
@@ -77,7 +77,8 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
     n_ticks = int(round(scenario.duration / dt_control))
     floor = model.geom("floor").id
     sole_geoms = {side: model.geom(SOLE_FRAMES[side]).id for side in SOLE_FRAMES}
-    soles = np.array(sorted(sole_geoms.values()))
+    soles = np.zeros(model.ngeom, dtype=bool)  # mask over the geoms: True for a sole
+    soles[list(sole_geoms.values())] = True
     torso = model.body("torso").id
     nominal_z = ctrl.com_height
     start_com = ctrl.measure_com(data.qpos, data.qvel)[0]
@@ -105,13 +106,17 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         ik_us.append(out.ik_us)
         ik_res.append(out.ik_residual)
         c1 = time.perf_counter()
-        for sub in range(substeps):
-            ts = t + sub * model.opt.timestep
+        if any(p.start < t + dt_control and p.end > t for p in pushes):
+            for sub in range(substeps):  # a push acts in this tick: set the forces substep by substep
+                ts = t + sub * model.opt.timestep
+                data.xfrc_applied[:] = 0.0
+                for p, body in zip(pushes, push_bodies):
+                    if p.active(ts):
+                        data.xfrc_applied[body, :3] += p.force_in_world
+                mujoco.mj_step(model, data)
             data.xfrc_applied[:] = 0.0
-            for p, body in zip(pushes, push_bodies):
-                if p.active(ts):
-                    data.xfrc_applied[body, :3] += p.force_in_world
-            mujoco.mj_step(model, data)
+        else:
+            mujoco.mj_step(model, data, substeps)
         c2 = time.perf_counter()
         control_s += c1 - c0
         physics_s += c2 - c1

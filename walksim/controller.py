@@ -92,7 +92,8 @@ class WalkingController:
         """(x, y, yaw) in the world of step m: where it landed, or its plan."""
         if m in self.landed_pose:
             return self.landed_pose[m]
-        return np.r_[self.pg.planned[m] + self.origin[:2], self.pg.steps[m].yaw]
+        p = self.pg.planned[m]
+        return np.array([p[0] + self.origin[0], p[1] + self.origin[1], self.pg.steps[m].yaw])
 
     def feet_targets(self, t: float) -> dict[str, np.ndarray]:
         """Target (x, y, z, yaw) in the world of each sole at time t."""
@@ -104,7 +105,7 @@ class WalkingController:
         support = [i, i + 1] if kind == DS else [i]
         for m in support:
             pose = self._step_pose(m)
-            targets[self.pg.steps[m].side] = np.r_[pose[:2], 0.0, pose[2]]
+            targets[self.pg.steps[m].side] = np.array([pose[0], pose[1], 0.0, pose[2]])
         if kind == SS:
             swing = i + 1
             start = self._step_pose(i - 1)
@@ -116,7 +117,7 @@ class WalkingController:
             else:
                 target = self._step_pose(swing)
             xyz, yaw = swing_pose(start[:2], start[2], target[:2], target[2], s, self.swing_height)
-            targets[self.pg.steps[swing].side] = np.r_[xyz, yaw]
+            targets[self.pg.steps[swing].side] = np.array([xyz[0], xyz[1], xyz[2], yaw])
         return targets
 
     # -- the control tick -------------------------------------------------------------------
@@ -160,7 +161,7 @@ class WalkingController:
         A = np.array([1.0, tau, tau * tau / 2])
         B = tau**3 / 6
         xy = A @ self.plan_state + B * self.plan.jerks[0]
-        return np.r_[xy + self.origin[:2], self.com_height]
+        return np.array([xy[0] + self.origin[0], xy[1] + self.origin[1], self.com_height])
 
     def control(self, t: float, com_measured: np.ndarray | None = None) -> ControlOutput:
         """Joint targets at time t (after ``replan`` at the sample that t belongs to).

@@ -15,6 +15,7 @@ residuals are reported. Warm-started from the previous tick, it converges in a f
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from math import sqrt
 
 import numpy as np
 import pinocchio as pin
@@ -120,14 +121,14 @@ class WholeBodyIK:
             Js.append(J)
             es += [e_pos, e_rot]
             ws += [np.full(3, w.foot_position), np.full(3, w.foot_orientation)]
-            pos_err = max(pos_err, float(np.linalg.norm(e_pos)))
-            rot_err = max(rot_err, float(np.linalg.norm(e_rot)))
+            pos_err = max(pos_err, sqrt(e_pos @ e_pos))
+            rot_err = max(rot_err, sqrt(e_rot @ e_rot))
         J_torso = pin.getFrameJacobian(model, data, self.torso_id, LWA)[3:]
         e_torso = pin.log3(targets.torso_rotation @ data.oMf[self.torso_id].rotation.T)
         Js.append(J_torso)
         es.append(e_torso)
         ws.append(np.full(3, w.torso))
-        residuals = (float(np.linalg.norm(e_com)), pos_err, rot_err, float(np.linalg.norm(e_torso)))
+        residuals = (sqrt(e_com @ e_com), pos_err, rot_err, sqrt(e_torso @ e_torso))
         return np.vstack(Js), np.concatenate(es), np.concatenate(ws), residuals
 
     def _step(self, H, g, lb, ub) -> np.ndarray | None:

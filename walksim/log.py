@@ -45,15 +45,6 @@ def blueprint() -> rrb.Blueprint:
     )
 
 
-def _foot_boxes(positions_xy: np.ndarray, yaws: np.ndarray, half: np.ndarray, offset: np.ndarray):
-    """Flat Boxes3D of feet: centres (k, 3), half sizes, rotations from (x, y) ankle points."""
-    c, s = np.cos(yaws), np.sin(yaws)
-    centres = np.column_stack([positions_xy[:, 0] + c * offset[0] - s * offset[1],
-                               positions_xy[:, 1] + s * offset[0] + c * offset[1], np.full(len(yaws), 0.001)])
-    quats = [rr.Quaternion(xyzw=[0.0, 0.0, np.sin(y / 2), np.cos(y / 2)]) for y in yaws]
-    return centres, np.tile(half, (len(yaws), 1)), quats
-
-
 class Recorder:
     """Records one run to an .rrd file (no viewer), or to a spawned viewer.
 
@@ -82,6 +73,9 @@ class Recorder:
         self.last_k = -1
         self.landed_logged: set[int] = set()
         self.foot_deviation = 0.0
+        # Per-sample geometry, buffered: entity -> (times, per-row arrays).
+        self.boxes: dict[str, tuple[list, list, list, list]] = {}
+        self.polygons: tuple[list, list] = ([], [])
 
     # -- static data ------------------------------------------------------------------------
     def _start(self, model: mujoco.MjModel, ctrl) -> None:
@@ -120,14 +114,25 @@ class Recorder:
         rec.log("world/floor", rr.Boxes3D(half_sizes=[[2.0, 2.0, 0.0005]], centers=[[0, 0, -0.0005]], colors=[[60, 70, 80]]), static=True)
         self.started = True
 
+    def _feet(self, xy, yaws, sides):
+        """Centres (k, 3), half sizes (k, 3) and quaternions (k, 4) xyzw of foot rectangles."""
+        offsets = np.array([self.foot_offset[side] for side in sides])
+        c, s = np.cos(yaws), np.sin(yaws)
+        centres = np.column_stack([xy[:, 0] + c * offsets[:, 0] - s * offsets[:, 1],
+                                   xy[:, 1] + s * offsets[:, 0] + c * offsets[:, 1], np.full(len(yaws), 0.001)])
+        quats = np.column_stack([np.zeros((len(yaws), 2)), np.sin(yaws / 2), np.cos(yaws / 2)])
+        return centres, np.tile(self.foot_half, (len(yaws), 1)), quats
+
     def _log_feet(self, path, xy, yaws, sides, colour, static=False) -> None:
-        centres, halves, quats = [], [], []
-        for p, y, side in zip(xy, yaws, sides):
-            c, h, q = _foot_boxes(np.array([p]), np.array([y]), self.foot_half, self.foot_offset[side])
-            centres.append(c[0])
-            halves.append(h[0])
-            quats += q
+        centres, halves, quats = self._feet(np.asarray(xy), np.asarray(yaws), sides)
         self.rec.log(path, rr.Boxes3D(centers=centres, half_sizes=halves, quaternions=quats, colors=[colour]), static=static)
+
+    def _buffer_boxes(self, path: str, t: float, centres, halves, quats) -> None:
+        times, c, h, q = self.boxes.setdefault(path, ([], [], [], []))
+        times.append(t)
+        c.append(centres)
+        h.append(halves)
+        q.append(quats)
 
     # -- per tick ---------------------------------------------------------------------------
     def tick(self, t: float, data: mujoco.MjData, ctrl, out, zmp, margin=None) -> None:
@@ -172,8 +177,8 @@ class Recorder:
         origin = ctrl.origin[:2]
         future = [m for m in pg.horizon_steps(plan.k) if pg.timeline.touchdown[m] > plan.k]
         if future:
-            self._log_feet("world/footsteps/planned", pg.planned[future] + origin, np.array([pg.steps[m].yaw for m in future]),
-                           [pg.steps[m].side for m in future], [220, 60, 60])
+            self._buffer_boxes("world/footsteps/planned", t, *self._feet(
+                pg.planned[future] + origin, np.array([pg.steps[m].yaw for m in future]), [pg.steps[m].side for m in future]))
         landed = [m for m in ctrl.landed_pose if m >= 2]
         if landed and set(landed) != self.landed_logged:
             self.landed_logged = set(landed)
@@ -185,11 +190,10 @@ class Recorder:
         local = (w.lo + w.hi) / 2
         c, s = np.cos(w.yaw), np.sin(w.yaw)
         centres = centres + np.column_stack([c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1]])
-        rec.log("world/mpc/zmp_boxes", rr.Boxes3D(
-            centers=np.column_stack([centres, np.full(w.N, 0.002)]),
-            half_sizes=np.column_stack([(w.hi - w.lo) / 2, np.full(w.N, 0.0005)]),
-            quaternions=[rr.Quaternion(xyzw=[0, 0, np.sin(y / 2), np.cos(y / 2)]) for y in w.yaw],
-            colors=[[80, 120, 230]]))
+        self._buffer_boxes(
+            "world/mpc/zmp_boxes", t, np.column_stack([centres, np.full(w.N, 0.002)]),
+            np.column_stack([(w.hi - w.lo) / 2, np.full(w.N, 0.0005)]),
+            np.column_stack([np.zeros((w.N, 2)), np.sin(w.yaw / 2), np.cos(w.yaw / 2)]))
 
     def push(self, t: float, position: np.ndarray, force: np.ndarray | None) -> None:
         """The push arrow at the pushed body (None: no push acts, clear it)."""
@@ -200,9 +204,10 @@ class Recorder:
             self.rec.log("world/push", rr.Arrows3D(origins=[position - force * 0.01], vectors=[force * 0.01], colors=[[250, 150, 0]]))
 
     def support_polygon(self, t: float, hull: np.ndarray) -> None:
-        self.rec.set_time(TIMELINE, duration=t)
+        """Buffer the support polygon (k, 2) at time t."""
         pts = np.column_stack([np.vstack([hull, hull[:1]]), np.full(len(hull) + 1, 0.003)])
-        self.rec.log("world/support_polygon", rr.LineStrips3D([pts], colors=[[230, 200, 40]]))
+        self.polygons[0].append(t)
+        self.polygons[1].append(pts)
 
     # -- the end ----------------------------------------------------------------------------
     def finish(self, result) -> None:
@@ -220,6 +225,16 @@ class Recorder:
                 rec.send_columns(path, indexes=index, columns=rr.Points3D.columns(positions=np.array(self.series[key])))
             for key in ("zmp_margin", "foot_deviation", "com_height", "torso_tilt", "ik_us"):
                 rec.send_columns(f"plots/{key}", indexes=index, columns=rr.Scalars.columns(scalars=np.array(self.series[key], dtype=float)))
+        colours = {"world/footsteps/planned": [220, 60, 60], "world/mpc/zmp_boxes": [80, 120, 230]}
+        for path, (times, c, h, q) in self.boxes.items():
+            rec.log(path, rr.Boxes3D.from_fields(colors=[colours[path]]), static=True)
+            rec.send_columns(path, indexes=[rr.TimeColumn(TIMELINE, duration=np.array(times))],
+                             columns=rr.Boxes3D.columns(centers=np.vstack(c), half_sizes=np.vstack(h),
+                                                        quaternions=np.vstack(q)).partition([len(x) for x in c]))
+        if self.polygons[0]:
+            rec.log("world/support_polygon", rr.LineStrips3D.from_fields(colors=[[230, 200, 40]]), static=True)
+            rec.send_columns("world/support_polygon", indexes=[rr.TimeColumn(TIMELINE, duration=np.array(self.polygons[0]))],
+                             columns=rr.LineStrips3D.columns(strips=self.polygons[1]).partition([1] * len(self.polygons[1])))
         if self.mpc_times:
             rec.send_columns("plots/mpc_us", indexes=[rr.TimeColumn(TIMELINE, duration=np.array(self.mpc_times))],
                              columns=rr.Scalars.columns(scalars=np.array(self.mpc_us)))
