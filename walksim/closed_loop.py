@@ -15,9 +15,9 @@ import numpy as np
 
 from .controller import SOLE_FRAMES, WalkingController
 from .footsteps import SS
-from .result import FootstepRecord, RunResult, TimingStats
+from .result import RunResult, TimingStats
 from .robot import Robot
-from .run import foot_deviations
+from .run import foot_deviations, footstep_records
 from .scenario import Scenario
 from .sensing import convex_hull, polygon_margin, sole_contacts, sole_corners, zmp_from_contacts
 
@@ -144,16 +144,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
 
     sim_time = (tick + 1) * dt_control
     done_sample = int(np.floor(sim_time / T + 1e-9))
-    records = []
-    for m, step in enumerate(pg.steps):
-        if m < 2 or pg.timeline.touchdown[m] > done_sample or m not in ctrl.landed_pose:
-            continue
-        planned = pg.planned_at_touchdown.get(m, pg.planned[m]) + ctrl.origin[:2]
-        ref = step.position_in_world + ctrl.origin[:2]
-        actual = ctrl.landed_pose[m]
-        records.append(FootstepRecord(m, step.side, [float(ref[0]), float(ref[1]), float(step.yaw)],
-                                      [float(planned[0]), float(planned[1]), float(step.yaw)],
-                                      [float(actual[0]), float(actual[1]), float(actual[2])]))
+    records = footstep_records(pg, done_sample, ctrl.landed_pose, ctrl.origin[:2])
     max_dev, final_dev = foot_deviations(records)
     end_com = ctrl.measure_com(data.qpos, data.qvel)[0]
     wall = time.perf_counter() - wall_start

@@ -24,18 +24,22 @@ def distance_to_box(point: np.ndarray, centre: np.ndarray, yaw: float, box: np.n
     return float(np.linalg.norm(out))
 
 
-def footstep_records(pg: PatternGenerator, landed_upto: int, actual: dict[int, np.ndarray] | None) -> list[FootstepRecord]:
-    """Records of the steps (index >= 2) that landed by sample ``landed_upto``."""
+def footstep_records(pg: PatternGenerator, landed_upto: int, actual: dict[int, np.ndarray] | None = None,
+                     origin: np.ndarray = np.zeros(2)) -> list[FootstepRecord]:
+    """Records of the steps (index >= 2) that landed by sample ``landed_upto``, in the world.
+
+    Args:
+        actual: step -> measured (x, y, yaw) in the world; None on the ideal plant, where a step
+            lands where it was planned.
+        origin: (2,) the plan frame's origin in the world [m].
+    """
     records = []
     for m, step in enumerate(pg.steps):
-        if m < 2 or pg.timeline.touchdown[m] > landed_upto:
+        if m < 2 or pg.timeline.touchdown[m] > landed_upto or (actual is not None and m not in actual):
             continue
-        ref = [*map(float, step.position_in_world), float(step.yaw)]
-        planned = [*map(float, pg.planned_at_touchdown.get(m, pg.planned[m])), float(step.yaw)]
-        if actual is None:
-            act = planned
-        else:
-            act = None if m not in actual else [*map(float, actual[m][:2]), float(actual[m][2])]
+        ref = [*map(float, step.position_in_world + origin), float(step.yaw)]
+        planned = [*map(float, pg.planned_at_touchdown.get(m, pg.planned[m]) + origin), float(step.yaw)]
+        act = planned if actual is None else [float(v) for v in actual[m][:3]]
         records.append(FootstepRecord(m, step.side, ref, planned, act))
     return records
 
