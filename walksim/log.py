@@ -24,6 +24,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from .errors import WalksimError
+
 TIMELINE = "sim_time"
 
 
@@ -59,7 +61,12 @@ class Recorder:
         if path:
             self.rec.save(path, default_blueprint=blueprint())
         if spawn:
-            self.rec.spawn(default_blueprint=blueprint())
+            try:
+                self.rec.spawn(default_blueprint=blueprint())
+            except Exception as exc:  # no viewer binary, no display: say so in one line
+                first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                raise WalksimError(f"--spawn: cannot start a rerun viewer ({first}); write a recording with "
+                                   f"--rerun OUT.rrd and open it with `rerun OUT.rrd`") from None
         self.scenario_text = scenario_text
         self.times: list[float] = []
         self.body_pos: list[np.ndarray] = []
