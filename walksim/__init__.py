@@ -1,8 +1,35 @@
-"""walksim: closed-loop walking simulation with the linear MPC of Dimitrov, Paolillo and Wieber."""
+"""walksim: closed-loop walking simulation with the linear MPC of Dimitrov, Paolillo and Wieber.
+
+The flat API: load a scenario, run it, or use the pieces (pattern generator, robot, IK) alone.
+MuJoCo, Pinocchio and rerun are imported only by the modules that need them.
+"""
 
 from .errors import ConfigError, ScenarioError, WalksimError
+from .footsteps import Footstep, Gait
 from .lipm import Lipm
+from .mpc.params import FORMULATIONS, Gains, MpcParams
+from .pattern_generator import PatternGenerator, Plan
+from .result import RunResult
+from .run import run_scenario
+from .scenario import Scenario, load_scenario
 
 __version__ = "0.1.0"
 
-__all__ = ["ConfigError", "Lipm", "ScenarioError", "WalksimError", "__version__"]
+__all__ = [
+    "FORMULATIONS",
+    "ConfigError",
+    "Footstep",
+    "Gait",
+    "Gains",
+    "Lipm",
+    "MpcParams",
+    "PatternGenerator",
+    "Plan",
+    "RunResult",
+    "Scenario",
+    "ScenarioError",
+    "WalksimError",
+    "__version__",
+    "load_scenario",
+    "run_scenario",
+]
