@@ -18,6 +18,7 @@ from pathlib import Path
 
 from walksim.run import run_scenario
 from walksim.scenario import load_scenario
+from walksim.sweep import largest_survived
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -30,16 +31,8 @@ def _survives(path: str, formulation: str, factor: float) -> bool:
 
 def limit_factor(job) -> tuple[str, str, float, str]:
     path, formulation, resolution = job
-    sc = load_scenario(path)
-    lo, hi = 0.0, 1.0
-    if _survives(path, formulation, 1.0):
-        lo, hi = 1.0, 2.0
-        while _survives(path, formulation, hi) and hi < 16:
-            lo, hi = hi, 2 * hi
-    while hi - lo > resolution:
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if _survives(path, formulation, mid) else (lo, mid)
-    return Path(path).stem, formulation, lo, sc.expect.get(formulation, "-")
+    factor = largest_survived(lambda f: _survives(path, formulation, f), resolution, start=1.0, ceiling=16.0)
+    return Path(path).stem, formulation, factor, load_scenario(path).expect.get(formulation, "-")
 
 
 def main() -> None:

@@ -15,31 +15,16 @@ import argparse
 from pathlib import Path
 
 from walksim.robot import Robot
-from walksim.run import run_scenario
 from walksim.scenario import load_scenario
+from walksim.sweep import survives, largest_survived
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def survives(path: str, formulation: str, impulse: float, duration: float) -> bool:
-    force = impulse / duration
-    scenario = load_scenario(path, [f"pushes.0.force=[0.0, {force}, 0.0]", f"pushes.0.duration={duration}", "pushes.0.phase=0.5"])
-    return not run_scenario(scenario, formulation).fell
-
-
-def bisect(path: str, formulation: str, hi: float, resolution: float, duration: float) -> float:
-    lo = 0.0
-    if not survives(path, formulation, resolution, duration):
-        return 0.0
-    while survives(path, formulation, hi, duration):
-        lo, hi = hi, 2 * hi
-    while hi - lo > resolution:
-        mid = (lo + hi) / 2
-        if survives(path, formulation, mid, duration):
-            lo = mid
-        else:
-            hi = mid
-    return lo
+def limit(path: str, formulation: str, resolution: float, duration: float) -> float:
+    """Largest survived +y impulse [N s] at phase 0.5 of the scenario's push step."""
+    return largest_survived(lambda impulse: survives(path, [], formulation, 90.0, 0.5, duration, impulse),
+                            resolution, start=2.0)
 
 
 def main() -> None:
@@ -56,7 +41,7 @@ def main() -> None:
     sole = robot.mj_model.geom("r_sole")
     edge = float(sole.pos[1] + sole.size[1])
     bound = robot.mass * scenario.lipm.omega * edge
-    limits = {f: bisect(args.scenario, f, 2.0, args.resolution, args.duration) for f in args.formulations.split(",")}
+    limits = {f: limit(args.scenario, f, args.resolution, args.duration) for f in args.formulations.split(",")}
     print(f"largest survived lateral impulse, {args.duration} s push at mid single support ({Path(args.scenario).name})")
     print(f"LIPM bound of fixed footsteps (CoM above the ankle, ZMP at the sole's edge {edge * 1e3:.0f} mm out): {bound:.2f} N s")
     for f, v in limits.items():

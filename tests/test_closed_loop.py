@@ -91,12 +91,12 @@ def test_check_regression_of_every_scenario(tmp_path):
 def test_sweep_writes_its_frontier_and_the_found_impulse_survives(tmp_path):
     """A one-cell sweep: CSV, JSON and PNG are written, the impulse it reports is survived and
     the recording of the smallest impulse that fell is kept."""
-    from walksim.sweep import _survives, run_sweep, write_outputs
+    from walksim.sweep import survives, run_sweep, write_outputs
 
     path = str(SCENARIOS / "push_lateral.toml")
     cells = run_sweep(path, ["fixed"], 1, [0.5], 0.1, 0.5, ["duration=4.0"], jobs=1, progress=None, rerun_dir=str(tmp_path))
     assert len(cells) == 1 and cells[0].impulse_max > 0
-    assert _survives(path, ["duration=4.0"], "fixed", 0.0, 0.5, 0.1, cells[0].impulse_max)
+    assert survives(path, ["duration=4.0"], "fixed", 0.0, 0.5, 0.1, cells[0].impulse_max)
     files = write_outputs(cells, str(tmp_path / "frontier"))
     assert all(Path(f).stat().st_size > 0 for f in files)
     assert list(tmp_path.glob("fixed_0deg_phase0.5_fall.rrd"))

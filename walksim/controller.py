@@ -157,10 +157,7 @@ class WalkingController:
 
     def com_target(self, t: float) -> np.ndarray:
         """Planned CoM (3,) in the world at time t [m], at the constant CoM height."""
-        tau = t - self.plan_time
-        A = np.array([1.0, tau, tau * tau / 2])
-        B = tau**3 / 6
-        xy = A @ self.plan_state + B * self.plan.jerks[0]
+        xy = self.predicted_state(t)[0]
         return np.array([xy[0] + self.origin[0], xy[1] + self.origin[1], self.com_height])
 
     def control(self, t: float, com_measured: np.ndarray | None = None) -> ControlOutput:

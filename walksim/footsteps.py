@@ -8,7 +8,7 @@ step i, or double support from step i to step i + 1 with a predefined theta (eq.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 from math import cos, sin
 
@@ -116,7 +116,6 @@ class Timeline:
     theta: np.ndarray
     touchdown: np.ndarray
     liftoff: np.ndarray
-    n_steps: int = field(default=0)
 
     @classmethod
     def build(cls, gait: Gait, n_steps_total: int, tail_samples: int) -> "Timeline":
@@ -139,7 +138,7 @@ class Timeline:
                 kind.append(DS), step.append(i)
                 th = (m + 1) / (gait.ds_samples + 1)
                 theta.append(min(th, 0.5) if final else th)
-        return cls(np.array(kind), np.array(step), np.array(theta), touchdown, liftoff, n_steps_total)
+        return cls(np.array(kind), np.array(step), np.array(theta), touchdown, liftoff)
 
     def phase(self, j: int) -> tuple[int, int, float]:
         """(kind, step, theta) of sample j; past the end, the final double support."""

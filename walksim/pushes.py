@@ -43,12 +43,3 @@ class Push:
     def active(self, t: float) -> bool:
         """Whether the push acts at time t [s]."""
         return self.start <= t < self.end
-
-
-def pushes_force(pushes: list[Push], t: float) -> np.ndarray:
-    """Sum of the forces acting at time t, (3,) [N] in the world."""
-    total = np.zeros(3)
-    for p in pushes:
-        if p.active(t):
-            total += p.force_in_world
-    return total

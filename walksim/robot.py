@@ -76,11 +76,6 @@ class Robot:
         return np.array([self.pin_model.joints[self.pin_model.getJointId(n)].idx_v for n in self.joint_names])
 
     @cached_property
-    def body_names(self) -> list[str]:
-        """Names of the robot's bodies in the MuJoCo model (pushes may act on any of them)."""
-        return [self.mj_model.body(i).name for i in range(1, self.mj_model.nbody)]
-
-    @cached_property
     def home_qpos(self) -> np.ndarray:
         """MuJoCo qpos of the ``home`` keyframe, (nq,)."""
         return self.mj_model.key("home").qpos.copy()

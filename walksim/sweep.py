@@ -36,7 +36,7 @@ def _overrides(direction_deg: float, phase: float, duration: float, impulse: flo
     return [f"pushes.0.force=[{fx:.9g}, {fy:.9g}, 0.0]", f"pushes.0.duration={duration}", f"pushes.0.phase={phase}"]
 
 
-def _survives(path, base, formulation, direction, phase, duration, impulse, recording=None) -> bool:
+def survives(path, base, formulation, direction, phase, duration, impulse, recording=None) -> bool:
     from .run import run_scenario
 
     scenario = load_scenario(path, base + _overrides(direction, phase, duration, impulse))
@@ -50,6 +50,21 @@ def _survives(path, base, formulation, direction, phase, duration, impulse, reco
     return not run_scenario(scenario, formulation, recorder=recorder).fell
 
 
+def largest_survived(ok, resolution: float, start: float = 1.0, ceiling: float = 1e3) -> float:
+    """The largest x, to ``resolution``, for which ``ok(x)`` holds: 0 if ``ok(resolution)``
+    fails, else doubling from ``start`` (up to ``ceiling``) then bisection. It assumes survival
+    is monotone in x; where it is not, it reports one crossing."""
+    if not ok(resolution):
+        return 0.0
+    lo, hi = resolution, max(start, 2 * resolution)
+    while hi <= ceiling and ok(hi):
+        lo, hi = hi, 2 * hi
+    while hi - lo > resolution:
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
 def _cell(job) -> SweepCell:
     path, base, formulation, direction, phase, duration, resolution, start, rerun_dir = job
     runs = 0
@@ -61,7 +76,7 @@ def _cell(job) -> SweepCell:
     def ok(impulse):
         nonlocal runs
         runs += 1
-        survived = _survives(path, base, formulation, direction, phase, duration, impulse, probe if keep else None)
+        survived = survives(path, base, formulation, direction, phase, duration, impulse, probe if keep else None)
         if keep:
             # Keep the recording of the smallest impulse that fell: the failing side of the frontier.
             if survived:
@@ -74,21 +89,7 @@ def _cell(job) -> SweepCell:
         return survived
 
     smallest_fall = [math.inf]
-
-    lo, hi = 0.0, start
-    if not ok(resolution):
-        return SweepCell(formulation, direction, phase, 0.0, runs)
-    lo = resolution
-    while ok(hi):
-        lo, hi = hi, 2 * hi
-        if hi > 1e3:
-            break
-    while hi - lo > resolution:
-        mid = (lo + hi) / 2
-        if ok(mid):
-            lo = mid
-        else:
-            hi = mid
+    lo = largest_survived(ok, resolution, start)
     return SweepCell(formulation, direction, phase, lo, runs)
 
 
