@@ -24,24 +24,29 @@ def _zmp(qp, sol):
 @pytest.mark.parametrize("seed", range(8))
 def test_fixed_box_general_and_jerk_agree(seed):
     """With fixed feet, (16) in Q (own box solver and proxsuite), (15) in Z and the jerk
-    reference reach the same ZMP optimum, on random states and yawed plans with double support."""
+    reference (own active-set solver and proxsuite) reach the same ZMP optimum, on random states
+    and yawed plans with double support (F-F: free theta in (16), the swept box in the others)."""
     rng = np.random.default_rng(seed)
     gait = Gait(step_length=0.04, yaw_per_step=float(rng.uniform(-0.25, 0.25)), n_steps=12)
     pg = PatternGenerator(Lipm(), MpcParams(), Gains("fixed"), gait)
     state = rng.normal(scale=[[0.01, 0.01], [0.05, 0.05], [0.3, 0.3]])
     k = int(rng.integers(0, pg.timeline.duration_samples))
     window = pg.window(k)
-    box, proxsuite = Solver(), Solver(box_solver=False)
+    own, proxsuite = Solver(), Solver(box_solver=False, backend="proxsuite")
+    general = build_general(window, pg.objective, state, Gains("fixed"))
+    jerk = build_general(window, pg.objective, state, Gains("fixed"), jerk=True)
     problems = {
-        "box": (build_fixed(window, pg.objective, state), box),
+        "box": (build_fixed(window, pg.objective, state), own),
         "box_proxsuite": (build_fixed(window, pg.objective, state), proxsuite),
-        "general": (build_general(window, pg.objective, state, Gains("fixed")), proxsuite),
-        "jerk": (build_general(window, pg.objective, state, Gains("fixed"), jerk=True), proxsuite),
+        "general": (general, own),
+        "general_proxsuite": (general, proxsuite),
+        "jerk": (jerk, own),
+        "jerk_proxsuite": (jerk, proxsuite),
     }
     zmps = {}
     for name, (qp, solver) in problems.items():
         sol = solver.solve(qp)
-        assert sol.found, name
+        assert sol.found and not sol.retried, name
         zmps[name] = _zmp(qp, sol)
     for name, z in zmps.items():
         np.testing.assert_allclose(z, zmps["jerk"], atol=Z_TOL, rtol=0, err_msg=name)
@@ -73,8 +78,7 @@ def test_kkt_and_constraints_at_every_solve(formulation):
         res = kkt_residual(plan.qp, plan.solution)
         assert res["stationarity"] < 1e-6 and res["primal"] < 1e-9 and res["complementarity"] < 1e-6, (plan.k, res)
         dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
-        theta = plan.qp.theta_map @ plan.solution.x
-        assert zmp_violation(plan.window, plan.zmp, dF, theta) < 1e-9, plan.k
+        assert zmp_violation(plan.window, plan.zmp, dF) < 1e-9, plan.k
 
 
 @pytest.mark.parametrize("formulation", ["l1", "linf"])

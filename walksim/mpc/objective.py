@@ -13,6 +13,7 @@ from functools import cached_property
 import numpy as np
 
 from ..lipm import Lipm
+from .activeset import inverse_factor
 from .params import MpcParams
 
 
@@ -96,3 +97,19 @@ class Objective:
         away from the optimum or runs to its iteration cap.
         """
         return 1e-4 / float(np.linalg.eigvalsh(self.H_axis)[0])
+
+    @cached_property
+    def factor(self) -> np.ndarray:
+        """L^-1 of the scaled Z-space Hessian cost_scale * H, shape (2N, 2N) (for the active-set
+        solver, which needs J = L^-T; H is the same in every window)."""
+        return inverse_factor(self.cost_scale * self.H)
+
+    @cached_property
+    def jerk_scale(self) -> float:
+        """Factor applied to the jerk-space cost: 1 / max|H_jerk|."""
+        return 1.0 / float(np.abs(self.H_jerk).max())
+
+    @cached_property
+    def factor_jerk(self) -> np.ndarray:
+        """L^-1 of jerk_scale * H_jerk, shape (2N, 2N)."""
+        return inverse_factor(self.jerk_scale * self.H_jerk)

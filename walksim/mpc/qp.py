@@ -5,16 +5,19 @@ Every formulation is posed as::
     minimize 1/2 x^T H x + g^T x   subject to   l <= C x <= u,   lb <= x <= ub
 
 with maps back to the quantities of the paper: ``Z = Z_map x + Z_offset`` (interleaved, (2N,)),
-``dF = dF_map x`` (the variable steps' displacements, (2 m_v,)), ``theta = theta_map x``.
+``dF = dF_map x`` (the variable steps' displacements, (2 m_v,)).
 
 - ``fixed`` (16): x = (Q, theta) with Q_k = R_k^T z_k - R_k^T ff_dir_k theta_k; only bounds.
-- ``fixed_general``: x = (Z, theta), the same problem with general constraints (15).
-- ``jerk``: x = (U, theta), Herdt et al. 2010: constraints on P_zs c + P_zu U.
-- ``l2`` (18): x = (Z, dF, theta), penalty mu/2 |dF|^2.
-- ``l1`` (20): x = (Z, dV >= 0, theta), dF_j = S dV_j, penalty mu/2 |dV|^2 + xi 1^T dV.
-- ``linf`` (21): x = (Z, dV, w, theta), -w <= dV <= w, penalty mu/2 |dV|^2 + nu/2 w^2 + xi w.
+- ``fixed_general``: x = Z, the same problem with general constraints (15).
+- ``jerk``: x = U, Herdt et al. 2010: constraints on P_zs c + P_zu U.
+- ``l2`` (18): x = (Z, dF), penalty mu/2 |dF|^2.
+- ``l1`` (20): x = (Z, dV >= 0), dF_j = S dV_j, penalty mu/2 |dV|^2 + xi 1^T dV.
+- ``linf`` (21): x = (Z, dV, w), -w <= dV <= w, penalty mu/2 |dV|^2 + nu/2 w^2 + xi w.
 
-The cost is scaled by 1 / max|H| of the Z block (FORMULATION.md, practical notes).
+In the formulations with general constraints an F-F sample is constrained to its exact swept box
+(``window.ff_hulls``: bounds plus one slab row) instead of a free theta, so that every Hessian but
+that of ``fixed`` is positive definite. The Z-space cost is scaled by ``Objective.cost_scale``,
+the jerk one by 1 / max|H|.
 """
 
 from __future__ import annotations
@@ -25,14 +28,14 @@ import numpy as np
 
 from .objective import Objective
 from .params import Gains
-from .window import Window
+from .window import Window, ff_hulls
 
 INF = np.inf
 
 
 @dataclass
 class QP:
-    """A QP and the maps from its variables to Z, dF and theta (see the module docstring)."""
+    """A QP and the maps from its variables to Z and dF (see the module docstring)."""
 
     name: str
     H: np.ndarray
@@ -45,10 +48,10 @@ class QP:
     Z_map: np.ndarray
     Z_offset: np.ndarray
     dF_map: np.ndarray
-    theta_map: np.ndarray
     cost_scale: float
     eps_abs: float = 1e-12  # dual tolerance that means ~1e-8 m of ZMP at this cost scale
     precondition: bool = False  # proxsuite's Ruiz equilibration: only the dense jerk rows need it
+    factor: np.ndarray | None = None  # J^T with J J^T = H^-1 for the active-set solver, if known
 
     @property
     def n(self) -> int:
@@ -108,7 +111,6 @@ def build_fixed(window: Window, objective: Objective, state: np.ndarray) -> QP:
         Z_map,
         np.zeros(2 * N),
         np.zeros((0, n)),
-        np.hstack([np.zeros((n_ff, 2 * N)), np.eye(n_ff)]),
         scale,
     )
 
@@ -117,7 +119,7 @@ def build_general(
     window: Window, objective: Objective, state: np.ndarray, gains: Gains, jerk: bool = False
 ) -> QP:
     """Every formulation with general constraints (all but ``fixed``); see the module docstring."""
-    N, n_ff, m_v = window.N, window.n_ff, len(window.variable_steps)
+    N, m_v = window.N, len(window.variable_steps)
     form = gains.formulation
     if form == "fixed":
         m_v = 0  # fixed_general and jerk: no foot variables
@@ -125,8 +127,8 @@ def build_general(
     s = S.shape[1] if m_v else 0
     n_foot = s * m_v
     n_w = 1 if form == "linf" and m_v else 0
-    n = 2 * N + n_foot + n_w + n_ff
-    i_foot, i_w, i_th = 2 * N, 2 * N + n_foot, 2 * N + n_foot + n_w
+    n = 2 * N + n_foot + n_w
+    i_foot, i_w = 2 * N, 2 * N + n_foot
 
     H = np.zeros((n, n))
     g = np.zeros(n)
@@ -141,12 +143,10 @@ def build_general(
         Z_offset = np.zeros(2 * N)
         H[: 2 * N, : 2 * N] = objective.H
         g[: 2 * N] = objective.g(state, window.zmp_ref)
-    scale = objective.cost_scale if not jerk else 1.0 / np.abs(H[: 2 * N, : 2 * N]).max()
+    scale = objective.jerk_scale if jerk else objective.cost_scale
     dV_map = np.zeros((n_foot, n))
     dV_map[:, i_foot:i_w] = np.eye(n_foot)
     dF_map = np.kron(np.eye(m_v), S) @ dV_map if m_v else np.zeros((0, n))
-    theta_map = np.zeros((n_ff, n))
-    theta_map[:, i_th:] = np.eye(n_ff)
     if n_foot:
         H[i_foot:i_w, i_foot:i_w] = gains.mu * np.eye(n_foot)
         if form == "l1":
@@ -157,17 +157,23 @@ def build_general(
 
     lb = np.full(n, -INF)
     ub = np.full(n, INF)
-    lb[i_th:] = 0.0
-    ub[i_th:] = window.theta_max
     rows, lows, ups = [], [], []
 
-    # ZMP in its boxes: lo <= R^T (Z - centre - T dF - ff theta) <= hi.
+    # ZMP in its boxes: lo <= R^T (Z - centre - T dF) <= hi; an F-F sample in its swept box.
     Rt = _rotations(window.yaw).T
-    centre_map = Z_map - _coef_map(window)[:, : 2 * m_v] @ dF_map - _ff_columns(window) @ theta_map
-    rows.append(Rt @ centre_map)
+    box_rows = Rt @ (Z_map - _coef_map(window)[:, : 2 * m_v] @ dF_map)
     offset = Rt @ (window.centre.reshape(-1) - Z_offset)
-    lows.append(window.lo.reshape(-1) + offset)
-    ups.append(window.hi.reshape(-1) + offset)
+    lo, hi = window.lo.copy(), window.hi.copy()
+    for hull in ff_hulls(window):
+        k = hull.sample
+        lo[k], hi[k] = hull.lo, hull.hi
+        rows.append(hull.normal @ box_rows[2 * k : 2 * k + 2][None])
+        across = hull.normal @ offset[2 * k : 2 * k + 2]
+        lows.append([hull.slab_lo + across])
+        ups.append([hull.slab_hi + across])
+    rows.insert(0, box_rows)
+    lows.insert(0, lo.reshape(-1) + offset)
+    ups.insert(0, hi.reshape(-1) + offset)
 
     if m_v:
         if form == "l1":
@@ -200,6 +206,12 @@ def build_general(
             lows.append(zone.lo - base)
             ups.append(zone.hi - base)
 
+    # H is block diagonal: the constant Z (or U) block and a diagonal foot block.
+    factor = np.zeros((n, n))
+    factor[: 2 * N, : 2 * N] = objective.factor_jerk if jerk else objective.factor
+    foot = np.arange(2 * N, n)
+    foot_diag = scale * np.diag(H)[2 * N :]
+    factor[foot, foot] = 1.0 / np.sqrt(np.maximum(foot_diag, 1e-300))
     name = ("jerk" if jerk else "fixed_general") if form == "fixed" else form
     return QP(
         name,
@@ -213,10 +225,10 @@ def build_general(
         Z_map,
         Z_offset,
         dF_map,
-        theta_map,
         scale,
         1e-9 if jerk else 1e-12,
         jerk,
+        factor if np.all(foot_diag > 0) else None,
     )
 
 

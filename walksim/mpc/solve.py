@@ -1,4 +1,9 @@
-"""Solving a formulation's QP with proxsuite, with the status checked on every solve."""
+"""Solving a formulation's QP, with the status checked on every solve.
+
+Three solvers, all exact enough for the badly conditioned Z-space problems: the dedicated box
+solver (``boxqp``) for bound-only QPs, the dual active-set solver (``activeset``) for the others,
+and proxsuite's dense QP, which backs both up (and can be chosen for everything).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import proxsuite
 
+from .activeset import solve_qp
 from .boxqp import solve_box_qp
 from .qp import QP
 
@@ -19,13 +25,14 @@ class Solution:
     """The outcome of one QP solve.
 
     Attributes:
-        found: whether proxsuite reported PROXQP_SOLVED (after at most one cold retry).
+        found: whether a solver reported the problem solved (after the retries below).
         x: (n,) primal solution (NaN when not found).
         y: (n_in,) multipliers of the general constraints; z: (n,) of the bounds.
-        status: proxsuite's status name.
-        iterations: proxsuite iterations of the accepted solve.
-        retried: whether the first solve failed and a re-initialised solve (larger rho, looser
-            tolerance) was needed.
+        status: the status name of the accepted (or last) solve: BOX_SOLVED, SOLVED (active set)
+            or proxsuite's PROXQP_*.
+        iterations: iterations of the accepted solve.
+        retried: whether the first solver failed and another one (proxsuite, possibly with a larger
+            rho and a looser tolerance) was needed.
         solve_us: wall time of build-independent solving [us].
     """
 
@@ -40,15 +47,25 @@ class Solution:
 
 
 class Solver:
-    """The dedicated box solver for bound-only QPs, proxsuite's dense QP for the others.
+    """The box solver for bound-only QPs, the dual active-set solver (or proxsuite) for the others.
 
-    A fresh proxsuite object is initialised for every solve (this avoids proxsuite 0.8's trap of a
-    second ``solve()`` without ``update()``, and re-using an object stalled); a failed solve is
-    retried from scratch with a larger proximal step and a looser tolerance, and a failure after
-    that is reported, never used.
+    Args:
+        backend: "activeset" or "proxsuite", for the QPs with general constraints.
+        box_solver: whether bound-only QPs go to the dedicated box solver.
+
+    A failure of the box or active-set solver falls back to proxsuite. A fresh proxsuite object is
+    initialised for every solve (this avoids proxsuite 0.8's trap of a second ``solve()`` without
+    ``update()``, and re-using an object stalled); a failed proxsuite solve is retried from scratch
+    with a larger proximal step and a looser tolerance, and a failure after that is reported,
+    never used.
     """
 
-    def __init__(self, eps_abs: float | None = None, max_iter: int = 1000, box_solver: bool = True) -> None:
+    def __init__(
+        self, eps_abs: float | None = None, max_iter: int = 1000, box_solver: bool = True, backend: str = "activeset"
+    ) -> None:
+        if backend not in ("activeset", "proxsuite"):
+            raise ValueError(f"backend must be 'activeset' or 'proxsuite', got {backend!r}")
+        self.backend = backend
         self.box_solver = box_solver
         self.eps_abs = eps_abs
         self.max_iter = max_iter
@@ -68,18 +85,26 @@ class Solver:
     def solve(self, problem: QP, x0: np.ndarray | None = None) -> Solution:
         """Solve ``problem``; see ``Solution``. ``x0`` warm-starts the dedicated box solver.
 
-        A problem with bounds only goes to the projected-Newton box solver when ``box_solver``
-        is set (proxsuite otherwise, or if that solver does not converge).
+        A problem with bounds only goes to the box solver when ``box_solver`` is set, the others
+        to ``backend``; proxsuite takes over if either does not solve it.
         """
         n, n_in = problem.n, len(problem.l)
         eps_abs = self.eps_abs if self.eps_abs is not None else problem.eps_abs
         start = time.perf_counter()
+        retried = False
         if n_in == 0 and self.box_solver:
             box = solve_box_qp(problem.H, problem.g, problem.lb, problem.ub, x0)
             if box.converged:
                 elapsed = (time.perf_counter() - start) * 1e6
                 return Solution(True, box.x, np.zeros(0), box.z, "BOX_SOLVED", box.iterations, False, elapsed)
-        retried = False
+            retried = True
+        elif self.backend == "activeset":
+            dual = solve_qp(problem.H, problem.g, problem.C, problem.l, problem.u, problem.lb, problem.ub,
+                            factor=problem.factor)
+            if dual.solved:
+                elapsed = (time.perf_counter() - start) * 1e6
+                return Solution(True, dual.x, dual.y, dual.z, dual.status, dual.iterations, False, elapsed)
+            retried = True
         # A fresh object each solve (re-using one after init() stalled for seconds). On failure,
         # retry with a larger proximal step and a looser tolerance (at most 100x: ~1e-6 m of ZMP).
         for eps_factor, rho in ((1.0, 1e-9), (10.0, 1e-7), (100.0, 1e-6)):

@@ -219,17 +219,50 @@ def build_window(
     )
 
 
-def zmp_violation(window: Window, zmp: np.ndarray, dF: np.ndarray, theta: np.ndarray) -> float:
-    """Largest violation [m] of the ZMP boxes of the window by a plan.
+@dataclass
+class FfHull:
+    """The exact region of an F-F sample without theta: its box swept by theta in [0, theta_max].
+
+    In the box frame, relative to the sample's centre: the bounding box ``lo <= q <= hi`` (2,) of
+    the swept box and the slab ``slab_lo <= normal^T q <= slab_hi`` across the sweep; their
+    intersection is the swept box itself (a hexagon: the Minkowski sum of a box and a segment).
+    """
+
+    sample: int
+    lo: np.ndarray
+    hi: np.ndarray
+    normal: np.ndarray
+    slab_lo: float
+    slab_hi: float
+
+
+def ff_hulls(window: Window) -> list[FfHull]:
+    """The theta-free form of every F-F sample of the window (for the Z-space formulations)."""
+    hulls = []
+    for n in np.flatnonzero(window.ff):
+        sweep = rotation(window.yaw[n]).T @ window.ff_dir[n] * window.theta_max
+        lo, hi = window.lo[n], window.hi[n]
+        normal = np.array([-sweep[1], sweep[0]]) / np.hypot(*sweep)
+        corners = np.array([[lo[0], lo[1]], [lo[0], hi[1]], [hi[0], lo[1]], [hi[0], hi[1]]]) @ normal
+        hulls.append(FfHull(int(n), lo + np.minimum(sweep, 0.0), hi + np.maximum(sweep, 0.0), normal,
+                            float(corners.min()), float(corners.max())))
+    return hulls
+
+
+def zmp_violation(window: Window, zmp: np.ndarray, dF: np.ndarray) -> float:
+    """Largest violation [m] of the ZMP regions of the window by a plan (F-F: the swept box).
 
     Args:
-        zmp: (N, 2) ZMP samples in the world; dF: (m_v, 2) step displacements; theta: (n_ff,).
+        zmp: (N, 2) ZMP samples in the world; dF: (m_v, 2) step displacements.
     """
     p = window.centre + window.coef @ dF.reshape(-1, 2)
-    ff_theta = np.zeros(window.N)
-    ff_theta[window.ff] = theta
-    p = p + window.ff_dir * ff_theta[:, None]
     c, s = np.cos(window.yaw), np.sin(window.yaw)
     d = zmp - p
     local = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
-    return float(max(np.max(window.lo - local), np.max(local - window.hi), 0.0))
+    lo, hi = window.lo.copy(), window.hi.copy()
+    worst = 0.0
+    for hull in ff_hulls(window):
+        lo[hull.sample], hi[hull.sample] = hull.lo, hull.hi
+        across = local[hull.sample] @ hull.normal
+        worst = max(worst, hull.slab_lo - across, across - hull.slab_hi)
+    return float(max(np.max(lo - local), np.max(local - hi), worst))
