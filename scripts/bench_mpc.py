@@ -4,13 +4,16 @@
 
 Over a whole ``scenarios/paper.toml`` walk (with its push for l2, l1, linf; without for the
 fixed-feet problems, which cannot absorb it): for each sample of the walk every variant is timed
-in turn on the same state, R times, so that machine noise hits them alike. Prints the median and
-p99 in microseconds and the ratio of each median to ``fixed``.
+in turn on the same state, R times, so that machine noise hits them alike (passes with walksim's
+solvers and with proxsuite alternate). Prints the median and
+p99 in microseconds and the ratio of each median to ``fixed``, once with walksim's own solvers
+(what the pattern generator uses: the box solver for the bound-only ``fixed``, the dual
+active-set solver for the others) and once with proxsuite for every variant (its box-constrained
+dense QP for ``fixed``), so that each column compares the formulations with one solver.
 
-Variants: ``fixed`` (16) with the dedicated box solver (what the pattern generator uses),
-``fixed_proxsuite`` (16) with proxsuite's box-constrained dense QP, ``fixed_general`` (15) with
-general constraints in Z, ``jerk`` (Herdt et al. 2010 in U), ``l2`` (18), ``l1`` (20), ``linf`` (21);
-all but ``fixed`` are solved by proxsuite.
+Variants: ``fixed`` (16), ``fixed_general`` (15) with general constraints in Z, ``jerk`` (Herdt
+et al. 2010 in U), ``l2`` (18), ``l1`` (20), ``linf`` (21). With ``--json`` it writes each name to its
+``median_us`` and ``p99_us`` with the own solvers, and the proxsuite ones under ``NAME_proxsuite``.
 """
 
 from __future__ import annotations
@@ -67,36 +70,43 @@ def main() -> None:
     parser.add_argument("--scenario", default=str(ROOT / "scenarios" / "paper.toml"))
     args = parser.parse_args()
     scenario = load_scenario(args.scenario)
-    box, prox = Solver(), Solver(box_solver=False)
+    own, prox = Solver(), Solver(box_solver=False, backend="proxsuite")
     fixed_gains = Gains("fixed")
-    groups = {
-        "fixed": ("fixed", False, {
-            "fixed": (box, lambda w, o, s: build_fixed(w, o, s)),
-            "fixed_proxsuite": (prox, lambda w, o, s: build_fixed(w, o, s)),
-            "fixed_general": (prox, lambda w, o, s: build_general(w, o, s, fixed_gains)),
-            "jerk": (prox, lambda w, o, s: build_general(w, o, s, fixed_gains, jerk=True)),
-        }),
+    builders = {
+        "fixed": lambda w, o, s: build_fixed(w, o, s),
+        "fixed_general": lambda w, o, s: build_general(w, o, s, fixed_gains),
+        "jerk": lambda w, o, s: build_general(w, o, s, fixed_gains, jerk=True),
     }
+    groups = {"fixed": ("fixed", False, {})}
+    for name, build in builders.items():
+        groups["fixed"][2][name] = (own, build)
+        groups["fixed"][2][name + "_proxsuite"] = (prox, build)
     for name in ("l2", "l1", "linf"):
         gains = scenario.gains[name]
-        groups[name] = (name, True, {name: (prox, lambda w, o, s, g=gains: build_qp(w, o, s, g))})
+        build = lambda w, o, s, g=gains: build_qp(w, o, s, g)
+        groups[name] = (name, True, {name: (own, build), name + "_proxsuite": (prox, build)})
     times: dict[str, list[float]] = {}
     for formulation, push, variants in groups.values():
         pg, samples = _walk_states(scenario, formulation, push)
+        # Alternate passes of the own solvers and of proxsuite (interleaving them sample by sample
+        # would let proxsuite's memory traffic slow the small compiled solvers down).
         for _ in range(args.repeat):
-            last = {name: None for name in variants}
-            for k, state, planned in samples:
-                for name, (solver, build) in variants.items():
-                    elapsed, last[name] = _time_one(pg, solver, build, k, state, planned, last[name])
-                    times.setdefault(name, []).append(elapsed)
-    base = float(np.median(times["fixed"]))
+            for family in (own, prox):
+                last = {name: None for name in variants}
+                for k, state, planned in samples:
+                    for name, (solver, build) in variants.items():
+                        if solver is family:
+                            elapsed, last[name] = _time_one(pg, solver, build, k, state, planned, last[name])
+                            times.setdefault(name, []).append(elapsed)
+    out = {name: {"median_us": float(np.median(t)), "p99_us": float(np.percentile(t, 99))} for name, t in times.items()}
     print(f"one MPC iteration (window + QP + solve), N = {scenario.lipm.N}, {args.repeat} passes over {Path(args.scenario).name}")
-    print(f"{'variant':<16}{'median us':>10}{'p99 us':>10}{'/ fixed':>9}{'samples':>9}")
-    out = {}
-    for name, t in times.items():
-        med, p99 = float(np.median(t)), float(np.percentile(t, 99))
-        out[name] = {"median_us": med, "p99_us": p99}
-        print(f"{name:<16}{med:>10.1f}{p99:>10.1f}{med / base:>9.2f}{len(t):>9d}")
+    print(f"{'':<14}{'own solvers':^28}{'proxsuite':^28}")
+    print(f"{'variant':<14}" + f"{'median us':>10}{'p99 us':>9}{'/ fixed':>9}" * 2 + f"{'samples':>9}")
+    base, base_prox = out["fixed"]["median_us"], out["fixed_proxsuite"]["median_us"]
+    for name in ("fixed", "fixed_general", "jerk", "l2", "l1", "linf"):
+        a, b = out[name], out[name + "_proxsuite"]
+        print(f"{name:<14}{a['median_us']:>10.1f}{a['p99_us']:>9.1f}{a['median_us'] / base:>9.2f}"
+              f"{b['median_us']:>10.1f}{b['p99_us']:>9.1f}{b['median_us'] / base_prox:>9.2f}{len(times[name]):>9d}")
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2))
 

@@ -13,6 +13,8 @@ from functools import cached_property
 import numpy as np
 
 from ..lipm import Lipm
+import numba
+
 from .activeset import inverse_factor
 from .params import MpcParams
 
@@ -58,9 +60,12 @@ class Objective:
             state: (3, 2) CoM position, velocity, acceleration per axis (columns x, y).
             zmp_ref: (N, 2) ZMP reference in the world [m].
         """
-        vel = np.asarray(self.params.com_velocity_ref)
-        g = self.P_c @ state - self.params.beta * zmp_ref + np.outer(self.velocity_gradient, vel)
-        return g.reshape(-1)
+        return gradient_z(self.P_c, self.velocity_gradient, self.velocity_ref, self.params.beta, state, zmp_ref)
+
+    @cached_property
+    def velocity_ref(self) -> np.ndarray:
+        """(2,) CoM velocity reference [m/s]."""
+        return np.asarray(self.params.com_velocity_ref, dtype=np.float64)
 
     @cached_property
     def H_jerk(self) -> np.ndarray:
@@ -113,3 +118,27 @@ class Objective:
     def factor_jerk(self) -> np.ndarray:
         """L^-1 of jerk_scale * H_jerk, shape (2N, 2N)."""
         return inverse_factor(self.jerk_scale * self.H_jerk)
+
+    @cached_property
+    def Z_map_identity(self) -> np.ndarray:
+        """Z from the Z variables, shape (2N, 2N)."""
+        return np.eye(2 * self.lipm.N)
+
+    @cached_property
+    def Z_map_jerk(self) -> np.ndarray:
+        """Z from the interleaved jerks: kron(P_zu, I_2), shape (2N, 2N)."""
+        return np.kron(self.lipm.P_zu, np.eye(2))
+
+
+@numba.njit(cache=True)
+def gradient_z(P_c, velocity_gradient, velocity_ref, beta, state, zmp_ref):
+    """g = P_c c_hat - beta Z_ref + velocity_gradient C_dot_ref, interleaved (2N,) (see Objective.g)."""
+    N = P_c.shape[0]
+    g = np.empty(2 * N)
+    for i in range(N):
+        for a in range(2):
+            acc = -beta * zmp_ref[i, a] + velocity_gradient[i] * velocity_ref[a]
+            for j in range(3):
+                acc += P_c[i, j] * state[j, a]
+            g[2 * i + a] = acc
+    return g

@@ -4,7 +4,7 @@ Every formulation is posed as::
 
     minimize 1/2 x^T H x + g^T x   subject to   l <= C x <= u,   lb <= x <= ub
 
-with maps back to the quantities of the paper: ``Z = Z_map x + Z_offset`` (interleaved, (2N,)),
+with maps back to the quantities of the paper: ``Z = Z_map x + Z_offset`` (interleaved, (2N,)) and
 ``dF = dF_map x`` (the variable steps' displacements, (2 m_v,)).
 
 - ``fixed`` (16): x = (Q, theta) with Q_k = R_k^T z_k - R_k^T ff_dir_k theta_k; only bounds.
@@ -15,22 +15,23 @@ with maps back to the quantities of the paper: ``Z = Z_map x + Z_offset`` (inter
 - ``linf`` (21): x = (Z, dV, w), -w <= dV <= w, penalty mu/2 |dV|^2 + nu/2 w^2 + xi w.
 
 In the formulations with general constraints an F-F sample is constrained to its exact swept box
-(``window.ff_hulls``: bounds plus one slab row) instead of a free theta, so that every Hessian but
-that of ``fixed`` is positive definite. The Z-space cost is scaled by ``Objective.cost_scale``,
-the jerk one by 1 / max|H|.
+(``Window.hull_*`` and ``slab_*``: bounds plus one slab row) instead of a free theta, so that every
+Hessian but that of ``fixed`` is positive definite. The Z-space cost is scaled by
+``Objective.cost_scale``, the jerk one by ``Objective.jerk_scale``. The matrices are filled by
+compiled kernels (``_fixed_qp``, ``_general_qp``); the QP is rebuilt every sample.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-from .objective import Objective
+from .objective import Objective, gradient_z
 from .params import Gains
-from .window import Window, ff_hulls
-
-INF = np.inf
+from .window import (CENTRE, FF_DIR, HI, HULL_HI, HULL_LO, LO, SLAB_HI, SLAB_LO, SLAB_NORMAL, YAW, Z_HI, Z_LO,
+                     Z_NEXT_FIXED, Z_NEXT_VAR, Z_PREV_FIXED, Z_PREV_VAR, Z_YAW, ZMP_REF, Window)
 
 
 @dataclass
@@ -58,178 +59,221 @@ class QP:
         return len(self.g)
 
 
-def _rotations(yaw: np.ndarray) -> np.ndarray:
-    """Block-diagonal R of the window, shape (2N, 2N)."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    R = np.zeros((2 * len(yaw), 2 * len(yaw)))
-    i = np.arange(0, 2 * len(yaw), 2)
-    R[i, i] = c
-    R[i, i + 1] = -s
-    R[i + 1, i] = s
-    R[i + 1, i + 1] = c
-    return R
-
-
-def _ff_columns(window: Window) -> np.ndarray:
-    """(2N, n_ff): the world direction that each free theta moves its sample's box centre."""
-    N = window.N
-    cols = np.zeros((2 * N, window.n_ff))
-    for t, k in enumerate(np.flatnonzero(window.ff)):
-        cols[2 * k : 2 * k + 2, t] = window.ff_dir[k]
-    return cols
-
-
-def _coef_map(window: Window) -> np.ndarray:
-    """(2N, 2 m_v): contribution of the stacked dF to each sample's box centre (T of (17))."""
-    return np.kron(window.coef, np.eye(2))
-
-
 def build_fixed(window: Window, objective: Objective, state: np.ndarray) -> QP:
     """Eq. (16): the simply bounded QP in Q = R^T Z (free theta shifted into Q on F-F samples)."""
-    N, n_ff = window.N, window.n_ff
-    R = _rotations(window.yaw)
-    ff_cols = _ff_columns(window)
-    Z_map = np.hstack([R, ff_cols])
-    H_z = objective.H
     scale = objective.cost_scale
-    g_z = objective.g(state, window.zmp_ref)
-    c, s = np.cos(window.yaw), np.sin(window.yaw)
-    cx, cy = window.centre[:, 0], window.centre[:, 1]
-    centre_local = np.column_stack([c * cx + s * cy, c * cy - s * cx]).reshape(-1)  # R_k^T centre_k
-    lb = np.concatenate([window.lo.reshape(-1) + centre_local, np.zeros(n_ff)])
-    ub = np.concatenate([window.hi.reshape(-1) + centre_local, np.full(n_ff, window.theta_max)])
-    n = 2 * N + n_ff
-    return QP(
-        "fixed",
-        scale * (Z_map.T @ H_z @ Z_map),
-        scale * (Z_map.T @ g_z),
-        np.zeros((0, n)),
-        np.zeros(0),
-        np.zeros(0),
-        lb,
-        ub,
-        Z_map,
-        np.zeros(2 * N),
-        np.zeros((0, n)),
-        scale,
+    H, g, lb, ub, Z_map = _fixed_qp(
+        objective.H_axis, objective.P_c, objective.velocity_gradient, objective.velocity_ref, objective.params.beta,
+        state, window.samples, window.ff, window.theta_max, scale,
     )
+    n = len(g)
+    empty = np.zeros((0, n))
+    return QP("fixed", H, g, empty, np.zeros(0), np.zeros(0), lb, ub, Z_map, np.zeros(2 * window.N), empty, scale)
+
+
+@numba.njit(cache=True)
+def _fixed_qp(H_axis, P_c, velocity_gradient, velocity_ref, beta, state, samples, ff, theta_max, scale):
+    """(H, g, lb, ub, Z_map) of (16); Z = Z_map x with Z_map = [R, ff columns]."""
+    g_z = gradient_z(P_c, velocity_gradient, velocity_ref, beta, state, samples[:, ZMP_REF : ZMP_REF + 2])
+    yaw = samples[:, YAW]
+    lo, hi = samples[:, LO : LO + 2], samples[:, HI : HI + 2]
+    centre, ff_dir = samples[:, CENTRE : CENTRE + 2], samples[:, FF_DIR : FF_DIR + 2]
+    N = yaw.shape[0]
+    ffs = np.flatnonzero(ff)
+    n_ff = ffs.shape[0]
+    n = 2 * N + n_ff
+    c, s = np.cos(yaw), np.sin(yaw)
+    H = np.empty((n, n))
+    # Block (i, j) of R^T H R is H_axis[i, j] R_i^T R_j = H_axis[i, j] rot(yaw_j - yaw_i).
+    for i in range(N):
+        for j in range(N):
+            h = scale * H_axis[i, j]
+            cd = c[i] * c[j] + s[i] * s[j]
+            sd = c[i] * s[j] - s[i] * c[j]
+            H[2 * i, 2 * j], H[2 * i, 2 * j + 1] = h * cd, -h * sd
+            H[2 * i + 1, 2 * j], H[2 * i + 1, 2 * j + 1] = h * sd, h * cd
+    for t in range(n_ff):
+        k = ffs[t]
+        dx, dy = ff_dir[k, 0], ff_dir[k, 1]
+        for i in range(N):
+            h = scale * H_axis[i, k]
+            a0, a1 = h * (c[i] * dx + s[i] * dy), h * (-s[i] * dx + c[i] * dy)  # R_i^T H_ik ff_k
+            H[2 * i, 2 * N + t] = H[2 * N + t, 2 * i] = a0
+            H[2 * i + 1, 2 * N + t] = H[2 * N + t, 2 * i + 1] = a1
+        for r in range(n_ff):
+            kr = ffs[r]
+            H[2 * N + t, 2 * N + r] = scale * H_axis[k, kr] * (dx * ff_dir[kr, 0] + dy * ff_dir[kr, 1])
+    g = np.empty(n)
+    lb = np.empty(n)
+    ub = np.empty(n)
+    Z_map = np.zeros((2 * N, n))
+    for i in range(N):
+        gx, gy = g_z[2 * i], g_z[2 * i + 1]
+        g[2 * i], g[2 * i + 1] = scale * (c[i] * gx + s[i] * gy), scale * (-s[i] * gx + c[i] * gy)
+        cx, cy = centre[i, 0], centre[i, 1]
+        q0, q1 = c[i] * cx + s[i] * cy, -s[i] * cx + c[i] * cy  # R_i^T centre_i
+        lb[2 * i], ub[2 * i] = lo[i, 0] + q0, hi[i, 0] + q0
+        lb[2 * i + 1], ub[2 * i + 1] = lo[i, 1] + q1, hi[i, 1] + q1
+        Z_map[2 * i, 2 * i], Z_map[2 * i, 2 * i + 1] = c[i], -s[i]
+        Z_map[2 * i + 1, 2 * i], Z_map[2 * i + 1, 2 * i + 1] = s[i], c[i]
+    for t in range(n_ff):
+        k = ffs[t]
+        g[2 * N + t] = scale * (ff_dir[k, 0] * g_z[2 * k] + ff_dir[k, 1] * g_z[2 * k + 1])
+        lb[2 * N + t], ub[2 * N + t] = 0.0, theta_max
+        Z_map[2 * k, 2 * N + t], Z_map[2 * k + 1, 2 * N + t] = ff_dir[k, 0], ff_dir[k, 1]
+    return H, g, lb, ub, Z_map
 
 
 def build_general(
     window: Window, objective: Objective, state: np.ndarray, gains: Gains, jerk: bool = False
 ) -> QP:
     """Every formulation with general constraints (all but ``fixed``); see the module docstring."""
-    N, m_v = window.N, len(window.variable_steps)
     form = gains.formulation
-    if form == "fixed":
-        m_v = 0  # fixed_general and jerk: no foot variables
+    if jerk:
+        scale = objective.jerk_scale
+        H_block, factor_block = objective.H_jerk, objective.factor_jerk
+        g_block = objective.g_jerk(state, window.zmp_ref)
+        Z_block, Z_offset = objective.Z_map_jerk, objective.zmp_offset(state)
+    else:
+        scale = objective.cost_scale
+        H_block, factor_block = objective.H, objective.factor
+        g_block = objective.g(state, window.zmp_ref)
+        Z_block, Z_offset = objective.Z_map_identity, np.zeros(2 * window.N)
+    feet = form != "fixed"  # fixed_general and jerk: no foot variables
     S = gains.directions if form == "l1" else np.eye(2)
-    s = S.shape[1] if m_v else 0
+    coef = window.coef if feet else window.coef[:, :0]
+    H, g, C, l, u, lb, ub, Z_map, dF_map, factor, ok = _general_qp(
+        scale * H_block, scale * g_block, factor_block, Z_block, Z_offset, window.samples, coef, window.ff,
+        window.swing if feet else -1, window.swing_box, window.zone_table, S, scale * gains.mu, scale * gains.xi,
+        scale * gains.nu, form == "l1", form == "linf",
+    )
+    name = ("jerk" if jerk else "fixed_general") if form == "fixed" else form
+    return QP(name, H, g, C, l, u, lb, ub, Z_map, Z_offset, dF_map, scale, 1e-9 if jerk else 1e-12, jerk,
+              factor if ok else None)
+
+
+@numba.njit(cache=True)
+def _general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef, ff, swing, swing_box, zones,
+                S, mu, xi, nu, is_l1, is_linf):
+    """(H, g, C, l, u, lb, ub, Z_map, dF_map, factor, factor_ok) of a formulation in Z or U.
+
+    x = (block (2N,), dV (s m_v,), w (0 or 1,)); Z = Z_block x[:2N] + Z_offset; dF_j = S dV_j.
+    """
+    yaw, centre = samples[:, YAW], samples[:, CENTRE : CENTRE + 2]
+    box_lo, box_hi = samples[:, HULL_LO : HULL_LO + 2], samples[:, HULL_HI : HULL_HI + 2]
+    slab_normal, slab_lo, slab_hi = samples[:, SLAB_NORMAL : SLAB_NORMAL + 2], samples[:, SLAB_LO], samples[:, SLAB_HI]
+    swing_lo, swing_hi = swing_box[0], swing_box[1]
+    N = yaw.shape[0]
+    m_v = coef.shape[1]
+    s = S.shape[1]
     n_foot = s * m_v
-    n_w = 1 if form == "linf" and m_v else 0
+    n_w = 1 if is_linf and m_v > 0 else 0
     n = 2 * N + n_foot + n_w
-    i_foot, i_w = 2 * N, 2 * N + n_foot
+    i_w = 2 * N + n_foot
+    ffs = np.flatnonzero(ff)
+    n_z = zones.shape[0] if m_v > 0 else 0
+    has_swing_rows = is_l1 and swing >= 0 and m_v > 0
+    m = 2 * N + ffs.shape[0] + (2 if has_swing_rows else 0) + 2 * n_foot * n_w + 2 * n_z
+    inf = np.inf
 
     H = np.zeros((n, n))
     g = np.zeros(n)
-    Z_map = np.zeros((2 * N, n))
-    if jerk:
-        Z_map[:, : 2 * N] = np.kron(objective.lipm.P_zu, np.eye(2))
-        Z_offset = objective.zmp_offset(state)
-        H[: 2 * N, : 2 * N] = objective.H_jerk
-        g[: 2 * N] = objective.g_jerk(state, window.zmp_ref)
-    else:
-        Z_map[:, : 2 * N] = np.eye(2 * N)
-        Z_offset = np.zeros(2 * N)
-        H[: 2 * N, : 2 * N] = objective.H
-        g[: 2 * N] = objective.g(state, window.zmp_ref)
-    scale = objective.jerk_scale if jerk else objective.cost_scale
-    dV_map = np.zeros((n_foot, n))
-    dV_map[:, i_foot:i_w] = np.eye(n_foot)
-    dF_map = np.kron(np.eye(m_v), S) @ dV_map if m_v else np.zeros((0, n))
-    if n_foot:
-        H[i_foot:i_w, i_foot:i_w] = gains.mu * np.eye(n_foot)
-        if form == "l1":
-            g[i_foot:i_w] = gains.xi
-    if n_w:
-        H[i_w, i_w] = gains.nu
-        g[i_w] = gains.xi
-
-    lb = np.full(n, -INF)
-    ub = np.full(n, INF)
-    rows, lows, ups = [], [], []
-
-    # ZMP in its boxes: lo <= R^T (Z - centre - T dF) <= hi; an F-F sample in its swept box.
-    Rt = _rotations(window.yaw).T
-    box_rows = Rt @ (Z_map - _coef_map(window)[:, : 2 * m_v] @ dF_map)
-    offset = Rt @ (window.centre.reshape(-1) - Z_offset)
-    lo, hi = window.lo.copy(), window.hi.copy()
-    for hull in ff_hulls(window):
-        k = hull.sample
-        lo[k], hi[k] = hull.lo, hull.hi
-        rows.append(hull.normal @ box_rows[2 * k : 2 * k + 2][None])
-        across = hull.normal @ offset[2 * k : 2 * k + 2]
-        lows.append([hull.slab_lo + across])
-        ups.append([hull.slab_hi + across])
-    rows.insert(0, box_rows)
-    lows.insert(0, lo.reshape(-1) + offset)
-    ups.insert(0, hi.reshape(-1) + offset)
-
-    if m_v:
-        if form == "l1":
-            lb[i_foot:i_w] = 0.0
-        if window.swing >= 0:
-            sw = slice(2 * window.swing, 2 * window.swing + 2)
-            if form == "l1":
-                rows.append(dF_map[sw])
-                lows.append(window.swing_lo)
-                ups.append(window.swing_hi)
-            else:
-                lb[i_foot + sw.start : i_foot + sw.stop] = window.swing_lo
-                ub[i_foot + sw.start : i_foot + sw.stop] = window.swing_hi
-        if n_w:
-            lb[i_w] = 0.0
-            w_col = np.zeros((n_foot, n))
-            w_col[:, i_w] = 1.0
-            rows += [dV_map - w_col, dV_map + w_col]
-            lows += [np.full(n_foot, -INF), np.zeros(n_foot)]
-            ups += [np.zeros(n_foot), np.full(n_foot, INF)]
-        for zone in window.zones:
-            Rz = _rotations(np.array([zone.yaw])).T
-            rel = np.zeros((2, n))
-            if zone.next_var >= 0:
-                rel += dF_map[2 * zone.next_var : 2 * zone.next_var + 2]
-            if zone.prev_var >= 0:
-                rel -= dF_map[2 * zone.prev_var : 2 * zone.prev_var + 2]
-            base = Rz @ (zone.next_fixed - zone.prev_fixed)
-            rows.append(Rz @ rel)
-            lows.append(zone.lo - base)
-            ups.append(zone.hi - base)
-
-    # H is block diagonal: the constant Z (or U) block and a diagonal foot block.
     factor = np.zeros((n, n))
-    factor[: 2 * N, : 2 * N] = objective.factor_jerk if jerk else objective.factor
-    foot = np.arange(2 * N, n)
-    foot_diag = scale * np.diag(H)[2 * N :]
-    factor[foot, foot] = 1.0 / np.sqrt(np.maximum(foot_diag, 1e-300))
-    name = ("jerk" if jerk else "fixed_general") if form == "fixed" else form
-    return QP(
-        name,
-        scale * H,
-        scale * g,
-        np.vstack(rows),
-        np.concatenate(lows),
-        np.concatenate(ups),
-        lb,
-        ub,
-        Z_map,
-        Z_offset,
-        dF_map,
-        scale,
-        1e-9 if jerk else 1e-12,
-        jerk,
-        factor if np.all(foot_diag > 0) else None,
-    )
+    H[: 2 * N, : 2 * N] = H_block
+    g[: 2 * N] = g_block
+    factor[: 2 * N, : 2 * N] = factor_block
+    ok = True
+    for e in range(n_foot):
+        H[2 * N + e, 2 * N + e] = mu
+        g[2 * N + e] = xi if is_l1 else 0.0
+    if n_w:
+        H[i_w, i_w] = nu
+        g[i_w] = xi
+    for e in range(2 * N, n):
+        if H[e, e] > 0.0:
+            factor[e, e] = 1.0 / np.sqrt(H[e, e])
+        else:
+            ok = False
+    lb = np.full(n, -inf)
+    ub = np.full(n, inf)
+    if is_l1:
+        lb[2 * N : i_w] = 0.0
+    if n_w:
+        lb[i_w] = 0.0
+    Z_map = np.zeros((2 * N, n))
+    Z_map[:, : 2 * N] = Z_block
+    dF_map = np.zeros((2 * m_v, n))
+    for j in range(m_v):
+        for a in range(2):
+            for b in range(s):
+                dF_map[2 * j + a, 2 * N + s * j + b] = S[a, b]
+
+    C = np.zeros((m, n))
+    l = np.empty(m)
+    u = np.empty(m)
+    # ZMP in its boxes: box_lo <= R_k^T (z_k - centre_k - sum_j coef_kj S dV_j) <= box_hi.
+    for k in range(N):
+        c, sn = np.cos(yaw[k]), np.sin(yaw[k])
+        off0 = c * (centre[k, 0] - Z_offset[2 * k]) + sn * (centre[k, 1] - Z_offset[2 * k + 1])
+        off1 = -sn * (centre[k, 0] - Z_offset[2 * k]) + c * (centre[k, 1] - Z_offset[2 * k + 1])
+        for col in range(2 * N):
+            C[2 * k, col] = c * Z_block[2 * k, col] + sn * Z_block[2 * k + 1, col]
+            C[2 * k + 1, col] = -sn * Z_block[2 * k, col] + c * Z_block[2 * k + 1, col]
+        for j in range(m_v):
+            w = coef[k, j]
+            if w == 0.0:
+                continue
+            for b in range(s):
+                C[2 * k, 2 * N + s * j + b] = -w * (c * S[0, b] + sn * S[1, b])
+                C[2 * k + 1, 2 * N + s * j + b] = -w * (-sn * S[0, b] + c * S[1, b])
+        l[2 * k], u[2 * k] = box_lo[k, 0] + off0, box_hi[k, 0] + off0
+        l[2 * k + 1], u[2 * k + 1] = box_lo[k, 1] + off1, box_hi[k, 1] + off1
+    row = 2 * N
+    # F-F samples: the slab across the sweep.
+    for t in range(ffs.shape[0]):
+        k = ffs[t]
+        nx, ny = slab_normal[k, 0], slab_normal[k, 1]
+        C[row] = nx * C[2 * k] + ny * C[2 * k + 1]
+        base_lo, base_hi = l[2 * k] - box_lo[k, 0], l[2 * k + 1] - box_lo[k, 1]  # the offsets
+        across = nx * base_lo + ny * base_hi
+        l[row], u[row] = slab_lo[k] + across, slab_hi[k] + across
+        row += 1
+    if m_v > 0 and swing >= 0:
+        if has_swing_rows:  # dF = S dV of the swing step within its bounds
+            for a in range(2):
+                for b in range(s):
+                    C[row, 2 * N + s * swing + b] = S[a, b]
+                l[row], u[row] = swing_lo[a], swing_hi[a]
+                row += 1
+        else:
+            for a in range(2):
+                lb[2 * N + 2 * swing + a] = swing_lo[a]
+                ub[2 * N + 2 * swing + a] = swing_hi[a]
+    if n_w:  # -w <= dV_e <= w
+        for e in range(n_foot):
+            C[row, 2 * N + e], C[row, i_w] = 1.0, -1.0
+            l[row], u[row] = -inf, 0.0
+            C[row + 1, 2 * N + e], C[row + 1, i_w] = 1.0, 1.0
+            l[row + 1], u[row + 1] = 0.0, inf
+            row += 2
+    # Safety zones (13): lo <= R_z^T (F_next - F_prev) <= hi.
+    for z in range(n_z):
+        c, sn = np.cos(zones[z, Z_YAW]), np.sin(zones[z, Z_YAW])
+        dx = zones[z, Z_NEXT_FIXED] - zones[z, Z_PREV_FIXED]
+        dy = zones[z, Z_NEXT_FIXED + 1] - zones[z, Z_PREV_FIXED + 1]
+        base0, base1 = c * dx + sn * dy, -sn * dx + c * dy
+        for side in range(2):
+            j = int(zones[z, Z_NEXT_VAR if side == 1 else Z_PREV_VAR])
+            if j < 0:
+                continue
+            sign = 1.0 if side == 1 else -1.0
+            for b in range(s):
+                C[row, 2 * N + s * j + b] += sign * (c * S[0, b] + sn * S[1, b])
+                C[row + 1, 2 * N + s * j + b] += sign * (-sn * S[0, b] + c * S[1, b])
+        l[row], u[row] = zones[z, Z_LO] - base0, zones[z, Z_HI] - base0
+        l[row + 1], u[row + 1] = zones[z, Z_LO + 1] - base1, zones[z, Z_HI + 1] - base1
+        row += 2
+    return H, g, C, l, u, lb, ub, Z_map, dF_map, factor, ok
 
 
 def build_qp(window: Window, objective: Objective, state: np.ndarray, gains: Gains) -> QP:

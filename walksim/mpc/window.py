@@ -9,12 +9,16 @@ where dF_j is the displacement of variable step j from its reference (8), coef h
 of (17) (1 in single support, 1 - theta and theta in double support), and theta_k is the free
 theta of an F-F double support (III-B.1: the window starts in double support on two landed feet).
 The safety zones (13) bound R_m^T (F_{m+1} - F_m) in a box around the nominal offset O_L.
+
+The arrays are computed by one compiled kernel (``_window_arrays``): the pattern generator builds
+a window every sample, and as numpy code this took longer than solving the QP.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from ..footsteps import DS, SS, Footstep, Timeline, rotation
@@ -37,51 +41,128 @@ class SafetyZone:
     hi: np.ndarray
 
 
+# Columns of Window.samples.
+YAW, LO, HI, CENTRE, FF_DIR, HULL_LO, HULL_HI, SLAB_NORMAL, SLAB_LO, SLAB_HI, ZMP_REF = 0, 1, 3, 5, 7, 9, 11, 13, 15, 16, 17
+N_COLUMNS = 19
+# Columns of Window.zone_table.
+Z_PREV_VAR, Z_NEXT_VAR, Z_PREV_FIXED, Z_NEXT_FIXED, Z_YAW, Z_LO, Z_HI = 0, 1, 2, 4, 6, 7, 9
+N_ZONE_COLUMNS = 11
+
+
 @dataclass
 class Window:
     """One preview window (see the module docstring); world frame, metres, radians.
 
+    The per-sample quantities are columns of one array ``samples`` (N, 19) (the kernels read it
+    whole); the properties below name them.
+
     Attributes:
         k: global sample index of the current state (time k T).
-        yaw: (N,) yaw of each sample's box frame.
-        lo, hi: (N, 2) box around p_k in that frame.
-        centre: (N, 2) fixed part of p_k.
+        samples: (N, 19) per-sample columns, see the properties.
         coef: (N, m_v) weights of each variable step.
         ff: (N,) bool, samples of an F-F double support (free theta).
-        ff_dir: (N, 2) F_{i+1} - F_i on F-F samples, zero elsewhere.
         theta_max: bound of a free theta.
-        zmp_ref: (N, 2) ZMP reference.
-        variable_steps: global indices of the m_v variable steps.
+        variable_steps: (m_v,) global indices of the variable steps.
         reference: (m_v, 2) reference positions of the variable steps.
         swing: index into variable_steps of the step in swing, or -1.
-        swing_lo, swing_hi: (2,) bounds on the swing step's displacement dF from its reference.
-        zones: the safety-zone constraints.
+        swing_box: (2, 2) rows lo, hi: bounds on the swing step's displacement dF from its
+            reference (infinite if there is none).
+        zone_table: (n_z, 11) the safety zones (see ``zones``).
     """
 
     k: int
-    yaw: np.ndarray
-    lo: np.ndarray
-    hi: np.ndarray
-    centre: np.ndarray
+    samples: np.ndarray
     coef: np.ndarray
     ff: np.ndarray
-    ff_dir: np.ndarray
     theta_max: float
-    zmp_ref: np.ndarray
-    variable_steps: list[int]
+    variable_steps: np.ndarray
     reference: np.ndarray
     swing: int
-    swing_lo: np.ndarray
-    swing_hi: np.ndarray
-    zones: list[SafetyZone]
+    swing_box: np.ndarray
+    zone_table: np.ndarray
 
     @property
     def N(self) -> int:
-        return len(self.yaw)
+        return len(self.samples)
 
     @property
     def n_ff(self) -> int:
         return int(self.ff.sum())
+
+    @property
+    def yaw(self) -> np.ndarray:
+        """(N,) yaw of each sample's box frame."""
+        return self.samples[:, YAW]
+
+    @property
+    def lo(self) -> np.ndarray:
+        """(N, 2) lower corner of the box around p_k, in that frame."""
+        return self.samples[:, LO : LO + 2]
+
+    @property
+    def hi(self) -> np.ndarray:
+        """(N, 2) upper corner of the box around p_k."""
+        return self.samples[:, HI : HI + 2]
+
+    @property
+    def centre(self) -> np.ndarray:
+        """(N, 2) fixed part of p_k."""
+        return self.samples[:, CENTRE : CENTRE + 2]
+
+    @property
+    def ff_dir(self) -> np.ndarray:
+        """(N, 2) F_{i+1} - F_i on F-F samples, zero elsewhere."""
+        return self.samples[:, FF_DIR : FF_DIR + 2]
+
+    @property
+    def hull_lo(self) -> np.ndarray:
+        """(N, 2) the box without theta: on F-F samples the bounding box of the swept box."""
+        return self.samples[:, HULL_LO : HULL_LO + 2]
+
+    @property
+    def hull_hi(self) -> np.ndarray:
+        """(N, 2) upper corner of the box without theta."""
+        return self.samples[:, HULL_HI : HULL_HI + 2]
+
+    @property
+    def slab_normal(self) -> np.ndarray:
+        """(N, 2) on F-F samples the unit normal of the sweep in the box frame (zero elsewhere).
+
+        The swept box is hull_lo <= q <= hull_hi and slab_lo <= slab_normal^T q <= slab_hi,
+        q = R_k^T (z_k - p_k): a box swept along a segment is a hexagon.
+        """
+        return self.samples[:, SLAB_NORMAL : SLAB_NORMAL + 2]
+
+    @property
+    def slab_lo(self) -> np.ndarray:
+        return self.samples[:, SLAB_LO]
+
+    @property
+    def slab_hi(self) -> np.ndarray:
+        return self.samples[:, SLAB_HI]
+
+    @property
+    def zmp_ref(self) -> np.ndarray:
+        """(N, 2) ZMP reference in the world."""
+        return self.samples[:, ZMP_REF : ZMP_REF + 2]
+
+    @property
+    def swing_lo(self) -> np.ndarray:
+        return self.swing_box[0]
+
+    @property
+    def swing_hi(self) -> np.ndarray:
+        return self.swing_box[1]
+
+    @property
+    def zones(self) -> list[SafetyZone]:
+        """The safety-zone constraints, one object each."""
+        t = self.zone_table
+        return [
+            SafetyZone(int(r[Z_PREV_VAR]), r[Z_PREV_FIXED : Z_PREV_FIXED + 2], int(r[Z_NEXT_VAR]),
+                       r[Z_NEXT_FIXED : Z_NEXT_FIXED + 2], float(r[Z_YAW]), r[Z_LO : Z_LO + 2], r[Z_HI : Z_HI + 2])
+            for r in t
+        ]
 
 
 @dataclass(frozen=True)
@@ -128,125 +209,172 @@ def build_window(
             plan of the others [m].
         variable_feet: whether the steps that have not landed are QP variables.
     """
-    last = len(timeline.kind) - 1
-    idx = np.minimum(np.arange(k + 1, k + N + 1), last)
-    kind = timeline.kind[idx]
-    first = timeline.step[idx]
-    theta = timeline.theta[idx]
-    ds = kind == DS
-    second = np.where(ds, first + 1, first)
-    landed = timeline.touchdown <= k
-    present = np.arange(first[0], second[-1] + 1)  # the timeline is monotone: a contiguous range
-    variable = present[~landed[present]] if variable_feet else present[:0]
-    var_index = -np.ones(len(landed), dtype=int)
-    var_index[variable] = np.arange(len(variable))
+    zone = params.safety_zone
+    out = _window_arrays(
+        k, N, timeline.kind, timeline.step, timeline.theta, timeline.touchdown, timeline.liftoff,
+        table.reference, table.yaw, table.left, table.box, table.box_centre_offset, planned,
+        params.ds_margin, params.theta_max, variable_feet, params.max_swing_speed * T, step_width,
+        zone is not None, np.zeros(4) if zone is None else np.asarray(zone, dtype=np.float64),
+    )
+    samples, coef, ff, variable, swing, swing_box, zone_table = out
+    return Window(k, samples, coef, ff, params.theta_max, variable, table.reference[variable], swing, swing_box,
+                  zone_table)
 
-    # Fixed part of each step's position: its reference if variable, else where it is.
-    fixed_pos = planned.copy()
-    fixed_pos[variable] = table.reference[variable]
-    # ZMP reference: landed feet where they are, the others on their reference (Sec. V).
-    ref_pos = np.where(landed[:, None], planned, table.reference) + table.box_centre_offset
 
-    yaw = table.yaw[first]
-    box = table.box[first]
-    lo = box[:, [0, 2]].copy()
-    hi = box[:, [1, 3]].copy()
-    lo[ds] += params.ds_margin
-    hi[ds] -= params.ds_margin
-    w1 = np.where(ds, 1.0 - theta, 1.0)
-    w2 = np.where(ds, theta, 0.0)
-    centre = w1[:, None] * fixed_pos[first] + w2[:, None] * fixed_pos[second]
-    zmp_ref = w1[:, None] * ref_pos[first] + w2[:, None] * ref_pos[second]
-    coef = np.zeros((N, len(variable)))
-    rows = np.arange(N)
-    v1, v2 = var_index[first], var_index[second]
-    coef[rows[v1 >= 0], v1[v1 >= 0]] += w1[v1 >= 0]
-    m2 = ds & (v2 >= 0)
-    coef[rows[m2], v2[m2]] += w2[m2]
+@numba.njit(cache=True)
+def _window_arrays(k, N, kinds, steps, thetas, touchdown, liftoff, reference, step_yaw, left, box,
+                   box_offset, planned, ds_margin, theta_max, variable_feet, swing_step, step_width,
+                   has_zone, zone):
+    """(samples, coef, ff, variable_steps, swing, swing_box, zone_table) of ``Window``."""
+    last = kinds.shape[0] - 1
+    n_steps = reference.shape[0]
+    first = np.empty(N, dtype=np.int64)
+    second = np.empty(N, dtype=np.int64)
+    ds = np.empty(N, dtype=np.bool_)
+    theta = np.empty(N)
+    for n in range(N):
+        j = min(k + 1 + n, last)
+        first[n] = steps[j]
+        ds[n] = kinds[j] == DS
+        second[n] = first[n] + 1 if ds[n] else first[n]
+        theta[n] = thetas[j]
+    # The steps the window touches (the timeline is monotone: a contiguous range) and which of
+    # them are variables: those that have not landed.
+    var_index = -np.ones(n_steps, dtype=np.int64)
+    m_v = 0
+    variable = np.empty(second[N - 1] - first[0] + 1, dtype=np.int64)
+    if variable_feet:
+        for i in range(first[0], second[N - 1] + 1):
+            if touchdown[i] > k:
+                var_index[i] = m_v
+                variable[m_v] = i
+                m_v += 1
+    variable = variable[:m_v].copy()
+    fixed_pos = planned.copy()  # fixed part of each step: its reference if variable
+    ref_pos = np.empty((n_steps, 2))  # ZMP reference: landed feet where they are (Sec. V)
+    for i in range(n_steps):
+        if var_index[i] >= 0:
+            fixed_pos[i] = reference[i]
+        src = planned[i] if touchdown[i] <= k else reference[i]
+        ref_pos[i, 0] = src[0] + box_offset[i, 0]
+        ref_pos[i, 1] = src[1] + box_offset[i, 1]
 
-    # F-F (III-B.1): double support on two landed feet, i.e. the one the window starts in.
-    # The box of foot i is swept towards foot i + 1 by a free theta in [0, theta_max]; when the
-    # feet stand side by side the swept box is itself a box and no theta is needed.
-    ff = np.zeros(N, dtype=bool)
+    yaw = np.empty(N)
+    lo = np.empty((N, 2))
+    hi = np.empty((N, 2))
+    centre = np.empty((N, 2))
+    zmp_ref = np.empty((N, 2))
+    coef = np.zeros((N, m_v))
+    ff = np.zeros(N, dtype=np.bool_)
     ff_dir = np.zeros((N, 2))
-    for n in np.flatnonzero(ds & landed[first] & landed[np.minimum(second, len(landed) - 1)]):
-        i = first[n]
-        centre[n] = planned[i]
-        coef[n] = 0.0
-        sweep = planned[i + 1] - planned[i]
-        sweep_local = rotation(yaw[n]).T @ sweep * params.theta_max
-        if abs(sweep_local[0]) <= 1e-12:
-            lo[n, 1] += min(sweep_local[1], 0.0)
-            hi[n, 1] += max(sweep_local[1], 0.0)
-        else:
-            ff[n] = True
-            ff_dir[n] = sweep
+    slab_normal = np.zeros((N, 2))
+    slab_lo = np.zeros(N)
+    slab_hi = np.zeros(N)
+    for n in range(N):
+        i, i2 = first[n], second[n]
+        yaw[n] = step_yaw[i]
+        margin = ds_margin if ds[n] else 0.0
+        lo[n, 0], hi[n, 0] = box[i, 0] + margin, box[i, 1] - margin
+        lo[n, 1], hi[n, 1] = box[i, 2] + margin, box[i, 3] - margin
+        w1 = 1.0 - theta[n] if ds[n] else 1.0
+        w2 = theta[n] if ds[n] else 0.0
+        for a in range(2):
+            centre[n, a] = w1 * fixed_pos[i, a] + w2 * fixed_pos[i2, a]
+            zmp_ref[n, a] = w1 * ref_pos[i, a] + w2 * ref_pos[i2, a]
+        if var_index[i] >= 0:
+            coef[n, var_index[i]] += w1
+        if ds[n] and var_index[i2] >= 0:
+            coef[n, var_index[i2]] += w2
+        # F-F (III-B.1): double support on two landed feet, i.e. the one the window starts in.
+        # The box of foot i is swept towards foot i + 1 by a free theta in [0, theta_max]; when
+        # the feet stand side by side the swept box is itself a box and no theta is needed.
+        if ds[n] and touchdown[i] <= k and touchdown[min(i2, n_steps - 1)] <= k:
+            centre[n] = planned[i]
+            coef[n, :] = 0.0
+            dx, dy = planned[i + 1, 0] - planned[i, 0], planned[i + 1, 1] - planned[i, 1]
+            c, s = np.cos(yaw[n]), np.sin(yaw[n])
+            sx, sy = (c * dx + s * dy) * theta_max, (-s * dx + c * dy) * theta_max
+            if abs(sx) <= 1e-12:
+                lo[n, 1] += min(sy, 0.0)
+                hi[n, 1] += max(sy, 0.0)
+            else:
+                ff[n] = True
+                ff_dir[n, 0], ff_dir[n, 1] = dx, dy
+                norm = np.hypot(sx, sy)
+                nx, ny = -sy / norm, sx / norm
+                slab_normal[n, 0], slab_normal[n, 1] = nx, ny
+                v = np.array([nx * lo[n, 0] + ny * lo[n, 1], nx * lo[n, 0] + ny * hi[n, 1],
+                              nx * hi[n, 0] + ny * lo[n, 1], nx * hi[n, 0] + ny * hi[n, 1]])
+                slab_lo[n], slab_hi[n] = v.min(), v.max()
+    hull_lo = lo.copy()
+    hull_hi = hi.copy()
+    for n in range(N):
+        if ff[n]:
+            sw0 = (np.cos(yaw[n]) * ff_dir[n, 0] + np.sin(yaw[n]) * ff_dir[n, 1]) * theta_max
+            sw1 = (-np.sin(yaw[n]) * ff_dir[n, 0] + np.cos(yaw[n]) * ff_dir[n, 1]) * theta_max
+            hull_lo[n, 0] += min(sw0, 0.0)
+            hull_hi[n, 0] += max(sw0, 0.0)
+            hull_lo[n, 1] += min(sw1, 0.0)
+            hull_hi[n, 1] += max(sw1, 0.0)
 
+    # The foot in swing: its landing point moves by at most swing_step per axis per sample.
     swing = -1
     swing_lo = np.full(2, -np.inf)
     swing_hi = np.full(2, np.inf)
-    kind_now, i_now, _ = timeline.phase(k)
-    if kind_now == SS and var_index[min(i_now + 1, len(landed) - 1)] >= 0 and timeline.liftoff[i_now - 1] <= k:
-        swing = int(var_index[i_now + 1])
-        step = params.max_swing_speed * T
-        offset = planned[i_now + 1] - table.reference[i_now + 1]
-        swing_lo, swing_hi = offset - step, offset + step
+    j = min(k, last)
+    i_now = steps[j]
+    nxt = min(i_now + 1, n_steps - 1)
+    if kinds[j] != DS and var_index[nxt] >= 0 and liftoff[i_now - 1] <= k:
+        swing = var_index[i_now + 1]
+        for a in range(2):
+            offset = planned[i_now + 1, a] - reference[i_now + 1, a]
+            swing_lo[a], swing_hi[a] = offset - swing_step, offset + swing_step
 
-    zones = []
-    if params.safety_zone is not None and len(variable):
-        x0, x1, in0, out1 = params.safety_zone
-        for nxt in variable:
-            m = nxt - 1
-            if m not in present:
+    # Safety zones (13), for every variable step whose predecessor is in the window.
+    n_z = 0
+    zone_var = np.empty((m_v, 2), dtype=np.int64)
+    zone_fixed = np.empty((m_v, 2, 2))
+    zone_yaw = np.empty(m_v)
+    zone_lo = np.empty((m_v, 2))
+    zone_hi = np.empty((m_v, 2))
+    if has_zone:
+        x0, x1, in0, out1 = zone[0], zone[1], zone[2], zone[3]
+        for v in range(m_v):
+            m = variable[v] - 1
+            if m < first[0]:
                 continue
-            left = bool(table.left[m])
-            nominal = np.array([0.0, -step_width if left else step_width])
-            ylo, yhi = (-out1, -in0) if left else (in0, out1)
-            zones.append(
-                SafetyZone(
-                    prev_var=int(var_index[m]),
-                    prev_fixed=fixed_pos[m],
-                    next_var=int(var_index[nxt]),
-                    next_fixed=fixed_pos[nxt],
-                    yaw=float(table.yaw[m]),
-                    lo=nominal + np.array([x0, ylo]),
-                    hi=nominal + np.array([x1, yhi]),
-                )
-            )
-    return Window(
-        k, yaw, lo, hi, centre, coef, ff, ff_dir, params.theta_max, zmp_ref, variable.tolist(),
-        table.reference[variable], swing, swing_lo, swing_hi, zones,
-    )
-
-
-@dataclass
-class FfHull:
-    """The exact region of an F-F sample without theta: its box swept by theta in [0, theta_max].
-
-    In the box frame, relative to the sample's centre: the bounding box ``lo <= q <= hi`` (2,) of
-    the swept box and the slab ``slab_lo <= normal^T q <= slab_hi`` across the sweep; their
-    intersection is the swept box itself (a hexagon: the Minkowski sum of a box and a segment).
-    """
-
-    sample: int
-    lo: np.ndarray
-    hi: np.ndarray
-    normal: np.ndarray
-    slab_lo: float
-    slab_hi: float
-
-
-def ff_hulls(window: Window) -> list[FfHull]:
-    """The theta-free form of every F-F sample of the window (for the Z-space formulations)."""
-    hulls = []
-    for n in np.flatnonzero(window.ff):
-        sweep = rotation(window.yaw[n]).T @ window.ff_dir[n] * window.theta_max
-        lo, hi = window.lo[n], window.hi[n]
-        normal = np.array([-sweep[1], sweep[0]]) / np.hypot(*sweep)
-        corners = np.array([[lo[0], lo[1]], [lo[0], hi[1]], [hi[0], lo[1]], [hi[0], hi[1]]]) @ normal
-        hulls.append(FfHull(int(n), lo + np.minimum(sweep, 0.0), hi + np.maximum(sweep, 0.0), normal,
-                            float(corners.min()), float(corners.max())))
-    return hulls
+            nominal = -step_width if left[m] else step_width
+            ylo, yhi = (-out1, -in0) if left[m] else (in0, out1)
+            zone_var[n_z, 0], zone_var[n_z, 1] = var_index[m], v
+            zone_fixed[n_z, 0] = fixed_pos[m]
+            zone_fixed[n_z, 1] = fixed_pos[variable[v]]
+            zone_yaw[n_z] = step_yaw[m]
+            zone_lo[n_z, 0], zone_lo[n_z, 1] = x0, nominal + ylo
+            zone_hi[n_z, 0], zone_hi[n_z, 1] = x1, nominal + yhi
+            n_z += 1
+    samples = np.empty((N, N_COLUMNS))
+    samples[:, YAW] = yaw
+    samples[:, LO : LO + 2] = lo
+    samples[:, HI : HI + 2] = hi
+    samples[:, CENTRE : CENTRE + 2] = centre
+    samples[:, FF_DIR : FF_DIR + 2] = ff_dir
+    samples[:, HULL_LO : HULL_LO + 2] = hull_lo
+    samples[:, HULL_HI : HULL_HI + 2] = hull_hi
+    samples[:, SLAB_NORMAL : SLAB_NORMAL + 2] = slab_normal
+    samples[:, SLAB_LO] = slab_lo
+    samples[:, SLAB_HI] = slab_hi
+    samples[:, ZMP_REF : ZMP_REF + 2] = zmp_ref
+    zone_table = np.empty((n_z, N_ZONE_COLUMNS))
+    for z in range(n_z):
+        zone_table[z, Z_PREV_VAR], zone_table[z, Z_NEXT_VAR] = zone_var[z, 0], zone_var[z, 1]
+        zone_table[z, Z_PREV_FIXED : Z_PREV_FIXED + 2] = zone_fixed[z, 0]
+        zone_table[z, Z_NEXT_FIXED : Z_NEXT_FIXED + 2] = zone_fixed[z, 1]
+        zone_table[z, Z_YAW] = zone_yaw[z]
+        zone_table[z, Z_LO : Z_LO + 2] = zone_lo[z]
+        zone_table[z, Z_HI : Z_HI + 2] = zone_hi[z]
+    swing_box = np.empty((2, 2))
+    swing_box[0], swing_box[1] = swing_lo, swing_hi
+    return samples, coef, ff, variable, swing, swing_box, zone_table
 
 
 def zmp_violation(window: Window, zmp: np.ndarray, dF: np.ndarray) -> float:
@@ -259,10 +387,6 @@ def zmp_violation(window: Window, zmp: np.ndarray, dF: np.ndarray) -> float:
     c, s = np.cos(window.yaw), np.sin(window.yaw)
     d = zmp - p
     local = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
-    lo, hi = window.lo.copy(), window.hi.copy()
-    worst = 0.0
-    for hull in ff_hulls(window):
-        lo[hull.sample], hi[hull.sample] = hull.lo, hull.hi
-        across = local[hull.sample] @ hull.normal
-        worst = max(worst, hull.slab_lo - across, across - hull.slab_hi)
-    return float(max(np.max(lo - local), np.max(local - hi), worst))
+    across = np.sum(local * window.slab_normal, axis=1)
+    slab = np.where(window.ff, np.maximum(window.slab_lo - across, across - window.slab_hi), 0.0)
+    return float(max(np.max(window.hull_lo - local), np.max(local - window.hull_hi), slab.max(), 0.0))

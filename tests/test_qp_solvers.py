@@ -1,0 +1,95 @@
+"""walksim's own QP solvers (dual active set, box) against the KKT conditions and proxsuite."""
+
+import numpy as np
+import proxsuite
+import pytest
+
+from walksim.mpc.activeset import inverse_factor, solve_qp
+from walksim.mpc.boxqp import solve_box_qp
+from walksim.mpc.qp import QP
+from walksim.mpc.solve import Solver
+
+
+def _random_qp(rng, n, m):
+    """A strictly convex QP with a known feasible point, some sides infinite."""
+    A = rng.normal(size=(n, n))
+    H = A @ A.T + 1e-2 * np.eye(n)
+    g = rng.normal(size=n) * 5
+    C = rng.normal(size=(m, n))
+    x0 = rng.normal(size=n)
+    c0 = C @ x0
+    l, u = c0 - rng.uniform(0, 1, m), c0 + rng.uniform(0, 1, m)
+    l[rng.random(m) < 0.2] = -np.inf
+    u[rng.random(m) < 0.2] = np.inf
+    lb, ub = x0 - rng.uniform(0, 1, n), x0 + rng.uniform(0, 1, n)
+    lb[rng.random(n) < 0.3] = -np.inf
+    ub[rng.random(n) < 0.3] = np.inf
+    return H, g, C, l, u, lb, ub
+
+
+def _proxsuite(H, g, C, l, u, lb, ub):
+    n, m = len(g), len(C)
+    qp = proxsuite.proxqp.dense.QP(n, 0, m, True)
+    qp.settings.eps_abs = 1e-11
+    qp.settings.eps_rel = 0.0
+    qp.settings.verbose = False
+    big = 1e20
+    qp.init(H, g, None, None, C if m else None, np.maximum(l, -big) if m else None, np.minimum(u, big) if m else None,
+            np.maximum(lb, -big), np.minimum(ub, big))
+    qp.solve()
+    assert qp.results.info.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+    return np.array(qp.results.x)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_dual_active_set_kkt_and_agreement_with_proxsuite(seed):
+    """KKT to round-off (stationarity 1e-9 relative, feasibility 1e-10, complementarity and
+    multiplier signs exact) and the same optimum as proxsuite (1e-6)."""
+    rng = np.random.default_rng(seed)
+    H, g, C, l, u, lb, ub = _random_qp(rng, int(rng.integers(2, 40)), int(rng.integers(0, 40)))
+    sol = solve_qp(H, g, C, l, u, lb, ub)
+    assert sol.solved, sol.status
+    x, y, z = sol.x, sol.y, sol.z
+    assert np.abs(H @ x + g + C.T @ y + z).max() < 1e-9 * max(1.0, np.abs(g).max())
+    Cx = C @ x
+    assert np.all(Cx >= l - 1e-10) and np.all(Cx <= u + 1e-10)
+    assert np.all(x >= lb - 1e-10) and np.all(x <= ub + 1e-10)
+    # A multiplier is nonzero only on its active side, with the sign of that side.
+    assert np.all((y >= 0) | (np.abs(Cx - l) < 1e-9)) and np.all((y <= 0) | (np.abs(Cx - u) < 1e-9))
+    assert np.all((z >= 0) | (np.abs(x - lb) < 1e-9)) and np.all((z <= 0) | (np.abs(x - ub) < 1e-9))
+    np.testing.assert_allclose(x, _proxsuite(H, g, C, l, u, lb, ub), atol=1e-6 * max(1.0, np.abs(x).max()))
+    # Given a factor of H instead of H: the same solution.
+    again = solve_qp(np.zeros_like(H), g, C, l, u, lb, ub, factor=inverse_factor(H))
+    np.testing.assert_allclose(again.x, x, atol=1e-12 * max(1.0, np.abs(x).max()))
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_box_solver_equals_dual_active_set(seed):
+    """On bound-only problems the two own solvers reach the same optimum (1e-9)."""
+    rng = np.random.default_rng(100 + seed)
+    H, g, _, _, _, lb, ub = _random_qp(rng, int(rng.integers(2, 40)), 0)
+    box = solve_box_qp(H, g, lb, ub)
+    dual = solve_qp(H, g, lb=lb, ub=ub)
+    assert box.converged and dual.solved
+    np.testing.assert_allclose(box.x, dual.x, atol=1e-9 * max(1.0, np.abs(dual.x).max()))
+
+
+def test_infeasible_and_not_convex_are_reported():
+    H = np.eye(2)
+    infeasible = solve_qp(H, np.zeros(2), np.array([[1.0, 0.0]]), np.array([1.0]), np.array([2.0]),
+                          np.array([-1.0, -1.0]), np.array([0.5, 1.0]))
+    assert infeasible.status == "PRIMAL_INFEASIBLE" and not infeasible.solved
+    singular = solve_qp(np.diag([1.0, 0.0]), np.ones(2), lb=-np.ones(2), ub=np.ones(2))
+    assert singular.status == "NOT_POSITIVE_DEFINITE"
+
+
+def test_solver_falls_back_to_proxsuite_and_says_so():
+    """A semidefinite QP with a general row: the active-set solver refuses it, proxsuite solves it,
+    and the solution records the retry."""
+    n = 3
+    qp = QP("t", np.diag([1.0, 1.0, 0.0]), np.array([1.0, -1.0, 0.0]), np.array([[0.0, 0.0, 1.0]]),
+            np.array([0.0]), np.array([1.0]), -np.ones(n), np.ones(n), np.eye(n), np.zeros(n), np.zeros((0, n)), 1.0,
+            eps_abs=1e-9)
+    sol = Solver().solve(qp)
+    assert sol.found and sol.retried and sol.status == "PROXQP_SOLVED"
+    np.testing.assert_allclose(sol.x[:2], [-1.0, 1.0], atol=1e-6)
