@@ -4,7 +4,8 @@
 
 Runs the scenario without logging and prints, per simulated second: physics (mj_step), MPC
 (window + QP + solve), IK, and the rest of the control tick (sensing, swing feet, fall checks),
-with the real-time factor (simulated over wall seconds).
+with the real-time factor (simulated over wall seconds), after a short first run that loads the
+compiled kernels (its time is printed separately: it is paid once per process).
 """
 
 from __future__ import annotations
@@ -24,6 +25,9 @@ def main() -> None:
     parser.add_argument("--formulation", default="l1")
     parser.add_argument("--seconds", type=float, default=10.0)
     args = parser.parse_args()
+    # A first short run loads the compiled kernels (numba's cache; compiles them if it is empty).
+    warm = run_scenario(load_scenario(args.scenario, ["duration=0.5"]), args.formulation, push=False)
+    print(f"first run in this process (loads or compiles the kernels): {warm.wall_time:.2f} s wall for 0.5 s")
     scenario = load_scenario(args.scenario, [f"duration={args.seconds}"])
     result = run_scenario(scenario, args.formulation, push=False)
     sim = result.sim_time

@@ -33,7 +33,8 @@ def test_task_jacobians_match_finite_differences(nao):
     rng = np.random.default_rng(1)
     q = pin.integrate(model, q_home, rng.normal(size=model.nv) * 0.1)
     com, feet = _poses(model, q)
-    J, _, _, _ = ik._tasks(q, IkTargets(com, feet))
+    ik._errors(q, IkTargets(com, feet))
+    J = ik._jacobian(q).copy()
     eps = 1e-6
     J_fd = np.zeros((3 + 12, model.nv))
     for i in range(model.nv):

@@ -102,34 +102,51 @@ class WholeBodyIK:
         self.upper = model.upperPositionLimit[7:].copy()
         self.nv = nv
         self.qp_solver = qp_solver
+        n_tasks = 3 + 6 * len(foot_frames) + 3
+        self._e = np.zeros(n_tasks)
+        self._J = np.zeros((n_tasks, nv))
+        w = weights
+        self._task_weights = np.concatenate(
+            [np.full(3, w.com), *[np.r_[np.full(3, w.foot_position), np.full(3, w.foot_orientation)] for _ in foot_frames],
+             np.full(3, w.torso)]
+        )
+        self._diag = np.arange(nv)
+        self._lb = np.full(nv, -np.inf)
+        self._ub = np.full(nv, np.inf)
 
-    def _tasks(self, q: np.ndarray, targets: IkTargets):
-        """Stacked (J, e, w) of every task at q, and the residuals (com, foot pos, foot rot, torso)."""
-        model, data, w = self.model, self.data, self.weights
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        J_com = pin.jacobianCenterOfMass(model, data, q, False)
-        e_com = targets.com - data.com[0]
-        Js, es, ws = [J_com], [e_com], [np.full(3, w.com)]
+    def _errors(self, q: np.ndarray, targets: IkTargets):
+        """Forward kinematics at q; the stacked task errors e (3 + 6 n_feet + 3,) and the residuals
+        (com, worst foot position, worst foot orientation, torso)."""
+        model, data = self.model, self.data
+        pin.framesForwardKinematics(model, data, q)
+        e = self._e
+        e[:3] = targets.com - pin.centerOfMass(model, data, q, False)
         pos_err, rot_err = 0.0, 0.0
+        row = 3
         for name, fid in self.foot_ids.items():
-            J = pin.getFrameJacobian(model, data, fid, LWA)
             current = data.oMf[fid]
             target = targets.feet[name]
-            e_pos = target.translation - current.translation
-            e_rot = pin.log3(target.rotation @ current.rotation.T)
-            Js.append(J)
-            es += [e_pos, e_rot]
-            ws += [np.full(3, w.foot_position), np.full(3, w.foot_orientation)]
-            pos_err = max(pos_err, sqrt(e_pos @ e_pos))
-            rot_err = max(rot_err, sqrt(e_rot @ e_rot))
-        J_torso = pin.getFrameJacobian(model, data, self.torso_id, LWA)[3:]
-        e_torso = pin.log3(targets.torso_rotation @ data.oMf[self.torso_id].rotation.T)
-        Js.append(J_torso)
-        es.append(e_torso)
-        ws.append(np.full(3, w.torso))
-        residuals = (sqrt(e_com @ e_com), pos_err, rot_err, sqrt(e_torso @ e_torso))
-        return np.vstack(Js), np.concatenate(es), np.concatenate(ws), residuals
+            e[row : row + 3] = target.translation - current.translation
+            e[row + 3 : row + 6] = pin.log3(target.rotation @ current.rotation.T)
+            pos_err = max(pos_err, sqrt(e[row : row + 3] @ e[row : row + 3]))
+            rot_err = max(rot_err, sqrt(e[row + 3 : row + 6] @ e[row + 3 : row + 6]))
+            row += 6
+        e[row:] = pin.log3(targets.torso_rotation @ data.oMf[self.torso_id].rotation.T)
+        t = e[:3] @ e[:3], e[row:] @ e[row:]
+        return e, (sqrt(t[0]), pos_err, rot_err, sqrt(t[1]))
+
+    def _jacobian(self, q: np.ndarray) -> np.ndarray:
+        """The stacked task Jacobian (3 + 6 n_feet + 3, nv) at q (world-aligned frames)."""
+        model, data = self.model, self.data
+        J = self._J
+        pin.computeJointJacobians(model, data, q)
+        J[:3] = pin.jacobianCenterOfMass(model, data, q, False)
+        row = 3
+        for fid in self.foot_ids.values():
+            J[row : row + 6] = pin.getFrameJacobian(model, data, fid, LWA)
+            row += 6
+        J[row:] = pin.getFrameJacobian(model, data, self.torso_id, LWA)[3:]
+        return J
 
     def _step(self, H, g, lb, ub) -> np.ndarray | None:
         """The QP step dv, or None if the solver failed."""
@@ -149,32 +166,27 @@ class WholeBodyIK:
         """Iterate from q (warm start: the previous tick's solution) towards the targets."""
         q = np.array(q, dtype=float)
         w = self.weights
-        converged = False
+        nv, diag = self.nv, self._diag
         it = 0
-        for it in range(1, self.max_iterations + 1):
-            J, e, weights, res = self._tasks(q, targets)
-            if max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance:
-                converged = True
-                it -= 1
-                break
-            Jw = J * weights[:, None]
+        e, res = self._errors(q, targets)
+        converged = max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance
+        while not converged and it < self.max_iterations:
+            J = self._jacobian(q)
+            Jw = J * self._task_weights[:, None]
             H = Jw.T @ J
-            g = -Jw.T @ e
-            H[np.diag_indices(self.nv)] += w.damping
-            posture = np.zeros(self.nv)
-            posture[6:] = self.q_reference[7:] - q[7:]
-            H[np.arange(6, self.nv), np.arange(6, self.nv)] += w.posture
-            g[6:] -= w.posture * posture[6:]
-            lb = np.full(self.nv, -np.inf)
-            ub = np.full(self.nv, np.inf)
-            lb[6:] = self.lower - q[7:]
-            ub[6:] = self.upper - q[7:]
-            dv = self._step(H, g, np.minimum(lb, 0.0), np.maximum(ub, 0.0))
+            g = -(Jw.T @ e)
+            H[diag, diag] += w.damping
+            H[diag[6:], diag[6:]] += w.posture
+            g[6:] -= w.posture * (self.q_reference[7:] - q[7:])
+            lb, ub = self._lb, self._ub
+            lb[6:] = np.minimum(self.lower - q[7:], 0.0)
+            ub[6:] = np.maximum(self.upper - q[7:], 0.0)
+            dv = self._step(H, g, lb, ub)
             if dv is None:
                 break
+            it += 1
             q = pin.integrate(self.model, q, dv)
             q[7:] = np.clip(q[7:], self.lower, self.upper)  # round-off only: the QP kept the bounds
-        else:
-            J, e, weights, res = self._tasks(q, targets)
+            e, res = self._errors(q, targets)
             converged = max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance
         return IkResult(q, res[0], res[1], res[2], res[3], it, converged)

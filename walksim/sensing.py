@@ -1,38 +1,83 @@
 """What a robot could measure, computed from the MuJoCo state: CoM, contact forces, ZMP.
 
 The controller reads the simulated robot only through these functions (joint and base state,
-contact forces); it never sees the push schedule.
+contact forces); it never sees the push schedule. They run at every control tick, so the loops are
+compiled with numba.
 """
 
 from __future__ import annotations
 
 import mujoco
+import numba
 import numpy as np
 
 
 def sole_contacts(model: mujoco.MjModel, data: mujoco.MjData, sole_geoms: dict[str, int]):
-    """Contact points (k, 3) in the world [m], normal forces (k,) [N] and side of each sole contact."""
+    """Contact points (k, 3) in the world [m], normal forces (k,) [N] and side of each sole contact.
+
+    The force of each contact is decoded from the constraint forces as ``mj_contactForce`` does
+    (pyramidal or elliptic cones) and projected on the world z axis.
+    """
     if data.ncon == 0:
         return np.zeros((0, 3)), np.zeros(0), []
-    pairs = data.contact.geom
-    side_of = {g: s for s, g in sole_geoms.items()}
-    rows = [i for i in range(data.ncon) if pairs[i, 0] in side_of or pairs[i, 1] in side_of]
-    wrench = np.zeros(6)
-    forces = np.empty(len(rows))
-    frames = data.contact.frame
-    for n, i in enumerate(rows):
-        mujoco.mj_contactForce(model, data, i, wrench)
-        forces[n] = abs(frames[i].reshape(3, 3)[:, 2] @ wrench[:3])  # world z of the contact force
-    sides = [side_of.get(pairs[i, 0], side_of.get(pairs[i, 1])) for i in rows]
-    return data.contact.pos[rows].copy(), forces, sides
+    sides = list(sole_geoms)
+    c = data.contact
+    rows, forces, side = _sole_contact_forces(
+        c.geom, c.frame, c.efc_address, c.dim, c.friction, data.efc_force,
+        model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL, np.array([sole_geoms[s] for s in sides]),
+    )
+    return c.pos[rows], forces, [sides[i] for i in side]
+
+
+@numba.njit(cache=True)
+def _sole_contact_forces(geom, frame, efc_address, dim, friction, efc_force, pyramidal, sole_ids):
+    """(contact rows, world-z force of each, index into sole_ids) of the contacts of a sole."""
+    n = geom.shape[0]
+    rows = np.empty(n, dtype=np.int64)
+    forces = np.empty(n)
+    side = np.empty(n, dtype=np.int64)
+    k = 0
+    f = np.zeros(6)
+    for i in range(n):
+        which = -1
+        for s in range(sole_ids.shape[0]):
+            if geom[i, 0] == sole_ids[s] or geom[i, 1] == sole_ids[s]:
+                which = s
+                break
+        if which < 0:
+            continue
+        adr, d = efc_address[i], dim[i]
+        f[:] = 0.0
+        if d == 1 or not pyramidal:
+            for j in range(d):
+                f[j] = efc_force[adr + j]
+        else:  # mju_decodePyramid: normal = sum of the edges, friction = scaled differences
+            for j in range(d - 1):
+                a, b = efc_force[adr + 2 * j], efc_force[adr + 2 * j + 1]
+                f[0] += a + b
+                f[j + 1] = (a - b) * friction[i, j]
+        fz = 0.0
+        for j in range(3):
+            fz += frame[i, 3 * j + 2] * f[j]
+        rows[k], forces[k], side[k] = i, abs(fz), which
+        k += 1
+    return rows[:k].copy(), forces[:k].copy(), side[:k].copy()
 
 
 def sole_corners(model: mujoco.MjModel, data: mujoco.MjData, geom: int) -> np.ndarray:
     """(4, 2) planar corners in the world of a box sole geom's bottom face [m]."""
-    half = model.geom_size[geom]
-    R = data.geom_xmat[geom].reshape(3, 3)
-    local = np.array([[sx * half[0], sy * half[1], -half[2]] for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
-    return (data.geom_xpos[geom] + local @ R.T)[:, :2]
+    return _box_bottom_corners(data.geom_xpos[geom], data.geom_xmat[geom], model.geom_size[geom])
+
+
+@numba.njit(cache=True)
+def _box_bottom_corners(pos, xmat, half):
+    out = np.empty((4, 2))
+    signs = ((1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0))
+    for c in range(4):
+        local = (signs[c][0] * half[0], signs[c][1] * half[1], -half[2])
+        for a in range(2):
+            out[c, a] = pos[a] + xmat[3 * a] * local[0] + xmat[3 * a + 1] * local[1] + xmat[3 * a + 2] * local[2]
+    return out
 
 
 def zmp_from_contacts(points: np.ndarray, forces: np.ndarray) -> np.ndarray | None:
@@ -43,35 +88,50 @@ def zmp_from_contacts(points: np.ndarray, forces: np.ndarray) -> np.ndarray | No
     return (points[:, :2] * forces[:, None]).sum(axis=0) / total
 
 
+@numba.njit(cache=True)
 def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull (monotone chain) of planar points (k, 2)."""
-    pts = sorted(map(tuple, np.round(points, 12)))
-    if len(pts) <= 2:
-        return np.array(pts)
+    """Counter-clockwise convex hull (monotone chain) of planar points (k, 2); collinear points dropped."""
+    n = points.shape[0]
+    order = np.argsort(points[:, 1], kind="mergesort")
+    order = order[np.argsort(points[order, 0], kind="mergesort")]  # by x, then y
+    pts = points[order]
+    if n <= 2:
+        return pts.copy()
+    hull = np.empty((2 * n, 2))
+    m = 0
+    for rev in range(2):
+        start = m
+        for j in range(n):
+            p = pts[n - 1 - j] if rev else pts[j]
+            while m >= start + 2:
+                o, a = hull[m - 2], hull[m - 1]
+                if (a[0] - o[0]) * (p[1] - o[1]) - (a[1] - o[1]) * (p[0] - o[0]) > 1e-18:
+                    break
+                m -= 1
+            hull[m] = p
+            m += 1
+        m -= 1  # the last point of each chain starts the other
+    return hull[:m].copy()
 
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
-    lower, upper = [], []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
-
-
+@numba.njit(cache=True)
 def polygon_margin(point: np.ndarray, hull: np.ndarray) -> float:
     """Signed distance [m] of a point inside a convex CCW polygon (positive inside, negative outside)."""
-    if len(hull) < 3:
+    n = hull.shape[0]
+    if n < 3:
         return -np.inf
-    edges = np.roll(hull, -1, axis=0) - hull
-    normals = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
-    signed = np.einsum("ij,ij->i", normals, point - hull)  # > 0 outside an edge's line
-    if np.all(signed <= 0):
-        return float(-signed.max())
-    t = np.clip(np.einsum("ij,ij->i", point - hull, edges) / np.einsum("ij,ij->i", edges, edges), 0.0, 1.0)
-    return -float(np.min(np.linalg.norm(point - (hull + t[:, None] * edges), axis=1)))
+    inside = np.inf
+    outside = np.inf
+    is_outside = False
+    for i in range(n):
+        ax, ay = hull[i, 0], hull[i, 1]
+        ex, ey = hull[(i + 1) % n, 0] - ax, hull[(i + 1) % n, 1] - ay
+        length = np.hypot(ex, ey)
+        px, py = point[0] - ax, point[1] - ay
+        signed = (px * ey - py * ex) / length  # > 0 outside the edge's line
+        if signed > 0:
+            is_outside = True
+        inside = min(inside, -signed)
+        t = min(max((px * ex + py * ey) / (length * length), 0.0), 1.0)
+        outside = min(outside, np.hypot(px - t * ex, py - t * ey))
+    return -outside if is_outside else inside
