@@ -52,11 +52,11 @@ def _walk_states(scenario, formulation: str, push: bool):
 def _time_one(pg: PatternGenerator, solver: Solver, build, k, state, planned, last_x) -> tuple[float, np.ndarray]:
     """Time window + build + solve; the box solver is warm-started as the pattern generator does."""
     pg.planned[:] = planned
-    pg._last_x = last_x
+    pg._last_x, pg._last_k = last_x, k - 1
     start = time.perf_counter()
     window = pg.window(k)
     qp = build(window, pg.objective, state)
-    solution = solver.solve(qp, pg._warm_start(qp))
+    solution = solver.solve(qp, pg._warm_start(qp, k))
     elapsed = (time.perf_counter() - start) * 1e6
     if not solution.found:
         raise RuntimeError(f"{qp.name} failed at k={k}: {solution.status}")

@@ -33,3 +33,24 @@ def test_step_matches_preview():
         s = lipm.step(s, u)
         zmps.append(lipm.zmp(s))
     np.testing.assert_allclose(zmps, lipm.P_zs @ state + lipm.P_zu @ jerks, atol=1e-12)
+
+
+@pytest.mark.parametrize("first_period", [0.1, 0.07, 0.02, 0.001])
+def test_shortened_first_period_matches_integration(first_period):
+    """With a shortened first period, Z = P_zs c + P_zu U and the CoM position and velocity rows
+    equal integrating the first jerk over first_period and the others over T (1e-12)."""
+    from walksim.lipm import transition
+
+    lipm = Lipm(first_period=first_period)
+    rng = np.random.default_rng(1)
+    state = rng.normal(size=3)
+    jerks = rng.normal(size=lipm.N)
+    s, rows = state.copy(), []
+    for n, u in enumerate(jerks):
+        A, B = transition(first_period if n == 0 else lipm.T)
+        s = A @ s + B * u
+        rows.append(s.copy())
+    rows = np.array(rows)
+    np.testing.assert_allclose(rows @ lipm.C_z, lipm.P_zs @ state + lipm.P_zu @ jerks, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rows[:, 0], lipm.P_ps @ state + lipm.P_pu @ jerks, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rows[:, 1], lipm.P_vs @ state + lipm.P_vu @ jerks, rtol=0, atol=1e-12)

@@ -46,6 +46,8 @@ def test_defaults_and_overrides():
         ({"pushes": [{"force": [0, 1, 0], "step": 999}]}, "pushes.0.step"),
         ({"pushes": [{"force": [0, 1, 0], "time": 1.0, "body": "tail"}]}, "pushes.0.body"),
         ({"formulations": {"l1": {"directions": [[1, 0], [0, 1], [-1, 0]]}}}, "formulations"),
+        ({"sim": {"replan_rate": 30.0}}, "sim.replan_rate"),
+        ({"sim": {"control_rate": 25.0}}, "sim.control_rate"),
     ],
 )
 def test_bad_values_name_the_file_and_key(doc, key):

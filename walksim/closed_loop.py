@@ -13,6 +13,7 @@ import time
 import mujoco
 import numpy as np
 
+from .errors import ScenarioError
 from .controller import SOLE_FRAMES, WalkingController
 from .footsteps import SS
 from .result import RunResult, TimingStats
@@ -73,7 +74,9 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
     T = scenario.lipm.T
     ticks_per_sample = int(round(T / dt_control))
     if abs(ticks_per_sample * dt_control - T) > 1e-9:
-        raise ValueError(f"lipm.T = {T} s must be a whole number of control periods ({dt_control} s)")
+        raise ScenarioError(f"{scenario.path}: sim.control_rate: {rate} Hz gives a control period of {substeps} physics "
+                            f"steps of {model.opt.timestep} s, and lipm.T = {T} s must be a whole number of them")
+    replan_ticks = int(round(rate / scenario.raw["sim"]["replan_rate"]))  # checked by the loader
     n_ticks = int(round(scenario.duration / dt_control))
     floor = model.geom("floor").id
     sole_geoms = {side: model.geom(SOLE_FRAMES[side]).id for side in SOLE_FRAMES}
@@ -95,8 +98,9 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
             for m in np.flatnonzero(pg.timeline.touchdown == k):
                 if m >= 2:
                     ctrl.land(int(m), _sole_pose(data, SOLE_FRAMES[pg.steps[m].side]))
+        if tick % replan_ticks == 0:
             com, com_vel = ctrl.measure_com(data.qpos, data.qvel)
-            plan = ctrl.replan(k, com, com_vel)
+            plan = ctrl.replan(t, com, com_vel)
             if ctrl.consecutive_failures >= 3:
                 fell, fall_time = True, t
                 fall_reason = f"MPC solver failed {ctrl.consecutive_failures} times in a row ({plan.solution.status})"

@@ -15,6 +15,7 @@ import pinocchio as pin
 
 from .footsteps import DS, SS
 from .ik import IkTargets, WholeBodyIK
+from .lipm import transition
 from .pattern_generator import Plan, PatternGenerator
 from .robot import Robot
 from .scenario import Scenario
@@ -69,6 +70,7 @@ class WalkingController:
         self.plan: Plan | None = None
         self.plan_state: np.ndarray | None = None  # (3, 2) state the plan started from
         self.plan_time = 0.0
+        self.plan_first_period = self.lipm.T
         self.failures = 0
         self.consecutive_failures = 0
         self.mpc_us: list[float] = []
@@ -126,29 +128,39 @@ class WalkingController:
         if self.plan is None:
             return None
         tau = t - self.plan_time
-        A = np.array([[1.0, tau, tau * tau / 2], [0.0, 1.0, tau], [0.0, 0.0, 1.0]])
-        B = np.array([tau**3 / 6, tau * tau / 2, tau])
-        return A @ self.plan_state + np.outer(B, self.plan.jerks[0])
+        state = self.plan_state
+        for n, jerk in enumerate(self.plan.jerks):  # the first period lasts plan_first_period, the others T
+            period = self.plan_first_period if n == 0 else self.lipm.T
+            A, B = transition(min(tau, period))
+            state = A @ state + np.outer(B, jerk)
+            tau -= period
+            if tau <= 1e-12:
+                break
+        return state
 
-    def replan(self, k: int, com: np.ndarray, com_velocity: np.ndarray) -> Plan:
-        """Re-plan at sample k from the measured CoM.
+    def replan(self, t: float, com: np.ndarray, com_velocity: np.ndarray) -> Plan:
+        """Re-plan at time t from the measured CoM (between two samples: a shortened first period).
 
-        The state is the plan's prediction corrected by ``state_feedback`` times the measured
-        error of CoM position and velocity (1: the measurement itself); the acceleration is the
-        plan's own (not measured).
+        The state is the plan's prediction corrected by the measured error of CoM position and
+        velocity, with the weight ``state_feedback`` per T (1: the measurement itself); the
+        acceleration is the plan's own (not measured).
         """
-        t = k * self.lipm.T
+        T = self.lipm.T
+        k = int(np.floor(t / T + 1e-9))
+        first_period = (k + 1) * T - t
         measured = np.array([com[:2] - self.origin[:2], com_velocity[:2]])
         predicted = self.predicted_state(t)
+        interval = T if self.plan is None else t - self.plan_time
         if predicted is None:
             state = np.vstack([measured, np.zeros((1, 2))])
         else:
+            weight = 1.0 - (1.0 - self.state_feedback) ** (interval / T)
             state = predicted.copy()
-            state[:2] += self.state_feedback * (measured - predicted[:2])
-        plan = self.pg.plan(k, state)
+            state[:2] += weight * (measured - predicted[:2])
+        plan = self.pg.plan(k, state, first_period, interval)
         self.mpc_us.append(plan.build_us + plan.solve_us)
         if plan.found:
-            self.plan, self.plan_state, self.plan_time = plan, state, t
+            self.plan, self.plan_state, self.plan_time, self.plan_first_period = plan, state, t, first_period
             self.consecutive_failures = 0
         else:
             self.failures += 1

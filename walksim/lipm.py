@@ -25,12 +25,16 @@ class Lipm:
         N: number of periods in the preview window.
         com_height: constant CoM height h above the floor [m].
         gravity: norm of the gravity acceleration g [m/s^2].
+        first_period: duration of the first period [s], in (0, T]; None means T. Re-planning
+            between two samples shortens the first period so that the later samples stay on the
+            grid of the gait's timeline.
     """
 
     T: float = 0.1
     N: int = 15
     com_height: float = 0.26
     gravity: float = 9.8
+    first_period: float | None = None
 
     def __post_init__(self) -> None:
         if not self.T > 0:
@@ -41,6 +45,17 @@ class Lipm:
             raise ConfigError("com_height and gravity must be > 0")
         if abs(self.T**2 - 6 * self.com_height / self.gravity) < 1e-9:
             raise ConfigError("T^2 = 6 h / g makes P_zu singular; change T or com_height")
+        if self.first_period is not None and not 0 < self.first_period <= self.T:
+            raise ConfigError(f"first_period must be in (0, T], got {self.first_period}")
+
+    @property
+    def T1(self) -> float:
+        """Duration of the first period [s]."""
+        return self.T if self.first_period is None else self.first_period
+
+    @property
+    def uniform(self) -> bool:
+        return self.first_period is None or abs(self.first_period - self.T) < 1e-12
 
     @property
     def omega(self) -> float:
@@ -50,14 +65,12 @@ class Lipm:
     @property
     def A(self) -> np.ndarray:
         """State transition over one period, shape (3, 3)."""
-        T = self.T
-        return np.array([[1.0, T, T * T / 2], [0.0, 1.0, T], [0.0, 0.0, 1.0]])
+        return transition(self.T)[0]
 
     @property
     def B(self) -> np.ndarray:
         """Jerk input over one period, shape (3,)."""
-        T = self.T
-        return np.array([T**3 / 6, T * T / 2, T])
+        return transition(self.T)[1]
 
     @property
     def C_z(self) -> np.ndarray:
@@ -76,6 +89,8 @@ class Lipm:
     @cached_property
     def P_zs(self) -> np.ndarray:
         """ZMP from the initial state, shape (N, 3): row i is [1, iT, i^2 T^2 / 2 - h/g]."""
+        if not self.uniform:
+            return preview_by_recursion(self, self.C_z)[0]
         P = self._state_rows(np.array([1.0, 1.0, 1.0]))
         P[:, 2] -= self.com_height / self.gravity
         return P
@@ -83,29 +98,39 @@ class Lipm:
     @cached_property
     def P_zu(self) -> np.ndarray:
         """ZMP from the jerks, shape (N, N), lower triangular."""
+        if not self.uniform:
+            return preview_by_recursion(self, self.C_z)[1]
         T, hg = self.T, self.com_height / self.gravity
         return self._toeplitz(lambda d: (1 + 3 * d + 3 * d * d) * T**3 / 6 - T * hg)
 
     @cached_property
     def P_ps(self) -> np.ndarray:
         """CoM position from the initial state, shape (N, 3)."""
+        if not self.uniform:
+            return preview_by_recursion(self, np.array([1.0, 0.0, 0.0]))[0]
         return self._state_rows(np.array([1.0, 1.0, 1.0]))
 
     @cached_property
     def P_pu(self) -> np.ndarray:
         """CoM position from the jerks, shape (N, N)."""
+        if not self.uniform:
+            return preview_by_recursion(self, np.array([1.0, 0.0, 0.0]))[1]
         T = self.T
         return self._toeplitz(lambda d: (1 + 3 * d + 3 * d * d) * T**3 / 6)
 
     @cached_property
     def P_vs(self) -> np.ndarray:
         """CoM velocity from the initial state, shape (N, 3): row i is [0, 1, iT]."""
+        if not self.uniform:
+            return preview_by_recursion(self, np.array([0.0, 1.0, 0.0]))[0]
         i = np.arange(1, self.N + 1, dtype=float)
         return np.column_stack([np.zeros(self.N), np.ones(self.N), i * self.T])
 
     @cached_property
     def P_vu(self) -> np.ndarray:
         """CoM velocity from the jerks, shape (N, N)."""
+        if not self.uniform:
+            return preview_by_recursion(self, np.array([0.0, 1.0, 0.0]))[1]
         T = self.T
         return self._toeplitz(lambda d: (1 + 2 * d) * T * T / 2)
 
@@ -123,20 +148,31 @@ class Lipm:
         return self.C_z @ state
 
 
+def transition(tau: float) -> tuple[np.ndarray, np.ndarray]:
+    """(A (3, 3), B (3,)) of the triple integrator over tau seconds with a constant jerk."""
+    return (np.array([[1.0, tau, tau * tau / 2], [0.0, 1.0, tau], [0.0, 0.0, 1.0]]),
+            np.array([tau**3 / 6, tau * tau / 2, tau]))
+
+
 def preview_by_recursion(lipm: Lipm, output_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Preview matrices (P_s (N, 3), P_u (N, N)) of any output row by the recursion of Sec. II.
 
-    ``z_{k+tau} = C A^tau c_k + sum_{rho < tau} C A^(tau - rho - 1) B u_{k+rho}``; the tests use it
-    to check the closed forms.
+    ``z_{k+tau} = C A^tau c_k + sum_{rho < tau} C A^(tau - rho - 1) B u_{k+rho}``, with the first
+    period of ``lipm.T1`` seconds; the tests use it to check the closed forms, and it gives the
+    matrices of a shortened first period.
     """
-    A, B, N = lipm.A, lipm.B, lipm.N
+    A, B = transition(lipm.T)
+    A1, B1 = transition(lipm.T1)
+    N = lipm.N
     P_s = np.zeros((N, 3))
     P_u = np.zeros((N, N))
-    powers = [np.eye(3)]
-    for _ in range(N):
-        powers.append(A @ powers[-1])
+    # Phi_tau: state map after tau periods; G[rho]: the effect of u_rho on the state.
+    phi = A1.copy()
+    effects = [B1.copy()]
     for tau in range(1, N + 1):
-        P_s[tau - 1] = output_row @ powers[tau]
-        for rho in range(tau):
-            P_u[tau - 1, rho] = output_row @ powers[tau - rho - 1] @ B
+        P_s[tau - 1] = output_row @ phi
+        for rho, effect in enumerate(effects):
+            P_u[tau - 1, rho] = output_row @ effect
+        phi = A @ phi
+        effects = [A @ e for e in effects] + [B.copy()]
     return P_s, P_u

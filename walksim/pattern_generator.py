@@ -10,7 +10,7 @@ touch-down.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -62,33 +62,49 @@ class PatternGenerator:
         self.steps: list[Footstep] = reference_footsteps(gait)
         self.timeline = Timeline.build(gait, len(self.steps), tail_samples=lipm.N)
         self.objective = Objective(lipm, params)
+        self._objectives: dict[float, Objective] = {lipm.T: self.objective}  # by first period
         self.solver = solver or Solver()
         self.table = StepTable.build(self.steps, params)
         self.planned = self.table.reference.copy()
         self.planned_at_touchdown: dict[int, np.ndarray] = {}
         self._last_x: np.ndarray | None = None
+        self._last_k = 0
 
     @property
     def reference(self) -> np.ndarray:
         """(n_steps, 2) reference footstep positions in the world [m]."""
         return self.table.reference
 
-    def window(self, k: int) -> Window:
-        """The preview window at sample k with the current footstep plan."""
+    def objective_for(self, first_period: float | None) -> Objective:
+        """The objective of a window whose first period lasts ``first_period`` seconds (None: T)."""
+        T1 = self.lipm.T if first_period is None else round(float(first_period), 9)
+        if T1 not in self._objectives:
+            self._objectives[T1] = Objective(replace(self.lipm, first_period=T1), self.params)
+        return self._objectives[T1]
+
+    def window(self, k: int, swing_interval: float | None = None) -> Window:
+        """The preview window at sample k with the current footstep plan.
+
+        ``swing_interval`` [s] is the time since the previous plan (None: T): the landing point of
+        the foot in swing may move by ``max_swing_speed`` times it.
+        """
         return build_window(
             k, self.lipm.N, self.timeline, self.table, self.planned, self.params,
-            self.gains.formulation != "fixed", self.gait.step_width, self.lipm.T,
+            self.gains.formulation != "fixed", self.gait.step_width,
+            self.lipm.T if swing_interval is None else swing_interval,
         )
 
-    def _warm_start(self, qp: QP) -> np.ndarray | None:
-        """The previous solution shifted by one sample (box solver only; it clips to the bounds)."""
+    def _warm_start(self, qp: QP, k: int) -> np.ndarray | None:
+        """The previous solution shifted to sample k (box solver only; it clips to the bounds)."""
         x = self._last_x
         n2 = 2 * self.lipm.N
-        if x is None or len(qp.C) or len(x) < n2:
+        shift = 2 * (k - self._last_k)
+        if x is None or len(qp.C) or len(x) < n2 or not 0 <= shift < n2:
             return None
         shifted = np.zeros(qp.n)
-        shifted[: n2 - 2] = x[2:n2]
-        shifted[n2 - 2 : n2] = x[n2 - 2 : n2]
+        shifted[: n2 - shift] = x[shift:n2]
+        for j in range(n2 - shift, n2, 2):  # new samples: the last one repeated
+            shifted[j : j + 2] = x[n2 - 2 : n2]
         return shifted
 
     def land(self, step: int, position_in_world: np.ndarray) -> None:
@@ -106,17 +122,23 @@ class PatternGenerator:
                 steps.add(i + 1)
         return sorted(steps)
 
-    def plan(self, k: int, state: np.ndarray) -> Plan:
-        """Solve the window at sample k from the CoM state (3, 2) (columns x, y)."""
+    def plan(self, k: int, state: np.ndarray, first_period: float | None = None,
+             swing_interval: float | None = None) -> Plan:
+        """Solve the window at sample k from the CoM state (3, 2) (columns x, y).
 
+        ``first_period`` [s], in (0, T]: the state is that of time (k + 1) T - first_period, i.e.
+        re-planning between two samples (None: at sample k). ``swing_interval``: see ``window``.
+        """
         start = time.perf_counter()
-        window = self.window(k)
-        qp = build_qp(window, self.objective, state, self.gains)
+        objective = self.objective_for(first_period)
+        window = self.window(k, swing_interval)
+        qp = build_qp(window, objective, state, self.gains)
         build_us = (time.perf_counter() - start) * 1e6
-        solution = self.solver.solve(qp, self._warm_start(qp))
+        solution = self.solver.solve(qp, self._warm_start(qp, k))
+        self._last_k = k
         if solution.found:
             zmp = (qp.Z_map @ solution.x + qp.Z_offset).reshape(-1, 2)
-            jerks = self.objective.jerks_from_zmp(state, zmp)
+            jerks = objective.jerks_from_zmp(state, zmp)
             dF = (qp.dF_map @ solution.x).reshape(-1, 2)
             for n, m in enumerate(window.variable_steps):
                 self.planned[m] = self.steps[m].position_in_world + dF[n]

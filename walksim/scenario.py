@@ -115,7 +115,8 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
     "sim": {
         "control_rate": Key("float", 100.0, "Rate of the controller (swing feet, IK, joint targets); lipm.T must be a whole number of its periods.", "Hz", 20.0, 1000.0),
         "swing_height": Key("float", 0.02, "Apex height of the swing foot.", "m", 0.0, 0.2),
-        "state_feedback": Key("float", 0.3, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state (1: measured only).", "", 0.0, 1.0),
+        "replan_rate": Key("float", 10.0, "Rate of the MPC re-planning; above 1 / lipm.T the first period of the window is shortened. A whole number of control periods per re-plan, a whole number of re-plans per lipm.T.", "Hz", 1.0, 1000.0),
+        "state_feedback": Key("float", 0.3, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state, per lipm.T (1: measured only); re-planning n times per T applies 1 - (1 - w)^(1/n) each time.", "", 0.0, 1.0),
         "com_feedback": Key("float", 2.0, "Gain of the CoM tracking-error correction added to the IK's CoM target.", "", 0.0, 20.0),
         "landing_freeze": Key("float", 0.8, "Fraction of the swing after which the landing point stops changing.", "", 0.0, 1.0),
     },
@@ -298,6 +299,19 @@ def load_scenario(path: str | Path, overrides: list[str] = (), body_names: list[
     return scenario_from_dict(apply_overrides(doc, list(overrides)), path, body_names)
 
 
+def _check_rates(path: str, sim: dict, T: float) -> None:
+    """lipm.T a whole number of control periods, and of re-planning periods; these a whole number
+    of control periods."""
+    def whole(x: float) -> bool:
+        return abs(x - round(x)) < 1e-6 and round(x) >= 1
+
+    if not whole(T * sim["control_rate"]):
+        raise _error(path, "sim.control_rate", f"{sim['control_rate']} Hz: lipm.T = {T} s must be a whole number of control periods")
+    if not whole(T * sim["replan_rate"]) or not whole(sim["control_rate"] / sim["replan_rate"]):
+        raise _error(path, "sim.replan_rate", f"{sim['replan_rate']} Hz: must divide sim.control_rate ({sim['control_rate']} Hz) "
+                     f"and be a whole multiple of 1 / lipm.T ({1 / T:g} Hz)")
+
+
 def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str] | None = None) -> Scenario:
     """Validate a parsed document into a Scenario (see ``load_scenario``)."""
     raw = _merge(path, "", SCHEMA, doc)
@@ -321,6 +335,7 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
         )
     except ConfigError as exc:
         raise ScenarioError(f"{path}: {exc}") from None
+    _check_rates(path, raw["sim"], lipm.T)
     f = raw["formulations"]
     gains = {"fixed": Gains("fixed")}
     try:
