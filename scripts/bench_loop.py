@@ -1,6 +1,6 @@
 """Where the time of one simulated second goes in the closed loop, and the real-time factor.
 
-    python scripts/bench_loop.py [--scenario scenarios/walk_forward.toml] [--formulation l1] [--seconds 10]
+    python scripts/bench_loop.py [--scenario scenarios/walk_forward.toml] [--formulation l1] [--seconds 10] [--set KEY=VALUE]
 
 Runs the scenario without logging and prints, per simulated second: physics (mj_step), MPC
 (window + QP + solve), IK, and the rest of the control tick (sensing, swing feet, fall checks),
@@ -24,11 +24,12 @@ def main() -> None:
     parser.add_argument("--scenario", default=str(ROOT / "scenarios" / "walk_forward.toml"))
     parser.add_argument("--formulation", default="l1")
     parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override")
     args = parser.parse_args()
     # A first short run loads the compiled kernels (numba's cache; compiles them if it is empty).
-    warm = run_scenario(load_scenario(args.scenario, ["duration=0.5"]), args.formulation, push=False)
+    warm = run_scenario(load_scenario(args.scenario, [*args.set, "duration=0.5"]), args.formulation, push=False)
     print(f"first run in this process (loads or compiles the kernels): {warm.wall_time:.2f} s wall for 0.5 s")
-    scenario = load_scenario(args.scenario, [f"duration={args.seconds}"])
+    scenario = load_scenario(args.scenario, [*args.set, f"duration={args.seconds}"])
     result = run_scenario(scenario, args.formulation, push=False)
     sim = result.sim_time
     t = result.timing

@@ -1,15 +1,21 @@
 """Largest lateral impulse that each formulation survives on the MuJoCo robot, by bisection.
 
     python scripts/push_limits.py [--scenario scenarios/push_lateral.toml] [--resolution 0.1]
+                                  [--replan-rates 10,50]
 
 The push: 0.1 s on the torso at mid single support (the scenario's push step, phase 0.5),
-towards the swing foot's side (+y in a right single support). Prints, per formulation, the
-largest survived impulse [N s], its ratio to `fixed`, and the LIPM bound of a fixed-footstep
-controller (the capture point reaching the ZMP box edge: impulse = m * omega * margin, with the
-margin of the capture point to the box edge at the push).
+towards the swing foot's side (+y in a right single support). Prints, per formulation and per
+MPC re-planning rate (``sim.replan_rate``; 10 Hz is once per sample T), the largest survived
+impulse [N s], its ratio to `fixed` at the same rate, and the LIPM bound of a fixed-footstep
+controller (the capture point reaching the sole's edge: impulse = m * omega * edge, with the CoM
+at rest above the ankle). The bisection assumes that survival is monotone in the impulse; near
+the limit it is not always (a failure can sit between two survived impulses), so the limits are
+good to a few tenths of N s.
 """
 
 from __future__ import annotations
+
+from multiprocessing import Pool
 
 import argparse
 from pathlib import Path
@@ -21,9 +27,11 @@ from walksim.sweep import survives, largest_survived
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def limit(path: str, formulation: str, resolution: float, duration: float) -> float:
+def limit(args) -> float:
     """Largest survived +y impulse [N s] at phase 0.5 of the scenario's push step."""
-    return largest_survived(lambda impulse: survives(path, [], formulation, 90.0, 0.5, duration, impulse),
+    path, formulation, rate, resolution, duration = args
+    base = [f"sim.replan_rate={rate}"]
+    return largest_survived(lambda impulse: survives(path, base, formulation, 90.0, 0.5, duration, impulse),
                             resolution, start=2.0)
 
 
@@ -33,6 +41,8 @@ def main() -> None:
     parser.add_argument("--resolution", type=float, default=0.1, help="[N s]")
     parser.add_argument("--duration", type=float, default=0.1, help="push duration [s]")
     parser.add_argument("--formulations", default="fixed,l2,l1,linf")
+    parser.add_argument("--replan-rates", default="10,50", help="[Hz], comma separated")
+    parser.add_argument("--jobs", type=int, default=2)
     args = parser.parse_args()
     scenario = load_scenario(args.scenario)
     # LIPM bound of fixed footsteps: with the CoM at rest above the right ankle, the capture point
@@ -41,12 +51,23 @@ def main() -> None:
     sole = robot.mj_model.geom("r_sole")
     edge = float(sole.pos[1] + sole.size[1])
     bound = robot.mass * scenario.lipm.omega * edge
-    limits = {f: limit(args.scenario, f, args.resolution, args.duration) for f in args.formulations.split(",")}
+    forms = args.formulations.split(",")
+    rates = [float(r) for r in args.replan_rates.split(",")]
+    cases = [(args.scenario, f, r, args.resolution, args.duration) for r in rates for f in forms]
+    with Pool(args.jobs) as pool:
+        values = pool.map(limit, cases)
+    limits = {(c[2], c[1]): v for c, v in zip(cases, values)}
     print(f"largest survived lateral impulse, {args.duration} s push at mid single support ({Path(args.scenario).name})")
     print(f"LIPM bound of fixed footsteps (CoM above the ankle, ZMP at the sole's edge {edge * 1e3:.0f} mm out): {bound:.2f} N s")
-    for f, v in limits.items():
-        ratio = v / limits["fixed"] if limits.get("fixed") else float("nan")
-        print(f"{f:<6} {v:5.2f} N s   x{ratio:4.2f} of fixed   {v / bound * 100:5.0f} % of the LIPM bound")
+    print(f"{'':<8}" + "".join(f"{f'replan {r:g} Hz':>30}" for r in rates))
+    for f in forms:
+        cells = []
+        for r in rates:
+            v, base = limits[(r, f)], limits.get((r, "fixed"))
+            ratio = v / base if base else float("nan")
+            cells.append(f"{v:8.2f} N s  x{ratio:4.2f}  {v / bound * 100:4.0f} %")
+        print(f"{f:<8}" + "".join(f"{c:>30}" for c in cells))
+    print("(x: ratio to fixed at the same rate; %: of the LIPM bound)")
 
 
 if __name__ == "__main__":

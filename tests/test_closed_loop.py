@@ -31,9 +31,9 @@ def test_walks_forward_without_a_fall(formulation):
 
 @pytest.mark.slow
 def test_push_beyond_the_fixed_limit_makes_fixed_fall():
-    """A 2 N s lateral push at mid single support (beyond the LIPM bound of fixed footsteps with
-    NAO's sole, 1.2 N s) makes `fixed` fall, with its reason and time."""
-    scenario = load_scenario(SCENARIOS / "push_lateral.toml", ["pushes.0.force=[0.0, 20.0, 0.0]"])
+    """A 3.5 N s lateral push at mid single support (beyond the 2.4 N s that `fixed` survives,
+    scripts/push_limits.py) makes it fall after the push, with its reason and time."""
+    scenario = load_scenario(SCENARIOS / "push_lateral_strong.toml")
     result = run_scenario(scenario, "fixed")
     assert result.fell and result.fall_time > scenario.pushes[0].start
     assert result.fall_reason

@@ -96,7 +96,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         if tick % ticks_per_sample == 0:
             k = tick // ticks_per_sample
             for m in np.flatnonzero(pg.timeline.touchdown == k):
-                if m >= 2:
+                if m >= 2 and m not in ctrl.landed_pose:  # (an early touchdown already landed it)
                     ctrl.land(int(m), _sole_pose(data, SOLE_FRAMES[pg.steps[m].side]))
         if tick % replan_ticks == 0:
             com, com_vel = ctrl.measure_com(data.qpos, data.qvel)
@@ -126,6 +126,11 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         physics_s += c2 - c1
         points, forces, sides = sole_contacts(model, data, sole_geoms)
         zmp = zmp_from_contacts(points, forces)
+        by_side = {side: float(forces[[s == side for s in sides]].sum()) for side in set(sides)}
+        early = ctrl.early_touchdown(t + dt_control, by_side)
+        if early is not None:
+            ctrl.land(early, _sole_pose(data, SOLE_FRAMES[pg.steps[early].side]),
+                      int(np.floor((t + dt_control) / T + 1e-9)))
         margin = None
         if zmp is not None:
             # Support polygon: the hull of the soles in contact (their outline, not the contact points).

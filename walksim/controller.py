@@ -67,6 +67,7 @@ class WalkingController:
         self.landing_freeze = sim["landing_freeze"]
         self.com_feedback = sim["com_feedback"]
         self.state_feedback = sim["state_feedback"]
+        self.touchdown_force = sim["touchdown_force"] * robot.mass * 9.81
         self.plan: Plan | None = None
         self.plan_state: np.ndarray | None = None  # (3, 2) state the plan started from
         self.plan_time = 0.0
@@ -85,10 +86,11 @@ class WalkingController:
         return self.data.com[0].copy(), self.data.vcom[0].copy()
 
     # -- footsteps --------------------------------------------------------------------------
-    def land(self, step: int, sole_pose_in_world: np.ndarray) -> None:
-        """A step touched down where the sole is now (x, y, yaw in the world)."""
+    def land(self, step: int, sole_pose_in_world: np.ndarray, k: int | None = None) -> None:
+        """A step touched down where the sole is now (x, y, yaw in the world); ``k``: the sample
+        of an early touchdown (before the timeline's), after which the sole is held there."""
         self.landed_pose[step] = sole_pose_in_world.copy()
-        self.pg.land(step, sole_pose_in_world[:2] - self.origin[:2])
+        self.pg.land(step, sole_pose_in_world[:2] - self.origin[:2], k)
 
     def _step_pose(self, m: int) -> np.ndarray:
         """(x, y, yaw) in the world of step m: where it landed, or its plan."""
@@ -108,7 +110,10 @@ class WalkingController:
         for m in support:
             pose = self._step_pose(m)
             targets[self.pg.steps[m].side] = np.array([pose[0], pose[1], 0.0, pose[2]])
-        if kind == SS:
+        if kind == SS and (i + 1) in self.landed_pose:  # touched down early: held where it landed
+            pose = self.landed_pose[i + 1]
+            targets[self.pg.steps[i + 1].side] = np.array([pose[0], pose[1], 0.0, pose[2]])
+        elif kind == SS:
             swing = i + 1
             start = self._step_pose(i - 1)
             t_lift = timeline.liftoff[i - 1] * T
@@ -121,6 +126,20 @@ class WalkingController:
             xyz, yaw = swing_pose(start[:2], start[2], target[:2], target[2], s, self.swing_height)
             targets[self.pg.steps[swing].side] = np.array([xyz[0], xyz[1], xyz[2], yaw])
         return targets
+
+    def early_touchdown(self, t: float, forces_by_side: dict[str, float]) -> int | None:
+        """The swing step, if its sole carries more than ``sim.touchdown_force`` of the weight in
+        the second half of its swing (it touched down before the timeline says), else None."""
+        T = self.lipm.T
+        k = int(np.floor(t / T + 1e-9))
+        kind, i, _ = self.pg.timeline.phase(k)
+        swing = i + 1
+        if kind != SS or swing in self.landed_pose or swing >= len(self.pg.steps):
+            return None
+        t_lift, t_land = self.pg.timeline.liftoff[i - 1] * T, self.pg.timeline.touchdown[swing] * T
+        if (t - t_lift) / (t_land - t_lift) < 0.5 or forces_by_side.get(self.pg.steps[swing].side, 0.0) < self.touchdown_force:
+            return None
+        return swing
 
     # -- the control tick -------------------------------------------------------------------
     def predicted_state(self, t: float) -> np.ndarray | None:

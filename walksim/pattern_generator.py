@@ -67,6 +67,7 @@ class PatternGenerator:
         self.table = StepTable.build(self.steps, params)
         self.planned = self.table.reference.copy()
         self.planned_at_touchdown: dict[int, np.ndarray] = {}
+        self.touchdown = self.timeline.touchdown.copy()  # sample of each landing (earlier if early)
         self._last_x: np.ndarray | None = None
         self._last_k = 0
 
@@ -91,7 +92,7 @@ class PatternGenerator:
         return build_window(
             k, self.lipm.N, self.timeline, self.table, self.planned, self.params,
             self.gains.formulation != "fixed", self.gait.step_width,
-            self.lipm.T if swing_interval is None else swing_interval,
+            self.lipm.T if swing_interval is None else swing_interval, self.touchdown,
         )
 
     def _warm_start(self, qp: QP, k: int) -> np.ndarray | None:
@@ -107,10 +108,13 @@ class PatternGenerator:
             shifted[j : j + 2] = x[n2 - 2 : n2]
         return shifted
 
-    def land(self, step: int, position_in_world: np.ndarray) -> None:
-        """Record where a step really landed (the MuJoCo plant measures it) [m]."""
+    def land(self, step: int, position_in_world: np.ndarray, k: int | None = None) -> None:
+        """Record where a step really landed (the MuJoCo plant measures it) [m]; ``k``: the sample
+        of an early touchdown (from then on the step is fixed)."""
         self.planned_at_touchdown.setdefault(step, self.planned[step].copy())
         self.planned[step] = position_in_world
+        if k is not None:
+            self.touchdown[step] = min(self.touchdown[step], k)
 
     def horizon_steps(self, k: int) -> list[int]:
         """The steps in contact at some sample of k..k+N (support polygons the horizon offers)."""

@@ -200,6 +200,7 @@ def build_window(
     variable_feet: bool,
     step_width: float,
     T: float,
+    touchdown: np.ndarray | None = None,
 ) -> Window:
     """The window at sample k.
 
@@ -208,10 +209,15 @@ def build_window(
         planned: (n_steps, 2) where each step is: the landing point of a landed step, the latest
             plan of the others [m].
         variable_feet: whether the steps that have not landed are QP variables.
+        T: the time since the previous plan [s] (the swing foot's landing point may move by
+            ``max_swing_speed * T``).
+        touchdown: (n_steps,) sample at which each step landed or will land (default: the
+            timeline's; earlier where a foot touched down early).
     """
     zone = params.safety_zone
     out = _window_arrays(
-        k, N, timeline.kind, timeline.step, timeline.theta, timeline.touchdown, timeline.liftoff,
+        k, N, timeline.kind, timeline.step, timeline.theta, timeline.touchdown if touchdown is None else touchdown,
+        timeline.liftoff,
         table.reference, table.yaw, table.left, table.box, table.box_centre_offset, planned,
         params.ds_margin, params.theta_max, variable_feet, params.max_swing_speed * T, step_width,
         zone is not None, np.zeros(4) if zone is None else np.asarray(zone, dtype=np.float64),
