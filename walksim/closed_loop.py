@@ -8,9 +8,11 @@ soles' contact forces; the fall criteria are checked.
 
 from __future__ import annotations
 
+import math
 import time
 
 import mujoco
+import numba
 import numpy as np
 
 from .errors import ScenarioError
@@ -30,21 +32,26 @@ def _sole_pose(data: mujoco.MjData, site: str) -> np.ndarray:
     return np.array([s.xpos[0], s.xpos[1], np.arctan2(R[1, 0], R[0, 0])])
 
 
+@numba.njit(cache=True)
+def _floor_touch(pairs, floor, soles):
+    """The first geom other than a sole in contact with the floor, or -1."""
+    for i in range(pairs.shape[0]):
+        a, b = pairs[i, 0], pairs[i, 1]
+        other = b if a == floor else (a if b == floor else -1)
+        if other >= 0 and not soles[other]:
+            return other
+    return -1
+
+
 def _fall(model, data, scenario: Scenario, floor: int, soles: np.ndarray, torso: int, com_z: float, nominal_z: float):
     """The first fall criterion met now, or None (``soles``: (ngeom,) bool mask of the sole geoms)."""
-    if not np.all(np.isfinite(data.qpos)):
+    if not np.isfinite(data.qpos).all():
         return "non-finite state"
-    if data.ncon:
-        pairs = data.contact.geom  # (ncon, 2)
-        on_floor = (pairs == floor).any(axis=1)
-        others = np.where(pairs[:, 0] == floor, pairs[:, 1], pairs[:, 0])[on_floor]
-        bad = others[~soles[others]]
-        if len(bad):
-            g = int(bad[0])
-            geom_name = model.geom(g).name or f"#{g}"
-            return f"geom {geom_name} of body '{model.body(model.geom_bodyid[g]).name}' touched the floor"
-    z_axis_z = data.xmat[torso][8]
-    tilt = float(np.degrees(np.arccos(np.clip(z_axis_z, -1.0, 1.0))))
+    g = _floor_touch(data.contact.geom, floor, soles)
+    if g >= 0:
+        geom_name = model.geom(g).name or f"#{g}"
+        return f"geom {geom_name} of body '{model.body(model.geom_bodyid[g]).name}' touched the floor"
+    tilt = math.degrees(math.acos(min(max(float(data.xmat[torso, 8]), -1.0), 1.0)))
     if tilt > scenario.fall.tilt_max:
         return f"torso tilt {tilt:.0f} deg over {scenario.fall.tilt_max:.0f} deg"
     if com_z < scenario.fall.com_height_ratio * nominal_z:
@@ -126,7 +133,9 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         physics_s += c2 - c1
         points, forces, sides = sole_contacts(model, data, sole_geoms)
         zmp = zmp_from_contacts(points, forces)
-        by_side = {side: float(forces[[s == side for s in sides]].sum()) for side in set(sides)}
+        by_side = dict.fromkeys(sides, 0.0)
+        for side, f in zip(sides, forces.tolist()):
+            by_side[side] += f
         early = ctrl.early_touchdown(t + dt_control, by_side)
         if early is not None:
             ctrl.land(early, _sole_pose(data, SOLE_FRAMES[pg.steps[early].side]),
@@ -134,7 +143,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         margin = None
         if zmp is not None:
             # Support polygon: the hull of the soles in contact (their outline, not the contact points).
-            corners = np.vstack([sole_corners(model, data, sole_geoms[side]) for side in sorted(set(sides))])
+            corners = sole_corners(model, data, [sole_geoms[side] for side in sorted(set(sides))])
             hull = convex_hull(corners)
             margin = polygon_margin(zmp, hull)
             margins.append(margin)

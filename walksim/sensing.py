@@ -64,19 +64,22 @@ def _sole_contact_forces(geom, frame, efc_address, dim, friction, efc_force, pyr
     return rows[:k].copy(), forces[:k].copy(), side[:k].copy()
 
 
-def sole_corners(model: mujoco.MjModel, data: mujoco.MjData, geom: int) -> np.ndarray:
-    """(4, 2) planar corners in the world of a box sole geom's bottom face [m]."""
-    return _box_bottom_corners(data.geom_xpos[geom], data.geom_xmat[geom], model.geom_size[geom])
+def sole_corners(model: mujoco.MjModel, data: mujoco.MjData, geoms) -> np.ndarray:
+    """(4 k, 2) planar corners in the world of the bottom faces of k box sole geoms [m]."""
+    return _box_bottom_corners(data.geom_xpos, data.geom_xmat, model.geom_size, np.atleast_1d(np.asarray(geoms, dtype=np.int64)))
 
 
 @numba.njit(cache=True)
-def _box_bottom_corners(pos, xmat, half):
-    out = np.empty((4, 2))
+def _box_bottom_corners(geom_xpos, geom_xmat, geom_size, geoms):
+    out = np.empty((4 * geoms.shape[0], 2))
     signs = ((1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0))
-    for c in range(4):
-        local = (signs[c][0] * half[0], signs[c][1] * half[1], -half[2])
-        for a in range(2):
-            out[c, a] = pos[a] + xmat[3 * a] * local[0] + xmat[3 * a + 1] * local[1] + xmat[3 * a + 2] * local[2]
+    for n in range(geoms.shape[0]):
+        pos, xmat, half = geom_xpos[geoms[n]], geom_xmat[geoms[n]], geom_size[geoms[n]]
+        for c in range(4):
+            local = (signs[c][0] * half[0], signs[c][1] * half[1], -half[2])
+            for a in range(2):
+                out[4 * n + c, a] = (pos[a] + xmat[3 * a] * local[0] + xmat[3 * a + 1] * local[1]
+                                     + xmat[3 * a + 2] * local[2])
     return out
 
 
