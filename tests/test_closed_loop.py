@@ -100,3 +100,35 @@ def test_sweep_writes_its_frontier_and_the_found_impulse_survives(tmp_path):
     files = write_outputs(cells, str(tmp_path / "frontier"))
     assert all(Path(f).stat().st_size > 0 for f in files)
     assert list(tmp_path.glob("fixed_0deg_phase0.5_fall.rrd"))
+
+
+def test_early_touchdown_holds_the_foot_and_fixes_the_step():
+    """A swing sole that carries enough weight in the second half of its swing has landed: the
+    controller holds it where it touched and the MPC no longer moves that step; in the first half
+    of the swing, or with little force, nothing happens."""
+    import mujoco
+
+    from walksim.controller import WalkingController
+    from walksim.robot import Robot
+
+    scenario = load_scenario(SCENARIOS / "walk_forward.toml")
+    robot = Robot.load(scenario.model)
+    data = mujoco.MjData(robot.mj_model)
+    mujoco.mj_resetDataKeyframe(robot.mj_model, data, robot.mj_model.key("home").id)
+    ctrl = WalkingController(robot, scenario, "l1", data.qpos.copy())
+    T, timeline, pg = scenario.lipm.T, ctrl.pg.timeline, ctrl.pg
+    swing = 3
+    lift, land = timeline.liftoff[swing - 2] * T, timeline.touchdown[swing] * T
+    side = pg.steps[swing].side
+    weight = robot.mass * 9.81
+    threshold = scenario.raw["sim"]["touchdown_force"]
+    early, late = lift + 0.3 * (land - lift), lift + 0.7 * (land - lift)
+    assert ctrl.early_touchdown(early, {side: weight}) is None
+    assert ctrl.early_touchdown(late, {side: 0.5 * threshold * weight}) is None
+    assert ctrl.early_touchdown(late, {side: 2 * threshold * weight}) == swing
+    k = int(np.floor(late / T))
+    touched = np.array([0.15, 0.06, 0.01])
+    ctrl.land(swing, touched, k)
+    assert ctrl.early_touchdown(late, {side: weight}) is None  # landed once
+    assert pg.touchdown[swing] == k and swing not in pg.window(k).variable_steps
+    np.testing.assert_allclose(ctrl.feet_targets(late)[side], [0.15, 0.06, 0.0, 0.01])
