@@ -202,7 +202,7 @@ class WalkingController:
         if com_measured is not None:
             com_ik[:2] += self.com_feedback * (com[:2] - com_measured[:2])
         feet = self.feet_targets(t)
-        yaw = float(np.mean([f[3] for f in feet.values()]))
+        yaw = sum(float(f[3]) for f in feet.values()) / len(feet)
         targets = IkTargets(
             com_ik,
             {SOLE_FRAMES[side]: pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, f[3]), f[:3]) for side, f in feet.items()},

@@ -15,8 +15,8 @@ residuals are reported. Warm-started from the previous tick, it converges in a f
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from math import sqrt
 
+import numba
 import numpy as np
 import pinocchio as pin
 import proxsuite
@@ -24,6 +24,20 @@ import proxsuite
 from .mpc.boxqp import solve_box_qp
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@numba.njit(cache=True)
+def _residuals(e):
+    """(com, worst foot position, worst foot orientation, torso) norms of the stacked errors."""
+    n_feet = (e.shape[0] - 6) // 6
+    com = np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
+    pos = rot = 0.0
+    for f in range(n_feet):
+        r = 3 + 6 * f
+        pos = max(pos, np.sqrt(e[r] ** 2 + e[r + 1] ** 2 + e[r + 2] ** 2))
+        rot = max(rot, np.sqrt(e[r + 3] ** 2 + e[r + 4] ** 2 + e[r + 5] ** 2))
+    r = 3 + 6 * n_feet
+    return com, pos, rot, np.sqrt(e[r] ** 2 + e[r + 1] ** 2 + e[r + 2] ** 2)
 
 
 @dataclass(frozen=True)
@@ -121,19 +135,15 @@ class WholeBodyIK:
         pin.framesForwardKinematics(model, data, q)
         e = self._e
         e[:3] = targets.com - pin.centerOfMass(model, data, q, False)
-        pos_err, rot_err = 0.0, 0.0
         row = 3
         for name, fid in self.foot_ids.items():
             current = data.oMf[fid]
             target = targets.feet[name]
             e[row : row + 3] = target.translation - current.translation
             e[row + 3 : row + 6] = pin.log3(target.rotation @ current.rotation.T)
-            pos_err = max(pos_err, sqrt(e[row : row + 3] @ e[row : row + 3]))
-            rot_err = max(rot_err, sqrt(e[row + 3 : row + 6] @ e[row + 3 : row + 6]))
             row += 6
         e[row:] = pin.log3(targets.torso_rotation @ data.oMf[self.torso_id].rotation.T)
-        t = e[:3] @ e[:3], e[row:] @ e[row:]
-        return e, (sqrt(t[0]), pos_err, rot_err, sqrt(t[1]))
+        return e, _residuals(e)
 
     def _jacobian(self, q: np.ndarray) -> np.ndarray:
         """The stacked task Jacobian (3 + 6 n_feet + 3, nv) at q (world-aligned frames)."""
@@ -160,7 +170,7 @@ class WholeBodyIK:
                 return None
             return np.array(qp.results.x)
         step = solve_box_qp(H, g, lb, ub)
-        return step.x if step.converged and np.all(np.isfinite(step.x)) else None
+        return step.x if step.converged else None
 
     def solve(self, q: np.ndarray, targets: IkTargets) -> IkResult:
         """Iterate from q (warm start: the previous tick's solution) towards the targets."""
@@ -186,7 +196,7 @@ class WholeBodyIK:
                 break
             it += 1
             q = pin.integrate(self.model, q, dv)
-            q[7:] = np.clip(q[7:], self.lower, self.upper)  # round-off only: the QP kept the bounds
+            q[7:] = np.minimum(np.maximum(q[7:], self.lower), self.upper)  # round-off only: the QP kept the bounds
             e, res = self._errors(q, targets)
             converged = max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance
         return IkResult(q, res[0], res[1], res[2], res[3], it, converged)

@@ -44,8 +44,6 @@ def solve_box_qp(
 ) -> BoxSolution:
     """Solve the box QP. ``tol`` is the multiplier sign tolerance, in the units of g."""
     n = len(g)
-    if np.any(lb > ub):
-        return BoxSolution(np.full(n, np.nan), np.full(n, np.nan), 0, False)
     start = np.zeros(n) if x0 is None else np.asarray(x0, dtype=np.float64)
     x, z, it, ok = _solve_box(np.ascontiguousarray(H, dtype=np.float64), np.asarray(g, dtype=np.float64),
                               np.asarray(lb, dtype=np.float64), np.asarray(ub, dtype=np.float64), start, max_iter, tol)
@@ -55,6 +53,9 @@ def solve_box_qp(
 @numba.njit(cache=True)
 def _solve_box(H, g, lb, ub, x0, max_iter, tol):
     n = g.shape[0]
+    for i in range(n):
+        if lb[i] > ub[i]:
+            return np.full(n, np.nan), np.full(n, np.nan), 0, False
     x = np.minimum(np.maximum(x0, lb), ub)
     at_lb = x <= lb
     at_ub = x >= ub
@@ -112,7 +113,7 @@ def _solve_box(H, g, lb, ub, x0, max_iter, tol):
                     at_ub[i] = False
                     released = True
             if not released:
-                return x, -grad, it, True
+                return x, -grad, it, bool(np.isfinite(x).all())
             continue
         # Largest step towards the face minimiser that keeps the bounds.
         step = 1.0
