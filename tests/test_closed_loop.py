@@ -25,8 +25,11 @@ def test_walks_forward_without_a_fall(formulation):
     assert result.distance > 0.25
     assert result.mpc.failures == 0
     assert len(result.footsteps) >= 7
+    half_swing = 0.5 * scenario.gait.ss_samples * scenario.lipm.T
     for step in result.footsteps:
         assert np.hypot(step.actual[0] - step.planned[0], step.actual[1] - step.planned[1]) < 0.02
+        # A touch-down is detected in the second half of the swing at the earliest.
+        assert step.scheduled_time - half_swing - 1e-9 <= step.touchdown_time <= step.scheduled_time + 1e-9
 
 
 @pytest.mark.slow

@@ -139,7 +139,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         early = ctrl.early_touchdown(t + dt_control, by_side)
         if early is not None:
             ctrl.land(early, _sole_pose(data, SOLE_FRAMES[pg.steps[early].side]),
-                      int(np.floor((t + dt_control) / T + 1e-9)))
+                      int(np.floor((t + dt_control) / T + 1e-9)), t + dt_control)
         margin = None
         if zmp is not None:
             # Support polygon: the hull of the soles in contact (their outline, not the contact points).
@@ -162,7 +162,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
 
     sim_time = (tick + 1) * dt_control
     done_sample = int(np.floor(sim_time / T + 1e-9))
-    records = footstep_records(pg, done_sample, ctrl.landed_pose, ctrl.origin[:2])
+    records = footstep_records(pg, done_sample, ctrl.landed_pose, ctrl.origin[:2], ctrl.landed_time)
     max_dev, final_dev = foot_deviations(records)
     end_com = ctrl.measure_com(data.qpos, data.qvel)[0]
     wall = time.perf_counter() - wall_start

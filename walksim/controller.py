@@ -77,6 +77,7 @@ class WalkingController:
         self.mpc_us: list[float] = []
         self.frozen_target: dict[int, np.ndarray] = {}
         self.landed_pose: dict[int, np.ndarray] = {}  # step -> (x, y, yaw) measured in the world
+        self.landed_time: dict[int, float] = {}  # step -> time of an early touch-down [s]
 
     # -- estimation -------------------------------------------------------------------------
     def measure_com(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -86,10 +87,13 @@ class WalkingController:
         return self.data.com[0].copy(), self.data.vcom[0].copy()
 
     # -- footsteps --------------------------------------------------------------------------
-    def land(self, step: int, sole_pose_in_world: np.ndarray, k: int | None = None) -> None:
+    def land(self, step: int, sole_pose_in_world: np.ndarray, k: int | None = None, t: float | None = None) -> None:
         """A step touched down where the sole is now (x, y, yaw in the world); ``k``: the sample
-        of an early touchdown (before the timeline's), after which the sole is held there."""
+        of an early touchdown (before the timeline's), after which the sole is held there; ``t``:
+        its time [s]."""
         self.landed_pose[step] = sole_pose_in_world.copy()
+        if t is not None:
+            self.landed_time[step] = t
         self.pg.land(step, sole_pose_in_world[:2] - self.origin[:2], k)
 
     def _step_pose(self, m: int) -> np.ndarray:

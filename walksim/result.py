@@ -18,6 +18,9 @@ class FootstepRecord:
         reference: [x, y, yaw] of the reference plan [m, m, rad].
         planned: [x, y, yaw] planned at touch-down.
         actual: [x, y, yaw] measured after touch-down, or None.
+        touchdown_time: when it touched down [s]: when its sole took ``sim.touchdown_force`` of
+            the weight if that came before the timeline's touch-down, else the timeline's.
+        scheduled_time: the timeline's touch-down [s].
     """
 
     index: int
@@ -25,6 +28,8 @@ class FootstepRecord:
     reference: list[float]
     planned: list[float]
     actual: list[float] | None
+    touchdown_time: float = 0.0
+    scheduled_time: float = 0.0
 
 
 @dataclass
@@ -122,9 +127,15 @@ class RunResult:
             act = "-" if s.actual is None else f"({s.actual[0] * 1e3:7.1f}, {s.actual[1] * 1e3:7.1f})"
             lines.append(
                 f"  #{s.index:<3d} {s.side:<5s}          ({s.reference[0] * 1e3:7.1f}, {s.reference[1] * 1e3:7.1f})  "
-                f"({s.planned[0] * 1e3:7.1f}, {s.planned[1] * 1e3:7.1f})  {act}"
+                f"({s.planned[0] * 1e3:7.1f}, {s.planned[1] * 1e3:7.1f})  {act}{_early(s)}"
             )
         return "\n".join(lines)
+
+
+def _early(step: FootstepRecord) -> str:
+    """' early by 0.08 s' for a step that touched down more than a control tick early, else ''."""
+    ahead = step.scheduled_time - step.touchdown_time
+    return f"  {ahead:.2f} s early" if ahead > 0.015 else ""
 
 
 def _finite(obj: Any) -> Any:

@@ -25,14 +25,17 @@ def distance_to_box(point: np.ndarray, centre: np.ndarray, yaw: float, box: np.n
 
 
 def footstep_records(pg: PatternGenerator, landed_upto: int, actual: dict[int, np.ndarray] | None = None,
-                     origin: np.ndarray = np.zeros(2)) -> list[FootstepRecord]:
+                     origin: np.ndarray = np.zeros(2), touchdown_times: dict[int, float] | None = None
+                     ) -> list[FootstepRecord]:
     """Records of the steps (index >= 2) that landed by sample ``landed_upto``, in the world.
 
     Args:
         actual: step -> measured (x, y, yaw) in the world; None on the ideal plant, where a step
             lands where it was planned.
         origin: (2,) the plan frame's origin in the world [m].
+        touchdown_times: step -> measured touch-down time [s] (default: the timeline's).
     """
+    T = pg.lipm.T
     records = []
     for m, step in enumerate(pg.steps):
         if m < 2 or pg.timeline.touchdown[m] > landed_upto or (actual is not None and m not in actual):
@@ -40,7 +43,9 @@ def footstep_records(pg: PatternGenerator, landed_upto: int, actual: dict[int, n
         ref = [*map(float, step.position_in_world + origin), float(step.yaw)]
         planned = [*map(float, pg.planned_at_touchdown.get(m, pg.planned[m]) + origin), float(step.yaw)]
         act = planned if actual is None else [float(v) for v in actual[m][:3]]
-        records.append(FootstepRecord(m, step.side, ref, planned, act))
+        scheduled = float(pg.timeline.touchdown[m] * T)
+        touched = (touchdown_times or {}).get(m, scheduled)
+        records.append(FootstepRecord(m, step.side, ref, planned, act, touched, scheduled))
     return records
 
 
