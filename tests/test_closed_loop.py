@@ -131,7 +131,7 @@ def test_early_touchdown_holds_the_foot_and_fixes_the_step():
     assert ctrl.early_touchdown(late, {side: 2 * threshold * weight}) == swing
     k = int(np.floor(late / T))
     touched = np.array([0.15, 0.06, 0.01])
-    ctrl.land(swing, touched, k)
+    ctrl.land(swing, touched, late)
     assert ctrl.early_touchdown(late, {side: weight}) is None  # landed once
     assert pg.touchdown[swing] == k and swing not in pg.window(k).variable_steps
     np.testing.assert_allclose(ctrl.feet_targets(late)[side], [0.15, 0.06, 0.0, 0.01])

@@ -138,8 +138,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
             by_side[side] += f
         early = ctrl.early_touchdown(t + dt_control, by_side)
         if early is not None:
-            ctrl.land(early, _sole_pose(data, SOLE_FRAMES[pg.steps[early].side]),
-                      int(np.floor((t + dt_control) / T + 1e-9)), t + dt_control)
+            ctrl.land(early, _sole_pose(data, SOLE_FRAMES[pg.steps[early].side]), t + dt_control)
         margin = None
         if zmp is not None:
             # Support polygon: the hull of the soles in contact (their outline, not the contact points).

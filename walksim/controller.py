@@ -87,13 +87,15 @@ class WalkingController:
         return self.data.com[0].copy(), self.data.vcom[0].copy()
 
     # -- footsteps --------------------------------------------------------------------------
-    def land(self, step: int, sole_pose_in_world: np.ndarray, k: int | None = None, t: float | None = None) -> None:
-        """A step touched down where the sole is now (x, y, yaw in the world); ``k``: the sample
-        of an early touchdown (before the timeline's), after which the sole is held there; ``t``:
-        its time [s]."""
+    def land(self, step: int, sole_pose_in_world: np.ndarray, early_time: float | None = None) -> None:
+        """A step touched down where the sole is now (x, y, yaw in the world); ``early_time`` [s]:
+        when, if before the timeline's touch-down (the sole is then held there, and the MPC fixes
+        the step from that sample on)."""
         self.landed_pose[step] = sole_pose_in_world.copy()
-        if t is not None:
-            self.landed_time[step] = t
+        k = None
+        if early_time is not None:
+            self.landed_time[step] = early_time
+            k = int(np.floor(early_time / self.lipm.T + 1e-9))
         self.pg.land(step, sole_pose_in_world[:2] - self.origin[:2], k)
 
     def _step_pose(self, m: int) -> np.ndarray:
