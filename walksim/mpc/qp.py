@@ -212,10 +212,12 @@ def _general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef
     l = np.empty(m)
     u = np.empty(m)
     # ZMP in its boxes: box_lo <= R_k^T (z_k - centre_k - sum_j coef_kj S dV_j) <= box_hi.
+    offset = np.empty((N, 2))  # R_k^T (centre_k - Z_offset_k)
     for k in range(N):
         c, sn = np.cos(yaw[k]), np.sin(yaw[k])
         off0 = c * (centre[k, 0] - Z_offset[2 * k]) + sn * (centre[k, 1] - Z_offset[2 * k + 1])
         off1 = -sn * (centre[k, 0] - Z_offset[2 * k]) + c * (centre[k, 1] - Z_offset[2 * k + 1])
+        offset[k, 0], offset[k, 1] = off0, off1
         for col in range(2 * N):
             C[2 * k, col] = c * Z_block[2 * k, col] + sn * Z_block[2 * k + 1, col]
             C[2 * k + 1, col] = -sn * Z_block[2 * k, col] + c * Z_block[2 * k + 1, col]
@@ -234,8 +236,7 @@ def _general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef
         k = ffs[t]
         nx, ny = slab_normal[k, 0], slab_normal[k, 1]
         C[row] = nx * C[2 * k] + ny * C[2 * k + 1]
-        base_lo, base_hi = l[2 * k] - box_lo[k, 0], l[2 * k + 1] - box_lo[k, 1]  # the offsets
-        across = nx * base_lo + ny * base_hi
+        across = nx * offset[k, 0] + ny * offset[k, 1]
         l[row], u[row] = slab_lo[k] + across, slab_hi[k] + across
         row += 1
     if m_v > 0 and swing >= 0:
