@@ -276,6 +276,8 @@ def _window_arrays(k, N, kinds, steps, thetas, touchdown, liftoff, reference, st
     slab_normal = np.zeros((N, 2))
     slab_lo = np.zeros(N)
     slab_hi = np.zeros(N)
+    hull_lo = np.empty((N, 2))
+    hull_hi = np.empty((N, 2))
     for n in range(N):
         i, i2 = first[n], second[n]
         yaw[n] = step_yaw[i]
@@ -312,16 +314,12 @@ def _window_arrays(k, N, kinds, steps, thetas, touchdown, liftoff, reference, st
                 v = np.array([nx * lo[n, 0] + ny * lo[n, 1], nx * lo[n, 0] + ny * hi[n, 1],
                               nx * hi[n, 0] + ny * lo[n, 1], nx * hi[n, 0] + ny * hi[n, 1]])
                 slab_lo[n], slab_hi[n] = v.min(), v.max()
-    hull_lo = lo.copy()
-    hull_hi = hi.copy()
-    for n in range(N):
-        if ff[n]:
-            sw0 = (np.cos(yaw[n]) * ff_dir[n, 0] + np.sin(yaw[n]) * ff_dir[n, 1]) * theta_max
-            sw1 = (-np.sin(yaw[n]) * ff_dir[n, 0] + np.cos(yaw[n]) * ff_dir[n, 1]) * theta_max
-            hull_lo[n, 0] += min(sw0, 0.0)
-            hull_hi[n, 0] += max(sw0, 0.0)
-            hull_lo[n, 1] += min(sw1, 0.0)
-            hull_hi[n, 1] += max(sw1, 0.0)
+        hull_lo[n], hull_hi[n] = lo[n], hi[n]
+        if ff[n]:  # the bounding box of the swept box
+            hull_lo[n, 0] += min(sx, 0.0)
+            hull_hi[n, 0] += max(sx, 0.0)
+            hull_lo[n, 1] += min(sy, 0.0)
+            hull_hi[n, 1] += max(sy, 0.0)
 
     # The foot in swing: its landing point moves by at most swing_step per axis per sample.
     swing = -1
