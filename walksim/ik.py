@@ -176,7 +176,7 @@ class WholeBodyIK:
         """Iterate from q (warm start: the previous tick's solution) towards the targets."""
         q = np.array(q, dtype=float)
         w = self.weights
-        nv, diag = self.nv, self._diag
+        diag = self._diag
         it = 0
         e, res = self._errors(q, targets)
         converged = max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance

@@ -87,10 +87,16 @@ class Lipm:
         return np.where(d >= 0, coeff(d), 0.0)
 
     @cached_property
+    def _recursive(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """(P_s, P_u) of the ZMP, position and velocity rows by recursion (a shortened first period)."""
+        rows = {"z": self.C_z, "p": np.array([1.0, 0.0, 0.0]), "v": np.array([0.0, 1.0, 0.0])}
+        return {name: preview_by_recursion(self, row) for name, row in rows.items()}
+
+    @cached_property
     def P_zs(self) -> np.ndarray:
         """ZMP from the initial state, shape (N, 3): row i is [1, iT, i^2 T^2 / 2 - h/g]."""
         if not self.uniform:
-            return preview_by_recursion(self, self.C_z)[0]
+            return self._recursive["z"][0]
         P = self._state_rows(np.array([1.0, 1.0, 1.0]))
         P[:, 2] -= self.com_height / self.gravity
         return P
@@ -99,7 +105,7 @@ class Lipm:
     def P_zu(self) -> np.ndarray:
         """ZMP from the jerks, shape (N, N), lower triangular."""
         if not self.uniform:
-            return preview_by_recursion(self, self.C_z)[1]
+            return self._recursive["z"][1]
         T, hg = self.T, self.com_height / self.gravity
         return self._toeplitz(lambda d: (1 + 3 * d + 3 * d * d) * T**3 / 6 - T * hg)
 
@@ -107,14 +113,14 @@ class Lipm:
     def P_ps(self) -> np.ndarray:
         """CoM position from the initial state, shape (N, 3)."""
         if not self.uniform:
-            return preview_by_recursion(self, np.array([1.0, 0.0, 0.0]))[0]
+            return self._recursive["p"][0]
         return self._state_rows(np.array([1.0, 1.0, 1.0]))
 
     @cached_property
     def P_pu(self) -> np.ndarray:
         """CoM position from the jerks, shape (N, N)."""
         if not self.uniform:
-            return preview_by_recursion(self, np.array([1.0, 0.0, 0.0]))[1]
+            return self._recursive["p"][1]
         T = self.T
         return self._toeplitz(lambda d: (1 + 3 * d + 3 * d * d) * T**3 / 6)
 
@@ -122,7 +128,7 @@ class Lipm:
     def P_vs(self) -> np.ndarray:
         """CoM velocity from the initial state, shape (N, 3): row i is [0, 1, iT]."""
         if not self.uniform:
-            return preview_by_recursion(self, np.array([0.0, 1.0, 0.0]))[0]
+            return self._recursive["v"][0]
         i = np.arange(1, self.N + 1, dtype=float)
         return np.column_stack([np.zeros(self.N), np.ones(self.N), i * self.T])
 
@@ -130,7 +136,7 @@ class Lipm:
     def P_vu(self) -> np.ndarray:
         """CoM velocity from the jerks, shape (N, N)."""
         if not self.uniform:
-            return preview_by_recursion(self, np.array([0.0, 1.0, 0.0]))[1]
+            return self._recursive["v"][1]
         T = self.T
         return self._toeplitz(lambda d: (1 + 2 * d) * T * T / 2)
 

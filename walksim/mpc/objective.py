@@ -10,11 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
+import numba
 import numpy as np
 
 from ..lipm import Lipm
-import numba
-
 from .activeset import inverse_factor
 from .params import MpcParams
 
