@@ -63,15 +63,27 @@ def test_dual_active_set_kkt_and_agreement_with_proxsuite(seed):
     np.testing.assert_allclose(again.x, x, atol=1e-12 * max(1.0, np.abs(x).max()))
 
 
-@pytest.mark.parametrize("seed", range(10))
+@pytest.mark.parametrize("seed", range(20))
 def test_box_solver_equals_dual_active_set(seed):
-    """On bound-only problems the two own solvers reach the same optimum (1e-9)."""
+    """On bound-only problems the own solvers reach the same optimum (1e-9): the box solver on
+    the free block, the box solver on the active bounds given H^-1 (cold, and warm-started from a
+    random point of the box), and the dual active-set solver; the multipliers given with H^-1
+    satisfy stationarity and have the sign of their bound."""
     rng = np.random.default_rng(100 + seed)
     H, g, _, _, _, lb, ub = _random_qp(rng, int(rng.integers(2, 40)), 0)
     box = solve_box_qp(H, g, lb, ub)
     dual = solve_qp(H, g, lb=lb, ub=ub)
     assert box.converged and dual.solved
-    np.testing.assert_allclose(box.x, dual.x, atol=1e-9 * max(1.0, np.abs(dual.x).max()))
+    scale = max(1.0, np.abs(dual.x).max())
+    np.testing.assert_allclose(box.x, dual.x, atol=1e-9 * scale)
+    inverse = np.linalg.inv(H)
+    start = np.clip(rng.normal(size=len(g)), lb, ub)
+    for x0 in (None, start):
+        sol = solve_box_qp(H, g, lb, ub, x0, inverse=inverse)
+        assert sol.converged
+        np.testing.assert_allclose(sol.x, dual.x, atol=1e-9 * scale)
+        assert np.abs(H @ sol.x + g + sol.z).max() < 1e-9 * max(1.0, np.abs(g).max())
+        assert np.all((sol.z <= 0) | (sol.x >= ub)) and np.all((sol.z >= 0) | (sol.x <= lb))
 
 
 def test_infeasible_and_not_convex_are_reported():

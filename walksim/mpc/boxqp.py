@@ -11,6 +11,12 @@ ends in finitely many iterations, with the optimum to round-off rather than to a
 is what the badly conditioned Z-space Hessian (cond ~1e8) needs. Warm-started from the previous
 window it usually takes one to three iterations. Compiled with numba (the IK and the ``fixed``
 MPC call it hundreds of times per simulated second).
+
+When H^-1 is known (``fixed`` without a free theta: it costs as little as H), the same iterations
+run on the active bounds instead of the free variables (``_solve_box_inverse``): the face minimiser
+is x = x_u - H^-1[:, A] z_A with H^-1[A, A] z_A = x_u[A] - b_A, x_u = -H^-1 g, so that one
+iteration costs O(n |A|) and a Cholesky of |A| x |A| (a handful of active bounds) instead of
+one of the free block (n - |A|)^3.
 """
 
 from __future__ import annotations
@@ -41,10 +47,16 @@ def solve_box_qp(
     x0: np.ndarray | None = None,
     max_iter: int = 200,
     tol: float = 1e-11,
+    inverse: np.ndarray | None = None,
 ) -> BoxSolution:
-    """Solve the box QP. ``tol`` is the multiplier sign tolerance, in the units of g."""
+    """Solve the box QP. ``tol`` is the multiplier sign tolerance, in the units of g;
+    ``inverse``: H^-1 (n, n) if known (H must then be positive definite)."""
     n = len(g)
     start = np.zeros(n) if x0 is None else np.asarray(x0, dtype=np.float64)
+    if inverse is not None:
+        x, z, it, ok = _solve_box_inverse(inverse, np.asarray(g, dtype=np.float64), np.asarray(lb, dtype=np.float64),
+                                          np.asarray(ub, dtype=np.float64), start, x0 is None, max_iter, tol)
+        return BoxSolution(x, z, int(it), bool(ok))
     x, z, it, ok = _solve_box(np.ascontiguousarray(H, dtype=np.float64), np.asarray(g, dtype=np.float64),
                               np.asarray(lb, dtype=np.float64), np.asarray(ub, dtype=np.float64), start, max_iter, tol)
     return BoxSolution(x, z, int(it), bool(ok))
@@ -145,3 +157,99 @@ def _solve_box(H, g, lb, ub, x0, max_iter, tol):
             acc += H[i, j] * x[j]
         grad[i] = acc
     return x, -grad, max_iter, False
+
+
+@numba.njit(cache=True)
+def _solve_box_inverse(M, g, lb, ub, x0, cold, max_iter, tol):
+    """``_solve_box`` with M = H^-1 given: the linear algebra runs on the active bounds (see the
+    module docstring). ``cold``: start from the unconstrained minimiser clipped to the bounds
+    instead of x0. Returns (x, z, iterations, converged) with H x + g + z = 0."""
+    n = g.shape[0]
+    for i in range(n):
+        if lb[i] > ub[i]:
+            return np.full(n, np.nan), np.full(n, np.nan), 0, False
+    x_u = np.zeros(n)  # unconstrained minimiser -M g
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc -= M[i, j] * g[j]
+        x_u[i] = acc
+    x = np.minimum(np.maximum(x_u if cold else x0, lb), ub)
+    at_lb = x <= lb
+    at_ub = x >= ub
+    active = np.empty(n, dtype=np.int64)
+    z_act = np.zeros(n)
+    face = np.empty(n)
+    MAA = np.empty((n, n))
+    L = np.empty((n, n))
+    rhs = np.zeros(n)
+    for it in range(1, max_iter + 1):
+        na = 0
+        for i in range(n):
+            if at_lb[i] or at_ub[i]:
+                active[na] = i
+                na += 1
+        # Face minimiser and the multipliers of its active bounds.
+        for a in range(na):
+            i = active[a]
+            rhs[a] = x_u[i] - (lb[i] if at_lb[i] else ub[i])
+            for b in range(na):
+                MAA[a, b] = M[i, active[b]]
+        if na > 0:
+            Ms, Ls = MAA[:na, :na], L[:na, :na]
+            Ls[:, :] = 0.0
+            if not cholesky(Ms, Ls):
+                return x, np.full(n, np.nan), it, False
+            cholesky_solve(Ls, rhs[:na], z_act[:na])
+        for i in range(n):
+            acc = x_u[i]
+            for a in range(na):
+                acc -= M[i, active[a]] * z_act[a]
+            face[i] = acc
+        # Largest step towards it that keeps the bounds of the free variables.
+        step = 1.0
+        j = -1
+        for i in range(n):
+            if at_lb[i] or at_ub[i]:
+                continue
+            d = face[i] - x[i]
+            if d < 0.0 and x[i] + d < lb[i]:
+                t = (lb[i] - x[i]) / d
+            elif d > 0.0 and x[i] + d > ub[i]:
+                t = (ub[i] - x[i]) / d
+            else:
+                continue
+            if t < step:
+                step = t
+                j = i
+        if j >= 0:
+            for i in range(n):
+                if not (at_lb[i] or at_ub[i]):
+                    x[i] += step * (face[i] - x[i])
+            if face[j] < x[j] or x[j] <= lb[j]:
+                x[j] = lb[j]
+                at_lb[j] = True
+            else:
+                x[j] = ub[j]
+                at_ub[j] = True
+            continue
+        for i in range(n):
+            if not (at_lb[i] or at_ub[i]):
+                x[i] = face[i]
+        # At the face minimiser: H x + g = -z on the active bounds. Release the one pulling
+        # inwards hardest (a lower bound with z > 0, i.e. a negative gradient; an upper one with
+        # z < 0): one at a time, so that the next direction moves it strictly inwards.
+        worst, worst_a = tol, -1
+        for a in range(na):
+            pull = z_act[a] if at_lb[active[a]] else -z_act[a]
+            if pull > worst:
+                worst, worst_a = pull, a
+        if worst_a >= 0:
+            at_lb[active[worst_a]] = False
+            at_ub[active[worst_a]] = False
+            continue
+        z = np.zeros(n)
+        for a in range(na):
+            z[active[a]] = z_act[a]
+        return x, z, it, bool(np.isfinite(x).all())
+    return x, np.full(n, np.nan), max_iter, False

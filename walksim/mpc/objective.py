@@ -34,6 +34,12 @@ class Objective:
         return p.gamma * Pinv.T @ Pinv + p.alpha * VP.T @ VP + p.beta * np.eye(lipm.N)
 
     @cached_property
+    def H_axis_inv(self) -> np.ndarray:
+        """H_axis^-1, shape (N, N) (the box solver of ``fixed`` works with it)."""
+        inv = np.linalg.inv(self.H_axis)
+        return (inv + inv.T) / 2
+
+    @cached_property
     def P_c(self) -> np.ndarray:
         """State-to-gradient map of (14) in Z for one axis, shape (N, 3)."""
         lipm, p = self.lipm, self.params

@@ -53,6 +53,7 @@ class QP:
     eps_abs: float = 1e-12  # dual tolerance that means ~1e-8 m of ZMP at this cost scale
     precondition: bool = False  # proxsuite's Ruiz equilibration: only the dense jerk rows need it
     factor: np.ndarray | None = None  # J^T with J J^T = H^-1 for the active-set solver, if known
+    inverse: np.ndarray | None = None  # H^-1 for the box solver, if known (``fixed`` without a free theta)
 
     @property
     def n(self) -> int:
@@ -62,18 +63,36 @@ class QP:
 def build_fixed(window: Window, objective: Objective, state: np.ndarray) -> QP:
     """Eq. (16): the simply bounded QP in Q = R^T Z (free theta shifted into Q on F-F samples)."""
     scale = objective.cost_scale
-    H, g, lb, ub, Z_map = _fixed_qp(
-        objective.H_axis, objective.P_c, objective.velocity_gradient, objective.velocity_ref, objective.params.beta,
+    H, g, lb, ub, Z_map, H_inv = _fixed_qp(
+        objective.H_axis, objective.H_axis_inv, objective.P_c, objective.velocity_gradient, objective.velocity_ref, objective.params.beta,
         state, window.samples, window.ff, window.theta_max, scale,
     )
     n = len(g)
     empty = np.zeros((0, n))
-    return QP("fixed", H, g, empty, np.zeros(0), np.zeros(0), lb, ub, Z_map, np.zeros(2 * window.N), empty, scale)
+    return QP("fixed", H, g, empty, np.zeros(0), np.zeros(0), lb, ub, Z_map, np.zeros(2 * window.N), empty, scale,
+              inverse=H_inv if len(H_inv) else None)
 
 
 @numba.njit(cache=True)
-def _fixed_qp(H_axis, P_c, velocity_gradient, velocity_ref, beta, state, samples, ff, theta_max, scale):
-    """(H, g, lb, ub, Z_map) of (16); Z = Z_map x with Z_map = [R, ff columns]."""
+def _rotated_blocks(A, c, s, factor, out):
+    """out[2i:2i+2, 2j:2j+2] = factor A[i, j] R_i^T R_j = factor A[i, j] rot(yaw_j - yaw_i), for i, j < N."""
+    N = A.shape[0]
+    for i in range(N):
+        for j in range(N):
+            h = factor * A[i, j]
+            cd = c[i] * c[j] + s[i] * s[j]
+            sd = c[i] * s[j] - s[i] * c[j]
+            out[2 * i, 2 * j], out[2 * i, 2 * j + 1] = h * cd, -h * sd
+            out[2 * i + 1, 2 * j], out[2 * i + 1, 2 * j + 1] = h * sd, h * cd
+
+
+@numba.njit(cache=True)
+def _fixed_qp(H_axis, H_axis_inv, P_c, velocity_gradient, velocity_ref, beta, state, samples, ff, theta_max, scale):
+    """(H, g, lb, ub, Z_map, H^-1) of (16); Z = Z_map x with Z_map = [R, ff columns].
+
+    H^-1 = R^T (H_Z)^-1 R costs no more than H when there is no free theta (R is orthogonal);
+    with one, H is singular and the returned inverse is empty (0, 0).
+    """
     g_z = gradient_z(P_c, velocity_gradient, velocity_ref, beta, state, samples[:, ZMP_REF : ZMP_REF + 2])
     yaw = samples[:, YAW]
     lo, hi = samples[:, LO : LO + 2], samples[:, HI : HI + 2]
@@ -84,14 +103,12 @@ def _fixed_qp(H_axis, P_c, velocity_gradient, velocity_ref, beta, state, samples
     n = 2 * N + n_ff
     c, s = np.cos(yaw), np.sin(yaw)
     H = np.empty((n, n))
-    # Block (i, j) of R^T H R is H_axis[i, j] R_i^T R_j = H_axis[i, j] rot(yaw_j - yaw_i).
-    for i in range(N):
-        for j in range(N):
-            h = scale * H_axis[i, j]
-            cd = c[i] * c[j] + s[i] * s[j]
-            sd = c[i] * s[j] - s[i] * c[j]
-            H[2 * i, 2 * j], H[2 * i, 2 * j + 1] = h * cd, -h * sd
-            H[2 * i + 1, 2 * j], H[2 * i + 1, 2 * j + 1] = h * sd, h * cd
+    _rotated_blocks(H_axis, c, s, scale, H)  # block (i, j) of R^T H R is H_axis[i, j] R_i^T R_j
+    if n_ff == 0:
+        H_inv = np.empty((n, n))
+        _rotated_blocks(H_axis_inv, c, s, 1.0 / scale, H_inv)
+    else:
+        H_inv = np.empty((0, 0))
     for t in range(n_ff):
         k = ffs[t]
         dx, dy = ff_dir[k, 0], ff_dir[k, 1]
@@ -121,7 +138,7 @@ def _fixed_qp(H_axis, P_c, velocity_gradient, velocity_ref, beta, state, samples
         g[2 * N + t] = scale * (ff_dir[k, 0] * g_z[2 * k] + ff_dir[k, 1] * g_z[2 * k + 1])
         lb[2 * N + t], ub[2 * N + t] = 0.0, theta_max
         Z_map[2 * k, 2 * N + t], Z_map[2 * k + 1, 2 * N + t] = ff_dir[k, 0], ff_dir[k, 1]
-    return H, g, lb, ub, Z_map
+    return H, g, lb, ub, Z_map, H_inv
 
 
 def build_general(

@@ -93,7 +93,7 @@ class Solver:
         start = time.perf_counter()
         retried = False
         if n_in == 0 and self.box_solver:
-            box = solve_box_qp(problem.H, problem.g, problem.lb, problem.ub, x0)
+            box = solve_box_qp(problem.H, problem.g, problem.lb, problem.ub, x0, inverse=problem.inverse)
             if box.converged:
                 elapsed = (time.perf_counter() - start) * 1e6
                 return Solution(True, box.x, np.zeros(0), box.z, "BOX_SOLVED", box.iterations, False, elapsed)

@@ -265,19 +265,16 @@ def _window_arrays(k, N, kinds, steps, thetas, touchdown, liftoff, reference, st
         ref_pos[i, 0] = src[0] + box_offset[i, 0]
         ref_pos[i, 1] = src[1] + box_offset[i, 1]
 
-    yaw = np.empty(N)
-    lo = np.empty((N, 2))
-    hi = np.empty((N, 2))
-    centre = np.empty((N, 2))
-    zmp_ref = np.empty((N, 2))
+    # The per-sample columns are written in place, through views of ``samples``.
+    samples = np.zeros((N, N_COLUMNS))
+    yaw = samples[:, YAW]
+    lo, hi = samples[:, LO : LO + 2], samples[:, HI : HI + 2]
+    centre, zmp_ref = samples[:, CENTRE : CENTRE + 2], samples[:, ZMP_REF : ZMP_REF + 2]
+    ff_dir, slab_normal = samples[:, FF_DIR : FF_DIR + 2], samples[:, SLAB_NORMAL : SLAB_NORMAL + 2]
+    slab_lo, slab_hi = samples[:, SLAB_LO], samples[:, SLAB_HI]
+    hull_lo, hull_hi = samples[:, HULL_LO : HULL_LO + 2], samples[:, HULL_HI : HULL_HI + 2]
     coef = np.zeros((N, m_v))
     ff = np.zeros(N, dtype=np.bool_)
-    ff_dir = np.zeros((N, 2))
-    slab_normal = np.zeros((N, 2))
-    slab_lo = np.zeros(N)
-    slab_hi = np.zeros(N)
-    hull_lo = np.empty((N, 2))
-    hull_hi = np.empty((N, 2))
     for n in range(N):
         i, i2 = first[n], second[n]
         yaw[n] = step_yaw[i]
@@ -311,10 +308,11 @@ def _window_arrays(k, N, kinds, steps, thetas, touchdown, liftoff, reference, st
                 norm = np.hypot(sx, sy)
                 nx, ny = -sy / norm, sx / norm
                 slab_normal[n, 0], slab_normal[n, 1] = nx, ny
-                v = np.array([nx * lo[n, 0] + ny * lo[n, 1], nx * lo[n, 0] + ny * hi[n, 1],
-                              nx * hi[n, 0] + ny * lo[n, 1], nx * hi[n, 0] + ny * hi[n, 1]])
-                slab_lo[n], slab_hi[n] = v.min(), v.max()
-        hull_lo[n], hull_hi[n] = lo[n], hi[n]
+                a, b = nx * lo[n, 0], nx * hi[n, 0]
+                slab_lo[n] = min(a, b) + min(ny * lo[n, 1], ny * hi[n, 1])
+                slab_hi[n] = max(a, b) + max(ny * lo[n, 1], ny * hi[n, 1])
+        for a in range(2):
+            hull_lo[n, a], hull_hi[n, a] = lo[n, a], hi[n, a]
         if ff[n]:  # the bounding box of the swept box
             hull_lo[n, 0] += min(sx, 0.0)
             hull_hi[n, 0] += max(sx, 0.0)
@@ -356,18 +354,6 @@ def _window_arrays(k, N, kinds, steps, thetas, touchdown, liftoff, reference, st
             zone_lo[n_z, 0], zone_lo[n_z, 1] = x0, nominal + ylo
             zone_hi[n_z, 0], zone_hi[n_z, 1] = x1, nominal + yhi
             n_z += 1
-    samples = np.empty((N, N_COLUMNS))
-    samples[:, YAW] = yaw
-    samples[:, LO : LO + 2] = lo
-    samples[:, HI : HI + 2] = hi
-    samples[:, CENTRE : CENTRE + 2] = centre
-    samples[:, FF_DIR : FF_DIR + 2] = ff_dir
-    samples[:, HULL_LO : HULL_LO + 2] = hull_lo
-    samples[:, HULL_HI : HULL_HI + 2] = hull_hi
-    samples[:, SLAB_NORMAL : SLAB_NORMAL + 2] = slab_normal
-    samples[:, SLAB_LO] = slab_lo
-    samples[:, SLAB_HI] = slab_hi
-    samples[:, ZMP_REF : ZMP_REF + 2] = zmp_ref
     zone_table = np.empty((n_z, N_ZONE_COLUMNS))
     for z in range(n_z):
         zone_table[z, Z_PREV_VAR], zone_table[z, Z_NEXT_VAR] = zone_var[z, 0], zone_var[z, 1]
