@@ -10,7 +10,10 @@ import pytest
 
 from walksim.run import run_scenario
 from walksim.scenario import load_scenario
-from walksim.sensing import convex_hull, polygon_margin
+import mujoco
+
+from walksim.robot import Robot
+from walksim.sensing import convex_hull, polygon_margin, sense_soles
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -67,6 +70,33 @@ def test_same_scenario_twice_gives_identical_footsteps(tmp_path):
     for key in ("distance", "zmp_margin_min", "ik", "realtime_factor"):
         assert key in outs[0]
     assert outs[0]["ik"]["solve_us_median"] > 0
+
+
+def test_sole_sensing_standing():
+    """Standing still on both soles: the decoded normal forces equal mj_contactForce's (1e-9 N),
+    they carry the weight (the soles are the only contacts; 1 %), and the ZMP lies inside the
+    hull of the two soles, which contains every contact point."""
+    robot = Robot.load("nao_scale")
+    model = robot.mj_model
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    data.ctrl[:] = data.qpos[robot.mj_qpos_index]
+    for _ in range(500):
+        mujoco.mj_step(model, data)
+    soles = {side: model.geom(f"{side[0]}_sole").id for side in ("left", "right")}
+    sensed = sense_soles(model, data, soles)
+    expected = dict.fromkeys(soles, 0.0)
+    wrench = np.zeros(6)
+    for i in range(data.ncon):
+        contact = data.contact[i]
+        mujoco.mj_contactForce(model, data, i, wrench)
+        side = next(s for s, g in soles.items() if g in (contact.geom1, contact.geom2))
+        expected[side] += abs(contact.frame.reshape(3, 3)[:, 2] @ wrench[:3])
+        assert polygon_margin(contact.pos[:2].copy(), sensed.hull) >= -1e-9
+    for side in soles:
+        assert sensed.force_by_side[side] == pytest.approx(expected[side], abs=1e-9)
+    assert sum(sensed.force_by_side.values()) == pytest.approx(robot.mass * 9.81, rel=0.01)
+    assert sensed.margin > 0.0 and sensed.margin == pytest.approx(polygon_margin(sensed.zmp, sensed.hull))
 
 
 def test_polygon_margin_signed_distance():

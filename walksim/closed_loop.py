@@ -22,7 +22,7 @@ from .result import RunResult, TimingStats
 from .robot import Robot
 from .run import foot_deviations, footstep_records
 from .scenario import Scenario
-from .sensing import convex_hull, polygon_margin, sole_contacts, sole_corners, zmp_from_contacts
+from .sensing import sense_soles
 
 
 def _sole_pose(data: mujoco.MjData, site: str) -> np.ndarray:
@@ -131,23 +131,15 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         c2 = time.perf_counter()
         control_s += c1 - c0
         physics_s += c2 - c1
-        points, forces, sides = sole_contacts(model, data, sole_geoms)
-        zmp = zmp_from_contacts(points, forces)
-        by_side = dict.fromkeys(sides, 0.0)
-        for side, f in zip(sides, forces.tolist()):
-            by_side[side] += f
-        early = ctrl.early_touchdown(t + dt_control, by_side)
+        sensed = sense_soles(model, data, sole_geoms)
+        zmp, margin = sensed.zmp, sensed.margin
+        early = ctrl.early_touchdown(t + dt_control, sensed.force_by_side)
         if early is not None:
             ctrl.land(early, _sole_pose(data, SOLE_FRAMES[pg.steps[early].side]), t + dt_control)
-        margin = None
-        if zmp is not None:
-            # Support polygon: the hull of the soles in contact (their outline, not the contact points).
-            corners = sole_corners(model, data, [sole_geoms[side] for side in sorted(set(sides))])
-            hull = convex_hull(corners)
-            margin = polygon_margin(zmp, hull)
+        if margin is not None:
             margins.append(margin)
             if recorder is not None and tick % ticks_per_sample == 0:
-                recorder.support_polygon((tick + 1) * dt_control, hull)
+                recorder.support_polygon((tick + 1) * dt_control, sensed.hull)
         com_z = float(data.subtree_com[1][2])
         reason = _fall(model, data, scenario, floor, soles, torso, com_z, nominal_z)
         if recorder is not None:

@@ -7,26 +7,73 @@ compiled with numba.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import mujoco
 import numba
 import numpy as np
 
 
-def sole_contacts(model: mujoco.MjModel, data: mujoco.MjData, sole_geoms: dict[str, int]):
-    """Contact points (k, 3) in the world [m], normal forces (k,) [N] and side of each sole contact.
+@dataclass
+class SoleSensing:
+    """What the soles' contacts measure at one instant (world frame).
+
+    Attributes:
+        zmp: (2,) ZMP on the flat floor [m] (the normal-force-weighted mean of the contact
+            points), or None without contact force.
+        force_by_side: side -> normal force carried by that sole [N].
+        hull: (k, 2) support polygon: the convex hull of the outlines of the soles in contact [m].
+        margin: signed distance of the ZMP inside the hull [m] (negative outside), or None.
+    """
+
+    zmp: np.ndarray | None
+    force_by_side: dict[str, float]
+    hull: np.ndarray
+    margin: float | None
+
+
+def sense_soles(model: mujoco.MjModel, data: mujoco.MjData, sole_geoms: dict[str, int]) -> SoleSensing:
+    """Contact forces of the sole geoms (``side -> geom id``), the ZMP and its support polygon.
 
     The force of each contact is decoded from the constraint forces as ``mj_contactForce`` does
-    (pyramidal or elliptic cones) and projected on the world z axis.
+    (pyramidal or elliptic cones) and projected on the world z axis. One compiled kernel: this
+    runs at every control tick.
     """
-    if data.ncon == 0:
-        return np.zeros((0, 3)), np.zeros(0), []
     sides = list(sole_geoms)
     c = data.contact
-    rows, forces, side = _sole_contact_forces(
-        c.geom, c.frame, c.efc_address, c.dim, c.friction, data.efc_force,
+    zmp, force, hull, margin = _sense(
+        c.geom, c.frame, c.efc_address, c.dim, c.friction, c.pos, data.efc_force,
         model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL, np.array([sole_geoms[s] for s in sides]),
+        data.geom_xpos, data.geom_xmat, model.geom_size,
     )
-    return c.pos[rows], forces, [sides[i] for i in side]
+    has_zmp = np.isfinite(zmp[0])
+    return SoleSensing(zmp if has_zmp else None, dict(zip(sides, force.tolist())), hull,
+                       float(margin) if has_zmp else None)
+
+
+@numba.njit(cache=True)
+def _sense(geom, frame, efc_address, dim, friction, pos, efc_force, pyramidal, sole_ids, geom_xpos, geom_xmat,
+           geom_size):
+    """(zmp (2,) or NaN, normal force per sole (n_soles,), hull (k, 2), margin) of ``sense_soles``."""
+    rows, forces, side = _sole_contact_forces(geom, frame, efc_address, dim, friction, efc_force, pyramidal, sole_ids)
+    n_soles = sole_ids.shape[0]
+    force = np.zeros(n_soles)
+    zmp = np.zeros(2)
+    total = 0.0
+    for c in range(rows.shape[0]):
+        force[side[c]] += forces[c]
+        zmp[0] += forces[c] * pos[rows[c], 0]
+        zmp[1] += forces[c] * pos[rows[c], 1]
+        total += forces[c]
+    touching = np.zeros(n_soles, dtype=np.bool_)
+    for c in range(rows.shape[0]):
+        touching[side[c]] = True
+    hull = convex_hull(_box_bottom_corners(geom_xpos, geom_xmat, geom_size, sole_ids[touching]))
+    if total <= 1e-6:
+        zmp[:] = np.nan
+        return zmp, force, hull, np.nan
+    zmp /= total
+    return zmp, force, hull, polygon_margin(zmp, hull)
 
 
 @numba.njit(cache=True)
@@ -64,11 +111,6 @@ def _sole_contact_forces(geom, frame, efc_address, dim, friction, efc_force, pyr
     return rows[:k].copy(), forces[:k].copy(), side[:k].copy()
 
 
-def sole_corners(model: mujoco.MjModel, data: mujoco.MjData, geoms) -> np.ndarray:
-    """(4 k, 2) planar corners in the world of the bottom faces of k box sole geoms [m]."""
-    return _box_bottom_corners(data.geom_xpos, data.geom_xmat, model.geom_size, np.atleast_1d(np.asarray(geoms, dtype=np.int64)))
-
-
 @numba.njit(cache=True)
 def _box_bottom_corners(geom_xpos, geom_xmat, geom_size, geoms):
     out = np.empty((4 * geoms.shape[0], 2))
@@ -81,14 +123,6 @@ def _box_bottom_corners(geom_xpos, geom_xmat, geom_size, geoms):
                 out[4 * n + c, a] = (pos[a] + xmat[3 * a] * local[0] + xmat[3 * a + 1] * local[1]
                                      + xmat[3 * a + 2] * local[2])
     return out
-
-
-def zmp_from_contacts(points: np.ndarray, forces: np.ndarray) -> np.ndarray | None:
-    """ZMP on a flat floor: the normal-force-weighted mean of the contact points, (2,) [m]."""
-    total = forces.sum()
-    if total <= 1e-6:
-        return None
-    return (points[:, :2] * forces[:, None]).sum(axis=0) / total
 
 
 @numba.njit(cache=True)
