@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from walksim.ik import IkTargets, WholeBodyIK
+from walksim.ik import IkTargets, WholeBodyIK, log3
 from walksim.robot import Robot
 
 FEET = ["l_sole", "r_sole"]
@@ -24,6 +24,24 @@ def _poses(model, q):
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
     return pin.centerOfMass(model, data, q), {f: data.oMf[model.getFrameId(f)].copy() for f in FEET}
+
+
+def test_log3_equals_pinocchio():
+    """The compiled log3 of the IK's orientation errors equals Pinocchio's (1e-9 rad), for small,
+    generic and near-pi rotations (both signs of the axis)."""
+    rng = np.random.default_rng(3)
+    for angle in [0.0, 1e-9, 1e-5, 1e-3, 0.3, 1.5, 3.0, np.pi - 1e-3, np.pi - 1e-6, np.pi]:
+        for _ in range(20):
+            axis = rng.normal(size=3)
+            w = angle * axis / np.linalg.norm(axis)
+            R = pin.exp3(w)
+            expected = pin.log3(R)
+            got = log3(R)
+            if angle > np.pi - 1e-5:  # w and -w are the same rotation at pi
+                assert np.linalg.norm(got) == pytest.approx(np.linalg.norm(expected), abs=1e-9)
+                np.testing.assert_allclose(pin.exp3(got), R, atol=1e-9)
+            else:
+                np.testing.assert_allclose(got, expected, atol=1e-9)
 
 
 def test_task_jacobians_match_finite_differences(nao):

@@ -27,17 +27,82 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @numba.njit(cache=True)
-def _residuals(e):
-    """(com, worst foot position, worst foot orientation, torso) norms of the stacked errors."""
-    n_feet = (e.shape[0] - 6) // 6
-    com = np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
-    pos = rot = 0.0
-    for f in range(n_feet):
+def log3(R):
+    """The rotation vector (3,) [rad] of a rotation matrix R (3, 3): exp([w]x) = R, |w| <= pi.
+
+    theta = atan2(|vee(R - R^T)| / 2, (tr R - 1) / 2). Near 0 a Taylor expansion of
+    theta / (2 sin theta); near pi the axis from the diagonal of
+    (R + R^T) / 2 = I + (1 - cos theta) (a a^T - I), its sign from the skew part.
+    """
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    cos_t = min(max((tr - 1.0) / 2.0, -1.0), 1.0)
+    vee = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    sin_t = 0.5 * np.sqrt(vee[0] ** 2 + vee[1] ** 2 + vee[2] ** 2)
+    theta = np.arctan2(sin_t, cos_t)  # accurate at both ends, unlike arccos near pi
+    if theta < 1e-4:
+        return 0.5 * (1.0 + theta * theta / 6.0) * vee
+    if theta < np.pi - 1e-4:
+        return theta / (2.0 * sin_t) * vee
+    # Near pi: a_i^2 = (R_ii - cos theta) / (1 - cos theta); the largest component fixes the others.
+    axis = np.empty(3)
+    for i in range(3):
+        axis[i] = np.sqrt(max((R[i, i] - cos_t) / (1.0 - cos_t), 0.0))
+    i = np.argmax(axis)
+    sign_i = 1.0 if vee[i] >= 0.0 else -1.0
+    axis[i] *= sign_i
+    for j in range(3):
+        if j != i:
+            axis[j] = (R[i, j] + R[j, i]) / (2.0 * (1.0 - cos_t) * axis[i])
+    return theta * axis / np.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
+
+
+@numba.njit(cache=True)
+def _task_errors(e, com_target, com, positions_target, positions, rotations_target, rotations):
+    """Fill e = (com error, per foot: position error and log3(R_target R^T), torso log3) and return
+    the residuals (com, worst foot position, worst foot orientation, torso). The last row of
+    ``rotations*`` is the torso; ``positions*`` hold the feet only."""
+    n_feet = positions.shape[0]
+    for a in range(3):
+        e[a] = com_target[a] - com[a]
+    com_res = np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
+    pos = rot = torso = 0.0
+    for f in range(n_feet + 1):
         r = 3 + 6 * f
+        w = log3(rotations_target[f] @ rotations[f].T)
+        if f == n_feet:
+            e[r : r + 3] = w
+            torso = np.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+            break
+        for a in range(3):
+            e[r + a] = positions_target[f, a] - positions[f, a]
+        e[r + 3 : r + 6] = w
         pos = max(pos, np.sqrt(e[r] ** 2 + e[r + 1] ** 2 + e[r + 2] ** 2))
-        rot = max(rot, np.sqrt(e[r + 3] ** 2 + e[r + 4] ** 2 + e[r + 5] ** 2))
-    r = 3 + 6 * n_feet
-    return com, pos, rot, np.sqrt(e[r] ** 2 + e[r + 1] ** 2 + e[r + 2] ** 2)
+        rot = max(rot, np.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2))
+    return com_res, pos, rot, torso
+
+
+@numba.njit(cache=True)
+def _normal_equations(J, e, task_weights, damping, posture, q_reference, q, lower, upper, H, g, lb, ub):
+    """Fill the step QP of the module docstring: H = J^T W J + damping I + posture on the joints,
+    g = -J^T W e - posture (q_ref - q)_joints, and the joint-limit bounds on dv (free flyer: 6 free)."""
+    n_tasks, nv = J.shape
+    for i in range(nv):
+        acc = 0.0
+        for t in range(n_tasks):
+            acc -= J[t, i] * task_weights[t] * e[t]
+        g[i] = acc
+        for j in range(i, nv):
+            acc = 0.0
+            for t in range(n_tasks):
+                acc += J[t, i] * task_weights[t] * J[t, j]
+            H[i, j] = acc
+            H[j, i] = acc
+        H[i, i] += damping
+    for i in range(6, nv):
+        H[i, i] += posture
+        g[i] -= posture * (q_reference[i + 1] - q[i + 1])
+        lb[i] = min(lower[i - 6] - q[i + 1], 0.0)
+        ub[i] = max(upper[i - 6] - q[i + 1], 0.0)
 
 
 @dataclass(frozen=True)
@@ -124,26 +189,28 @@ class WholeBodyIK:
             [np.full(3, w.com), *[np.r_[np.full(3, w.foot_position), np.full(3, w.foot_orientation)] for _ in foot_frames],
              np.full(3, w.torso)]
         )
-        self._diag = np.arange(nv)
         self._lb = np.full(nv, -np.inf)
         self._ub = np.full(nv, np.inf)
+        self._H = np.zeros((nv, nv))
+        self._g = np.zeros(nv)
+        n_feet = len(foot_frames)
+        self._positions, self._positions_target = np.zeros((n_feet, 3)), np.zeros((n_feet, 3))
+        self._rotations, self._rotations_target = np.zeros((n_feet + 1, 3, 3)), np.zeros((n_feet + 1, 3, 3))
 
     def _errors(self, q: np.ndarray, targets: IkTargets):
         """Forward kinematics at q; the stacked task errors e (3 + 6 n_feet + 3,) and the residuals
         (com, worst foot position, worst foot orientation, torso)."""
         model, data = self.model, self.data
         pin.framesForwardKinematics(model, data, q)
+        com = pin.centerOfMass(model, data, pin.KinematicLevel.POSITION, False)
+        P, R, P_t, R_t = self._positions, self._rotations, self._positions_target, self._rotations_target
+        for n, (name, fid) in enumerate(self.foot_ids.items()):
+            current, target = data.oMf[fid], targets.feet[name]
+            P[n], R[n] = current.translation, current.rotation
+            P_t[n], R_t[n] = target.translation, target.rotation
+        R[-1], R_t[-1] = data.oMf[self.torso_id].rotation, targets.torso_rotation
         e = self._e
-        e[:3] = targets.com - pin.centerOfMass(model, data, q, False)
-        row = 3
-        for name, fid in self.foot_ids.items():
-            current = data.oMf[fid]
-            target = targets.feet[name]
-            e[row : row + 3] = target.translation - current.translation
-            e[row + 3 : row + 6] = pin.log3(target.rotation @ current.rotation.T)
-            row += 6
-        e[row:] = pin.log3(targets.torso_rotation @ data.oMf[self.torso_id].rotation.T)
-        return e, _residuals(e)
+        return e, _task_errors(e, targets.com, com, P_t, P, R_t, R)
 
     def _jacobian(self, q: np.ndarray) -> np.ndarray:
         """The stacked task Jacobian (3 + 6 n_feet + 3, nv) at q (world-aligned frames)."""
@@ -176,21 +243,14 @@ class WholeBodyIK:
         """Iterate from q (warm start: the previous tick's solution) towards the targets."""
         q = np.array(q, dtype=float)
         w = self.weights
-        diag = self._diag
         it = 0
         e, res = self._errors(q, targets)
         converged = max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance
         while not converged and it < self.max_iterations:
             J = self._jacobian(q)
-            Jw = J * self._task_weights[:, None]
-            H = Jw.T @ J
-            g = -(Jw.T @ e)
-            H[diag, diag] += w.damping
-            H[diag[6:], diag[6:]] += w.posture
-            g[6:] -= w.posture * (self.q_reference[7:] - q[7:])
-            lb, ub = self._lb, self._ub
-            lb[6:] = np.minimum(self.lower - q[7:], 0.0)
-            ub[6:] = np.maximum(self.upper - q[7:], 0.0)
+            H, g, lb, ub = self._H, self._g, self._lb, self._ub
+            _normal_equations(J, e, self._task_weights, w.damping, w.posture, self.q_reference, q, self.lower,
+                              self.upper, H, g, lb, ub)
             dv = self._step(H, g, lb, ub)
             if dv is None:
                 break
