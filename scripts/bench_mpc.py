@@ -14,6 +14,7 @@ dense QP for ``fixed``), so that each column compares the formulations with one 
 Variants: ``fixed`` (16), ``fixed_general`` (15) with general constraints in Z, ``jerk`` (Herdt
 et al. 2010 in U), ``l2`` (18), ``l1`` (20), ``linf`` (21). With ``--json`` it writes each name to its
 ``median_us`` and ``p99_us`` with the own solvers, and the proxsuite ones under ``NAME_proxsuite``.
+A second table splits the own solvers' medians into window, QP build and solve.
 """
 
 from __future__ import annotations
@@ -49,18 +50,22 @@ def _walk_states(scenario, formulation: str, push: bool):
     return pg, samples
 
 
-def _time_one(pg: PatternGenerator, solver: Solver, build, k, state, planned, last_x) -> tuple[float, np.ndarray]:
-    """Time window + build + solve; the box solver is warm-started as the pattern generator does."""
+def _time_one(pg: PatternGenerator, solver: Solver, build, k, state, planned, last_x):
+    """Time window + build + solve [us] (total and each part); the box solver is warm-started as
+    the pattern generator does. Returns (total, (window, QP, solve), x)."""
     pg.planned[:] = planned
     pg._last_x, pg._last_k = last_x, k - 1
     start = time.perf_counter()
     window = pg.window(k)
+    t_window = time.perf_counter()
     qp = build(window, pg.objective, state)
+    t_qp = time.perf_counter()
     solution = solver.solve(qp, pg._warm_start(qp, k))
-    elapsed = (time.perf_counter() - start) * 1e6
+    end = time.perf_counter()
     if not solution.found:
         raise RuntimeError(f"{qp.name} failed at k={k}: {solution.status}")
-    return elapsed, solution.x
+    parts = ((t_window - start) * 1e6, (t_qp - t_window) * 1e6, (end - t_qp) * 1e6)
+    return (end - start) * 1e6, parts, solution.x
 
 
 def main() -> None:
@@ -86,6 +91,7 @@ def main() -> None:
         build = lambda w, o, s, g=gains: build_qp(w, o, s, g)
         groups[name] = (name, True, {name: (own, build), name + "_proxsuite": (prox, build)})
     times: dict[str, list[float]] = {}
+    parts: dict[str, list[tuple[float, float, float]]] = {}
     for formulation, push, variants in groups.values():
         pg, samples = _walk_states(scenario, formulation, push)
         # Alternate passes of the own solvers and of proxsuite (interleaving them sample by sample
@@ -96,8 +102,9 @@ def main() -> None:
                 for k, state, planned in samples:
                     for name, (solver, build) in variants.items():
                         if solver is family:
-                            elapsed, last[name] = _time_one(pg, solver, build, k, state, planned, last[name])
+                            elapsed, split, last[name] = _time_one(pg, solver, build, k, state, planned, last[name])
                             times.setdefault(name, []).append(elapsed)
+                            parts.setdefault(name, []).append(split)
     out = {name: {"median_us": float(np.median(t)), "p99_us": float(np.percentile(t, 99))} for name, t in times.items()}
     print(f"one MPC iteration (window + QP + solve), N = {scenario.lipm.N}, {args.repeat} passes over {Path(args.scenario).name}")
     print(f"{'':<14}{'own solvers':^28}{'proxsuite':^28}")
@@ -107,6 +114,11 @@ def main() -> None:
         a, b = out[name], out[name + "_proxsuite"]
         print(f"{name:<14}{a['median_us']:>10.1f}{a['p99_us']:>9.1f}{a['median_us'] / base:>9.2f}"
               f"{b['median_us']:>10.1f}{b['p99_us']:>9.1f}{b['median_us'] / base_prox:>9.2f}{len(times[name]):>9d}")
+    print("\nwhere the time goes with the own solvers (median us): the window is the same for every variant")
+    print(f"{'variant':<14}{'window':>9}{'QP build':>10}{'solve':>9}")
+    for name in ("fixed", "fixed_general", "jerk", "l2", "l1", "linf"):
+        w, b, sv = np.median(np.array(parts[name]), axis=0)
+        print(f"{name:<14}{w:>9.1f}{b:>10.1f}{sv:>9.1f}")
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2))
 
