@@ -54,3 +54,16 @@ def test_shortened_first_period_matches_integration(first_period):
     np.testing.assert_allclose(rows @ lipm.C_z, lipm.P_zs @ state + lipm.P_zu @ jerks, rtol=0, atol=1e-12)
     np.testing.assert_allclose(rows[:, 0], lipm.P_ps @ state + lipm.P_pu @ jerks, rtol=0, atol=1e-12)
     np.testing.assert_allclose(rows[:, 1], lipm.P_vs @ state + lipm.P_vu @ jerks, rtol=0, atol=1e-12)
+    # The controller's propagate (both axes at once) lands on the same samples, and between two
+    # samples on the transition over the partial period.
+    from walksim.lipm import propagate
+
+    both = np.column_stack([state, -state])
+    both_jerks = np.column_stack([jerks, -jerks])
+    for n in range(lipm.N):
+        t = first_period + n * lipm.T
+        np.testing.assert_allclose(propagate(both, both_jerks, first_period, lipm.T, t)[:, 0], rows[n], atol=1e-12)
+    A, B = transition(0.4 * lipm.T)
+    middle = A @ rows[1] + B * jerks[2]
+    np.testing.assert_allclose(propagate(both, both_jerks, first_period, lipm.T, first_period + 1.4 * lipm.T)[:, 1],
+                               -middle, atol=1e-12)

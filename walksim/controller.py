@@ -15,7 +15,7 @@ import pinocchio as pin
 
 from .footsteps import DS, SS
 from .ik import IkTargets, WholeBodyIK
-from .lipm import transition
+from .lipm import propagate
 from .pattern_generator import Plan, PatternGenerator
 from .robot import Robot
 from .scenario import Scenario
@@ -152,16 +152,7 @@ class WalkingController:
         """CoM state (3, 2) in the plan frame that the current plan predicts at time t."""
         if self.plan is None:
             return None
-        tau = t - self.plan_time
-        state = self.plan_state
-        for n, jerk in enumerate(self.plan.jerks):  # the first period lasts plan_first_period, the others T
-            period = self.plan_first_period if n == 0 else self.lipm.T
-            A, B = transition(min(tau, period))
-            state = A @ state + np.outer(B, jerk)
-            tau -= period
-            if tau <= 1e-12:
-                break
-        return state
+        return propagate(self.plan_state, self.plan.jerks, self.plan_first_period, self.lipm.T, t - self.plan_time)
 
     def replan(self, t: float, com: np.ndarray, com_velocity: np.ndarray) -> Plan:
         """Re-plan at time t from the measured CoM (between two samples: a shortened first period).

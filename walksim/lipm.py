@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from math import sqrt
 
+import numba
 import numpy as np
 
 from .errors import ConfigError
@@ -158,6 +159,26 @@ def transition(tau: float) -> tuple[np.ndarray, np.ndarray]:
     """(A (3, 3), B (3,)) of the triple integrator over tau seconds with a constant jerk."""
     return (np.array([[1.0, tau, tau * tau / 2], [0.0, 1.0, tau], [0.0, 0.0, 1.0]]),
             np.array([tau**3 / 6, tau * tau / 2, tau]))
+
+
+@numba.njit(cache=True)
+def propagate(state, jerks, first_period, T, tau):
+    """The state (3, 2) tau seconds after ``state`` under piecewise-constant jerks (n, 2) [m/s^3]:
+    the first lasts ``first_period``, the others T [s]. The exact triple integrator of
+    ``transition``; compiled because the controller evaluates it at every control tick."""
+    out = state.copy()
+    for n in range(jerks.shape[0]):
+        period = first_period if n == 0 else T
+        h = min(tau, period)
+        for a in range(2):
+            c, v, acc, j = out[0, a], out[1, a], out[2, a], jerks[n, a]
+            out[0, a] = c + h * v + h * h / 2 * acc + h ** 3 / 6 * j
+            out[1, a] = v + h * acc + h * h / 2 * j
+            out[2, a] = acc + h * j
+        tau -= period
+        if tau <= 1e-12:
+            break
+    return out
 
 
 def preview_by_recursion(lipm: Lipm, output_row: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
