@@ -70,6 +70,11 @@ def test_same_scenario_twice_gives_identical_footsteps(tmp_path):
     for key in ("distance", "zmp_margin_min", "ik", "realtime_factor"):
         assert key in outs[0]
     assert outs[0]["ik"]["solve_us_median"] > 0
+    # The loop after the first tick (which loads the model and the kernels) runs faster than the
+    # whole run on average; both are simulated over wall seconds.
+    timing = outs[0]["timing"]
+    assert 0 < timing["setup_s"] < outs[0]["wall_time"]
+    assert timing["loop_realtime_factor"] > outs[0]["realtime_factor"]
 
 
 def test_sole_sensing_standing():

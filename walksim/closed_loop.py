@@ -96,8 +96,11 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
     fell, fall_time, fall_reason = False, None, None
     margins, ik_us, ik_res = [], [], []
     physics_s = control_s = 0.0
+    setup_s = None  # wall time until the end of the first tick (model, controller, first kernel calls)
     tick = 0
     for tick in range(n_ticks):
+        if tick == 1:
+            setup_s = time.perf_counter() - wall_start
         t = tick * dt_control
         c0 = time.perf_counter()
         if tick % ticks_per_sample == 0:
@@ -179,7 +182,8 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         pushes=[p.to_dict() for p in pushes],
         expected=scenario.expect.get(formulation),
         timing={"physics_s": physics_s, "control_s": control_s, "mpc_s": sum(ctrl.mpc_us) * 1e-6,
-                "ik_s": sum(ik_us) * 1e-6},
+                "ik_s": sum(ik_us) * 1e-6, "setup_s": wall if setup_s is None else setup_s,
+                "loop_realtime_factor": (sim_time - dt_control) / (wall - setup_s) if setup_s is not None and wall > setup_s else None},
     )
     if recorder is not None:
         recorder.finish(result)

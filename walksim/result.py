@@ -73,7 +73,7 @@ class RunResult:
     realtime_factor: float | None = None
     pushes: list[dict[str, Any]] = field(default_factory=list)
     expected: str | None = None
-    timing: dict[str, float] = field(default_factory=dict)  # wall seconds: physics, control, mpc, ik
+    timing: dict[str, float] = field(default_factory=dict)  # wall seconds: physics, control, mpc, ik, setup; loop_realtime_factor
 
     @property
     def outcome(self) -> str:
@@ -121,6 +121,11 @@ class RunResult:
         if self.ik:
             lines.append(f"IK: median {self.ik.get('solve_us_median', 0):.0f} us, max residual {self.ik.get('residual_max', 0) * 1e3:.2f} mm")
         rtf = f", real-time factor {self.realtime_factor:.1f}" if self.realtime_factor else ""
+        loop_rtf = self.timing.get("loop_realtime_factor")
+        if loop_rtf is not None:
+            # The first tick loads the model and the compiled kernels; the loop after it is what a
+            # longer run pays per simulated second.
+            rtf += f" ({loop_rtf:.0f} for the loop after {self.timing['setup_s']:.2f} s of loading the model and kernels)"
         lines.append(f"wall time {self.wall_time:.2f} s{rtf}")
         lines.append("footsteps (x, y in mm)     reference         planned           actual")
         for s in self.footsteps:
