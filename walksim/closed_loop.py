@@ -155,11 +155,12 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
             break
 
     sim_time = (tick + 1) * dt_control
+    wall = time.perf_counter() - wall_start
+    loop_rtf = (sim_time - dt_control) / (wall - setup_s) if setup_s is not None and wall > setup_s else None
     done_sample = int(np.floor(sim_time / T + 1e-9))
     records = footstep_records(pg, done_sample, ctrl.landed_pose, ctrl.origin[:2], ctrl.landed_time)
     max_dev, final_dev = foot_deviations(records)
     end_com = ctrl.measure_com(data.qpos, data.qvel)[0]
-    wall = time.perf_counter() - wall_start
     ik_stats = TimingStats.from_samples(ik_us, 0)
     result = RunResult(
         scenario=scenario.name,
@@ -183,7 +184,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         expected=scenario.expect.get(formulation),
         timing={"physics_s": physics_s, "control_s": control_s, "mpc_s": sum(ctrl.mpc_us) * 1e-6,
                 "ik_s": sum(ik_us) * 1e-6, "setup_s": wall if setup_s is None else setup_s,
-                "loop_realtime_factor": (sim_time - dt_control) / (wall - setup_s) if setup_s is not None and wall > setup_s else None},
+                "loop_realtime_factor": loop_rtf},
     )
     if recorder is not None:
         recorder.finish(result)

@@ -125,7 +125,8 @@ class RunResult:
         if loop_rtf is not None:
             # The first tick loads the model and the compiled kernels; the loop after it is what a
             # longer run pays per simulated second.
-            rtf += f" ({loop_rtf:.0f} for the loop after {self.timing['setup_s']:.2f} s of loading the model and kernels)"
+            setup = self.timing["setup_s"]
+            rtf += f" ({loop_rtf:.0f} for the loop after {setup:.2f} s of loading the model and kernels)"
         lines.append(f"wall time {self.wall_time:.2f} s{rtf}")
         lines.append("footsteps (x, y in mm)     reference         planned           actual")
         for s in self.footsteps:

@@ -58,16 +58,15 @@ def _sense(geom, frame, efc_address, dim, friction, pos, efc_force, pyramidal, s
     rows, forces, side = _sole_contact_forces(geom, frame, efc_address, dim, friction, efc_force, pyramidal, sole_ids)
     n_soles = sole_ids.shape[0]
     force = np.zeros(n_soles)
+    touching = np.zeros(n_soles, dtype=np.bool_)
     zmp = np.zeros(2)
     total = 0.0
     for c in range(rows.shape[0]):
         force[side[c]] += forces[c]
+        touching[side[c]] = True
         zmp[0] += forces[c] * pos[rows[c], 0]
         zmp[1] += forces[c] * pos[rows[c], 1]
         total += forces[c]
-    touching = np.zeros(n_soles, dtype=np.bool_)
-    for c in range(rows.shape[0]):
-        touching[side[c]] = True
     hull = convex_hull(_box_bottom_corners(geom_xpos, geom_xmat, geom_size, sole_ids[touching]))
     if total <= 1e-6:
         zmp[:] = np.nan

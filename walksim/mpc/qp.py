@@ -64,8 +64,8 @@ def build_fixed(window: Window, objective: Objective, state: np.ndarray) -> QP:
     """Eq. (16): the simply bounded QP in Q = R^T Z (free theta shifted into Q on F-F samples)."""
     scale = objective.cost_scale
     H, g, lb, ub, Z_map, H_inv = _fixed_qp(
-        objective.H_axis, objective.H_axis_inv, objective.P_c, objective.velocity_gradient, objective.velocity_ref, objective.params.beta,
-        state, window.samples, window.ff, window.theta_max, scale,
+        objective.H_axis, objective.H_axis_inv, objective.P_c, objective.velocity_gradient, objective.velocity_ref,
+        objective.params.beta, state, window.samples, window.ff, window.theta_max, scale,
     )
     n = len(g)
     empty = np.zeros((0, n))
