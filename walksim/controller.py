@@ -68,6 +68,8 @@ class WalkingController:
         self.com_feedback = sim["com_feedback"]
         self.state_feedback = sim["state_feedback"]
         self.touchdown_force = sim["touchdown_force"] * robot.mass * 9.81
+        replans_per_sample = int(round(self.lipm.T * sim["replan_rate"]))  # whole: checked by the loader
+        self.pg.prepare([self.lipm.T * (1 - j / replans_per_sample) for j in range(replans_per_sample)])
         self.plan: Plan | None = None
         self.plan_state: np.ndarray | None = None  # (3, 2) state the plan started from
         self.plan_time = 0.0

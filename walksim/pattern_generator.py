@@ -76,6 +76,15 @@ class PatternGenerator:
         """(n_steps, 2) reference footstep positions in the world [m]."""
         return self.table.reference
 
+    def prepare(self, first_periods) -> None:
+        """Build the objectives of these first periods [s] now, with the matrices the Z-space QPs use
+        (about 1 ms each), so that the first re-plan at each of them does not pay for it."""
+        for first_period in first_periods:
+            objective = self.objective_for(first_period)
+            for name in ("H_axis", "H_axis_inv", "P_c", "velocity_gradient", "velocity_ref", "cost_scale", "H",
+                         "factor", "Z_map_identity"):
+                getattr(objective, name)
+
     def objective_for(self, first_period: float | None) -> Objective:
         """The objective of a window whose first period lasts ``first_period`` seconds (None: T)."""
         T1 = self.lipm.T if first_period is None else round(float(first_period), 9)
