@@ -4,7 +4,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from walksim.errors import ScenarioError
@@ -81,8 +81,9 @@ _values = st.recursive(
 _keys = st.sampled_from(sorted(SCHEMA) + ["pushes", "bogus"])
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(st.dictionaries(_keys, _values, max_size=5))
+@example({"expect": {"\n": None}})  # found by this test: a key with a newline broke the one-line message
 def test_random_documents_load_or_raise_the_project_error(doc):
     """A random document either loads or raises ScenarioError: never another exception."""
     try:
@@ -91,7 +92,7 @@ def test_random_documents_load_or_raise_the_project_error(doc):
         assert "\n" not in str(exc)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100, deadline=None, derandomize=True)
 @given(st.text(max_size=60))
 def test_random_toml_text(text):
     try:

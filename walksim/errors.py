@@ -10,4 +10,11 @@ class ConfigError(WalksimError, ValueError):
 
 
 class ScenarioError(WalksimError):
-    """A scenario file cannot be used: its message is one line naming the file, key and valid range."""
+    """A scenario file cannot be used: its message is one line naming the file, key and valid range.
+
+    The message stays one line whatever the input held: a control character from the file (a key
+    named "\n", say) is shown escaped.
+    """
+
+    def __init__(self, message: str) -> None:
+        super().__init__("".join(c if c.isprintable() else repr(c)[1:-1] for c in str(message)))
