@@ -80,10 +80,7 @@ class PatternGenerator:
         """Build the objectives of these first periods [s] now, with the matrices the Z-space QPs use
         (about 1 ms each), so that the first re-plan at each of them does not pay for it."""
         for first_period in first_periods:
-            objective = self.objective_for(first_period)
-            for name in ("H_axis", "H_axis_inv", "P_c", "velocity_gradient", "velocity_ref", "cost_scale", "H",
-                         "factor", "Z_map_identity"):
-                getattr(objective, name)
+            self.objective_for(first_period).prepare()
 
     def objective_for(self, first_period: float | None) -> Objective:
         """The objective of a window whose first period lasts ``first_period`` seconds (None: T)."""

@@ -33,6 +33,11 @@ class Objective:
         VP = lipm.P_vu @ Pinv
         return p.gamma * Pinv.T @ Pinv + p.alpha * VP.T @ VP + p.beta * np.eye(lipm.N)
 
+    def prepare(self) -> None:
+        """Compute now the cached matrices that the Z-space QPs use (the factor of H, H_axis^-1,
+        the gradient maps, the cost scale), instead of at the first QP built with them."""
+        _ = (self.H_axis_inv, self.P_c, self.velocity_gradient, self.velocity_ref, self.factor, self.Z_map_identity)
+
     @cached_property
     def H_axis_inv(self) -> np.ndarray:
         """H_axis^-1, shape (N, N) (the box solver of ``fixed`` works with it)."""
