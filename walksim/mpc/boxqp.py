@@ -127,36 +127,43 @@ def _solve_box(H, g, lb, ub, x0, max_iter, tol):
             if not released:
                 return x, -grad, it, bool(np.isfinite(x).all())
             continue
-        # Largest step towards the face minimiser that keeps the bounds.
-        step = 1.0
-        j = -1
-        for a in range(nf):
-            i = free[a]
-            if d[i] < 0.0:
-                t = (lb[i] - x[i]) / d[i]
-            elif d[i] > 0.0:
-                t = (ub[i] - x[i]) / d[i]
-            else:
-                continue
-            if t < step:
-                step = t
-                j = i
-        for i in range(n):
-            x[i] += step * d[i]
-        at_minimiser = j < 0
-        if j >= 0:
-            if d[j] < 0.0:
-                x[j] = lb[j]
-                at_lb[j] = True
-            else:
-                x[j] = ub[j]
-                at_ub[j] = True
+        at_minimiser = not _move_towards(x, d, lb, ub, at_lb, at_ub)
     for i in range(n):
         acc = g[i]
         for j in range(n):
             acc += H[i, j] * x[j]
         grad[i] = acc
     return x, -grad, max_iter, False
+
+
+@numba.njit(cache=True)
+def _move_towards(x, d, lb, ub, at_lb, at_ub):
+    """x += step d with the largest step <= 1 that keeps every variable within its bounds (d is
+    zero on the active ones); the variable that blocks a shorter step goes onto its bound and into
+    the active set. Returns whether a bound blocked the step (False: x reached x + d)."""
+    step = 1.0
+    j = -1
+    for i in range(x.shape[0]):
+        if d[i] < 0.0:
+            t = (lb[i] - x[i]) / d[i]
+        elif d[i] > 0.0:
+            t = (ub[i] - x[i]) / d[i]
+        else:
+            continue
+        if t < step:
+            step = t
+            j = i
+    for i in range(x.shape[0]):
+        x[i] += step * d[i]
+    if j < 0:
+        return False
+    if d[j] < 0.0:
+        x[j] = lb[j]
+        at_lb[j] = True
+    else:
+        x[j] = ub[j]
+        at_ub[j] = True
+    return True
 
 
 @numba.njit(cache=True)
@@ -179,7 +186,7 @@ def _solve_box_inverse(M, g, lb, ub, x0, cold, max_iter, tol):
     at_ub = x >= ub
     active = np.empty(n, dtype=np.int64)
     z_act = np.zeros(n)
-    face = np.empty(n)
+    d = np.zeros(n)
     MAA = np.empty((n, n))
     L = np.empty((n, n))
     rhs = np.zeros(n)
@@ -201,41 +208,13 @@ def _solve_box_inverse(M, g, lb, ub, x0, cold, max_iter, tol):
             if not cholesky(Ms, Ls):
                 return x, np.full(n, np.nan), it, False
             cholesky_solve(Ls, rhs[:na], z_act[:na])
-        for i in range(n):
+        for i in range(n):  # the direction towards it, on the free variables
             acc = x_u[i]
             for a in range(na):
                 acc -= M[i, active[a]] * z_act[a]
-            face[i] = acc
-        # Largest step towards it that keeps the bounds of the free variables.
-        step = 1.0
-        j = -1
-        for i in range(n):
-            if at_lb[i] or at_ub[i]:
-                continue
-            d = face[i] - x[i]
-            if d < 0.0 and x[i] + d < lb[i]:
-                t = (lb[i] - x[i]) / d
-            elif d > 0.0 and x[i] + d > ub[i]:
-                t = (ub[i] - x[i]) / d
-            else:
-                continue
-            if t < step:
-                step = t
-                j = i
-        if j >= 0:
-            for i in range(n):
-                if not (at_lb[i] or at_ub[i]):
-                    x[i] += step * (face[i] - x[i])
-            if face[j] < x[j] or x[j] <= lb[j]:
-                x[j] = lb[j]
-                at_lb[j] = True
-            else:
-                x[j] = ub[j]
-                at_ub[j] = True
+            d[i] = 0.0 if (at_lb[i] or at_ub[i]) else acc - x[i]
+        if _move_towards(x, d, lb, ub, at_lb, at_ub):
             continue
-        for i in range(n):
-            if not (at_lb[i] or at_ub[i]):
-                x[i] = face[i]
         # At the face minimiser: H x + g = -z on the active bounds. Release the one pulling
         # inwards hardest (a lower bound with z > 0, i.e. a negative gradient; an upper one with
         # z < 0): one at a time, so that the next direction moves it strictly inwards.
