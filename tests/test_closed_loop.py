@@ -166,7 +166,38 @@ def test_early_touchdown_holds_the_foot_and_fixes_the_step():
     assert ctrl.early_touchdown(late, {side: 2 * threshold * weight}) == swing
     k = int(np.floor(late / T))
     touched = np.array([0.15, 0.06, 0.01])
-    ctrl.land(swing, touched, late)
+    ctrl.land(swing, touched, late, early=True)
     assert ctrl.early_touchdown(late, {side: weight}) is None  # landed once
     assert pg.touchdown[swing] == k and swing not in pg.window(k).variable_steps
     np.testing.assert_allclose(ctrl.feet_targets(late)[side], [0.15, 0.06, 0.0, 0.01])
+
+
+def test_a_landed_sole_target_moves_continuously_to_where_it_landed():
+    """At touch-down the sole's IK target is what it was commanded (no step in the joint
+    targets); it reaches the landed pose, on the floor, after ``sim.touchdown_blend``, along a
+    smoothstep (half-way at half the time)."""
+    import mujoco
+
+    from walksim.controller import WalkingController
+    from walksim.robot import Robot
+
+    scenario = load_scenario(SCENARIOS / "walk_forward.toml")
+    robot = Robot.load(scenario.model)
+    data = mujoco.MjData(robot.mj_model)
+    mujoco.mj_resetDataKeyframe(robot.mj_model, data, robot.mj_model.key("home").id)
+    ctrl = WalkingController(robot, scenario, "l1", data.qpos.copy())
+    T, timeline, pg = scenario.lipm.T, ctrl.pg.timeline, ctrl.pg
+    swing = 3
+    lift, land = timeline.liftoff[swing - 2] * T, timeline.touchdown[swing] * T
+    side = pg.steps[swing].side
+    t0 = lift + 0.7 * (land - lift)
+    blend = scenario.raw["sim"]["touchdown_blend"]
+    assert 0 < blend < land - t0
+    commanded = np.array([0.14, 0.05, 0.012, 0.02])
+    ctrl.feet_commanded = {side: commanded}
+    ctrl.land(swing, np.array([0.15, 0.06, 0.01]), t0, early=True)
+    landed = np.array([0.15, 0.06, 0.0, 0.01])
+    np.testing.assert_allclose(ctrl.feet_targets(t0)[side], commanded, atol=1e-12)
+    np.testing.assert_allclose(ctrl.feet_targets(t0 + blend / 2)[side], (commanded + landed) / 2, atol=1e-12)
+    np.testing.assert_allclose(ctrl.feet_targets(t0 + blend)[side], landed, atol=1e-12)
+    np.testing.assert_allclose(ctrl.feet_targets(t0 + 2 * blend)[side], landed, atol=1e-12)

@@ -73,7 +73,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
     ctrl = WalkingController(robot, scenario, formulation, data.qpos.copy())
     pg = ctrl.pg
     for m in (0, 1):
-        ctrl.land(m, _sole_pose(data, SOLE_FRAMES[pg.steps[m].side]))
+        ctrl.land(m, _sole_pose(data, SOLE_FRAMES[pg.steps[m].side]), 0.0)
     rate = scenario.raw["sim"]["control_rate"]
     dt_control = 1.0 / rate
     substeps = max(1, int(round(dt_control / model.opt.timestep)))
@@ -107,7 +107,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
             k = tick // ticks_per_sample
             for m in np.flatnonzero(pg.timeline.touchdown == k):
                 if m >= 2 and m not in ctrl.landed_pose:  # (an early touchdown already landed it)
-                    ctrl.land(int(m), _sole_pose(data, SOLE_FRAMES[pg.steps[m].side]))
+                    ctrl.land(int(m), _sole_pose(data, SOLE_FRAMES[pg.steps[m].side]), t)
         if tick % replan_ticks == 0:
             com, com_vel = ctrl.measure_com(data.qpos, data.qvel)
             plan = ctrl.replan(t, com, com_vel)
@@ -138,7 +138,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         zmp, margin = sensed.zmp, sensed.margin
         early = ctrl.early_touchdown(t + dt_control, sensed.force_by_side)
         if early is not None:
-            ctrl.land(early, _sole_pose(data, SOLE_FRAMES[pg.steps[early].side]), t + dt_control)
+            ctrl.land(early, _sole_pose(data, SOLE_FRAMES[pg.steps[early].side]), t + dt_control, early=True)
         if margin is not None:
             margins.append(margin)
             if recorder is not None and tick % ticks_per_sample == 0:

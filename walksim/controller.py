@@ -68,6 +68,7 @@ class WalkingController:
         self.com_feedback = sim["com_feedback"]
         self.state_feedback = sim["state_feedback"]
         self.touchdown_force = sim["touchdown_force"] * robot.mass * 9.81
+        self.touchdown_blend = sim["touchdown_blend"]
         replans_per_sample = int(round(self.lipm.T * sim["replan_rate"]))  # whole: checked by the loader
         self.pg.prepare([self.lipm.T * (1 - j / replans_per_sample) for j in range(replans_per_sample)])
         self.plan: Plan | None = None
@@ -80,6 +81,8 @@ class WalkingController:
         self.frozen_target: dict[int, np.ndarray] = {}
         self.landed_pose: dict[int, np.ndarray] = {}  # step -> (x, y, yaw) measured in the world
         self.landed_time: dict[int, float] = {}  # step -> time of an early touch-down [s]
+        self.feet_commanded: dict[str, np.ndarray] = {}  # side -> (4,) last target sent to the IK
+        self.blend_from: dict[int, tuple[float, np.ndarray]] = {}  # step -> (touch-down time [s], (4,) target then)
 
     # -- estimation -------------------------------------------------------------------------
     def measure_com(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -89,15 +92,19 @@ class WalkingController:
         return self.data.com[0].copy(), self.data.vcom[0].copy()
 
     # -- footsteps --------------------------------------------------------------------------
-    def land(self, step: int, sole_pose_in_world: np.ndarray, early_time: float | None = None) -> None:
-        """A step touched down where the sole is now (x, y, yaw in the world); ``early_time`` [s]:
-        when, if before the timeline's touch-down (the sole is then held there, and the MPC fixes
-        the step from that sample on)."""
+    def land(self, step: int, sole_pose_in_world: np.ndarray, t: float, early: bool = False) -> None:
+        """A step touched down at time t [s] where the sole is now (x, y, yaw in the world);
+        ``early``: before the timeline's touch-down (the sole is then held there, and the MPC fixes
+        the step from that sample on). The sole's IK target moves from what it was commanded at
+        touch-down to the landed pose in ``sim.touchdown_blend`` seconds."""
         self.landed_pose[step] = sole_pose_in_world.copy()
+        side = self.pg.steps[step].side
+        if side in self.feet_commanded:
+            self.blend_from[step] = (t, self.feet_commanded[side].copy())
         k = None
-        if early_time is not None:
-            self.landed_time[step] = early_time
-            k = int(np.floor(early_time / self.lipm.T + 1e-9))
+        if early:
+            self.landed_time[step] = t
+            k = int(np.floor(t / self.lipm.T + 1e-9))
         self.pg.land(step, sole_pose_in_world[:2] - self.origin[:2], k)
 
     def _step_pose(self, m: int) -> np.ndarray:
@@ -106,6 +113,23 @@ class WalkingController:
             return self.landed_pose[m]
         p = self.pg.planned[m]
         return np.array([p[0] + self.origin[0], p[1] + self.origin[1], self.pg.steps[m].yaw])
+
+    def _landed_target(self, m: int, t: float) -> np.ndarray:
+        """(x, y, z, yaw) IK target in the world of landed step m at time t: its landed pose on
+        the floor, reached from the target at touch-down along a smoothstep."""
+        pose = self.landed_pose[m]
+        target = np.array([pose[0], pose[1], 0.0, pose[2]])
+        if m in self.blend_from:
+            t0, start = self.blend_from[m]
+            a = 1.0 if self.touchdown_blend <= 0.0 else min(max((t - t0) / self.touchdown_blend, 0.0), 1.0)
+            if a >= 1.0:
+                del self.blend_from[m]
+            else:
+                a = a * a * (3.0 - 2.0 * a)
+                start = start.copy()
+                start[3] = target[3] + (start[3] - target[3] + np.pi) % (2 * np.pi) - np.pi
+                target = start + a * (target - start)
+        return target
 
     def feet_targets(self, t: float) -> dict[str, np.ndarray]:
         """Target (x, y, z, yaw) in the world of each sole at time t."""
@@ -116,11 +140,13 @@ class WalkingController:
         targets = {}
         support = [i, i + 1] if kind == DS else [i]
         for m in support:
-            pose = self._step_pose(m)
-            targets[self.pg.steps[m].side] = np.array([pose[0], pose[1], 0.0, pose[2]])
+            if m in self.landed_pose:
+                targets[self.pg.steps[m].side] = self._landed_target(m, t)
+            else:
+                pose = self._step_pose(m)
+                targets[self.pg.steps[m].side] = np.array([pose[0], pose[1], 0.0, pose[2]])
         if kind == SS and (i + 1) in self.landed_pose:  # touched down early: held where it landed
-            pose = self.landed_pose[i + 1]
-            targets[self.pg.steps[i + 1].side] = np.array([pose[0], pose[1], 0.0, pose[2]])
+            targets[self.pg.steps[i + 1].side] = self._landed_target(i + 1, t)
         elif kind == SS:
             swing = i + 1
             start = self._step_pose(i - 1)
@@ -201,6 +227,7 @@ class WalkingController:
         if com_measured is not None:
             com_ik[:2] += self.com_feedback * (com[:2] - com_measured[:2])
         feet = self.feet_targets(t)
+        self.feet_commanded = feet
         yaw = sum(float(f[3]) for f in feet.values()) / len(feet)
         targets = IkTargets(
             com_ik,

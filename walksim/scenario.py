@@ -119,6 +119,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "state_feedback": Key("float", 0.3, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state, per lipm.T (1: measured only); re-planning n times per T applies 1 - (1 - w)^(1/n) each time.", "", 0.0, 1.0),
         "com_feedback": Key("float", 2.0, "Gain of the CoM tracking-error correction added to the IK's CoM target.", "", 0.0, 20.0),
         "touchdown_force": Key("float", 0.2, "A swing sole carrying this fraction of the robot's weight in the second half of its swing has landed early: it is held there and fixed in the MPC (above 1: never).", "", 0.01, 10.0),
+        "touchdown_blend": Key("float", 0.1, "Time over which a landed sole's IK target moves from its target at touch-down to the pose it landed in (0: at once).", "s", 0.0, 1.0),
         "landing_freeze": Key("float", 0.8, "Fraction of the swing after which the landing point stops changing.", "", 0.0, 1.0),
     },
     "fall": {
