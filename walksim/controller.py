@@ -67,6 +67,7 @@ class WalkingController:
         self.landing_freeze = sim["landing_freeze"]
         self.com_feedback = sim["com_feedback"]
         self.state_feedback = sim["state_feedback"]
+        self.footstep_feedback = sim["footstep_feedback"]
         self.touchdown_force = sim["touchdown_force"] * robot.mass * 9.81
         self.touchdown_blend = sim["touchdown_blend"]
         replans_per_sample = int(round(self.lipm.T * sim["replan_rate"]))  # whole: checked by the loader
@@ -185,9 +186,12 @@ class WalkingController:
     def replan(self, t: float, com: np.ndarray, com_velocity: np.ndarray) -> Plan:
         """Re-plan at time t from the measured CoM (between two samples: a shortened first period).
 
-        The state is the plan's prediction corrected by the measured error of CoM position and
-        velocity, with the weight ``state_feedback`` per T (1: the measurement itself); the
-        acceleration is the plan's own (not measured).
+        Each state is the plan's prediction corrected by the measured error of CoM position and
+        velocity with a weight per T (1: the measurement itself); the acceleration is the plan's
+        own (not measured). With variable feet (l2, l1, linf) two QPs are solved: the
+        formulation's, from the state of weight ``footstep_feedback``, moves the steps; the
+        fixed-feet QP at those steps, from the state of weight ``state_feedback``, gives the CoM
+        plan. With ``fixed``, only the second. (README, design: why two states.)
         """
         T = self.lipm.T
         k = int(np.floor(t / T + 1e-9))
@@ -195,14 +199,16 @@ class WalkingController:
         measured = np.array([com[:2] - self.origin[:2], com_velocity[:2]])
         predicted = self.predicted_state(t)
         interval = T if self.plan is None else t - self.plan_time
-        if predicted is None:
-            state = np.vstack([measured, np.zeros((1, 2))])
-        else:
-            weight = 1.0 - (1.0 - self.state_feedback) ** (interval / T)
-            state = predicted.copy()
-            state[:2] += weight * (measured - predicted[:2])
-        plan = self.pg.plan(k, state, first_period, interval)
-        self.mpc_us.append(plan.build_us + plan.solve_us)
+        us = 0.0
+        if self.pg.gains.formulation != "fixed":
+            steps = self.pg.plan(k, self._blend(predicted, measured, self.footstep_feedback, interval), first_period,
+                                 interval)
+            us += steps.build_us + steps.solve_us
+            if not steps.found:  # the steps stay where the last plan put them
+                self.failures += 1
+        state = self._blend(predicted, measured, self.state_feedback, interval)
+        plan = self.pg.plan(k, state, first_period, interval, feet_fixed=True)
+        self.mpc_us.append(us + plan.build_us + plan.solve_us)
         if plan.found:
             self.plan, self.plan_state, self.plan_time, self.plan_first_period = plan, state, t, first_period
             self.consecutive_failures = 0
@@ -210,6 +216,15 @@ class WalkingController:
             self.failures += 1
             self.consecutive_failures += 1
         return plan
+
+    def _blend(self, predicted: np.ndarray | None, measured: np.ndarray, weight_per_T: float, interval: float) -> np.ndarray:
+        """(3, 2) state: ``predicted`` with its position and velocity moved towards ``measured``
+        (2, 2) by 1 - (1 - w)^(interval / T); the measurement with zero acceleration at the start."""
+        if predicted is None:
+            return np.vstack([measured, np.zeros((1, 2))])
+        state = predicted.copy()
+        state[:2] += (1.0 - (1.0 - weight_per_T) ** (interval / self.lipm.T)) * (measured - predicted[:2])
+        return state
 
     def com_target(self, t: float) -> np.ndarray:
         """Planned CoM (3,) in the world at time t [m], at the constant CoM height."""

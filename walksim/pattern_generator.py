@@ -22,6 +22,8 @@ from .mpc.qp import QP, build_qp
 from .mpc.solve import Solution, Solver
 from .mpc.window import StepTable, Window, build_window
 
+FIXED = Gains("fixed")
+
 
 @dataclass
 class Plan:
@@ -89,15 +91,16 @@ class PatternGenerator:
             self._objectives[T1] = Objective(replace(self.lipm, first_period=T1), self.params)
         return self._objectives[T1]
 
-    def window(self, k: int, swing_interval: float | None = None) -> Window:
+    def window(self, k: int, swing_interval: float | None = None, feet_fixed: bool = False) -> Window:
         """The preview window at sample k with the current footstep plan.
 
         ``swing_interval`` [s] is the time since the previous plan (None: T): the landing point of
-        the foot in swing may move by ``max_swing_speed`` times it.
+        the foot in swing may move by ``max_swing_speed`` times it. ``feet_fixed``: every step is
+        fixed where the plan has it now (the formulation's footstep variables are not used).
         """
         return build_window(
             k, self.lipm.N, self.timeline, self.table, self.planned, self.params,
-            self.gains.formulation != "fixed", self.gait.step_width,
+            self.gains.formulation != "fixed" and not feet_fixed, self.gait.step_width,
             self.lipm.T if swing_interval is None else swing_interval, self.touchdown,
         )
 
@@ -133,16 +136,18 @@ class PatternGenerator:
         return sorted(steps)
 
     def plan(self, k: int, state: np.ndarray, first_period: float | None = None,
-             swing_interval: float | None = None) -> Plan:
+             swing_interval: float | None = None, feet_fixed: bool = False) -> Plan:
         """Solve the window at sample k from the CoM state (3, 2) (columns x, y).
 
         ``first_period`` [s], in (0, T]: the state is that of time (k + 1) T - first_period, i.e.
         re-planning between two samples (None: at sample k). ``swing_interval``: see ``window``.
+        ``feet_fixed``: the ZMP and CoM plan of the fixed-feet QP (16) with every step where the
+        plan has it now (it moves no step), whatever the formulation.
         """
         start = time.perf_counter()
         objective = self.objective_for(first_period)
-        window = self.window(k, swing_interval)
-        qp = build_qp(window, objective, state, self.gains)
+        window = self.window(k, swing_interval, feet_fixed)
+        qp = build_qp(window, objective, state, FIXED if feet_fixed else self.gains)
         build_us = (time.perf_counter() - start) * 1e6
         solution = self.solver.solve(qp, self._warm_start(qp, k))
         self._last_k = k
