@@ -151,6 +151,7 @@ class Recorder:
         if k != self.last_k and ctrl.plan is not None:
             self.last_k = k
             self._per_sample(t, data, ctrl)
+        self._landed(t, ctrl, k)
         self.times.append(t)
         self.body_pos.append(data.xpos[self.bodies].copy())
         self.body_quat.append(data.xquat[self.bodies].copy())
@@ -174,6 +175,17 @@ class Recorder:
         s["torso_tilt"].append(np.degrees(np.arccos(min(1.0, max(-1.0, data.xmat[self.torso][8])))))
         s["ik_us"].append(out.ik_us)
 
+    def _landed(self, t: float, ctrl, k: int) -> None:
+        """Log the actual footsteps when one more has landed (the result's rule: index >= 2, its
+        timeline touch-down by sample k; an early touch-down shows from then on)."""
+        pg = ctrl.pg
+        landed = sorted(m for m in ctrl.landed_pose if m >= 2 and pg.timeline.touchdown[m] <= k)
+        if landed and set(landed) != self.landed_logged:
+            self.landed_logged = set(landed)
+            self.rec.set_time(TIMELINE, duration=t)
+            poses = np.array([ctrl.landed_pose[m] for m in landed])
+            self._log_feet("world/footsteps/actual", poses[:, :2], poses[:, 2], [pg.steps[m].side for m in landed], [40, 160, 60])
+
     def _per_sample(self, t: float, data: mujoco.MjData, ctrl) -> None:
         rec = self.rec
         rec.set_time(TIMELINE, duration=t)
@@ -186,11 +198,6 @@ class Recorder:
         if future:
             self._buffer_boxes("world/footsteps/planned", t, *self._feet(
                 pg.planned[future] + origin, np.array([pg.steps[m].yaw for m in future]), [pg.steps[m].side for m in future]))
-        landed = [m for m in ctrl.landed_pose if m >= 2]
-        if landed and set(landed) != self.landed_logged:
-            self.landed_logged = set(landed)
-            poses = np.array([ctrl.landed_pose[m] for m in sorted(landed)])
-            self._log_feet("world/footsteps/actual", poses[:, :2], poses[:, 2], [pg.steps[m].side for m in sorted(landed)], [40, 160, 60])
         w = plan.window
         dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
         centres = w.centre + w.coef @ dF + origin

@@ -10,14 +10,15 @@
          no-load speed (README.md, Joints and actuators). -->
     <default class="leg">
       <joint damping="1.2" armature="0.005"/>
-      <position kp="150" forcerange="-8 8"/>
+      <position kp="150" forcerange="-7.8 7.8"/>
       <default class="leg_roll">
         <joint damping="2.9"/>
+        <position forcerange="-12 12"/>
       </default>
     </default>
     <default class="arm">
       <joint damping="0.3" armature="0.002"/>
-      <position kp="10" forcerange="-1.5 1.5"/>
+      <position kp="10" forcerange="-2.3 2.3"/>
     </default>
     <!-- Collision bitmasks: soles (1) and body geoms (2) touch the floor only; no self-collision. -->
     <default class="sole">
@@ -126,18 +127,18 @@
   </worldbody>
 
   <actuator>
-    <position name="l_hip_yaw" class="leg" joint="l_hip_yaw"/>
-    <position name="l_hip_roll" class="leg" joint="l_hip_roll"/>
+    <position name="l_hip_yaw" class="leg_roll" joint="l_hip_yaw"/>
+    <position name="l_hip_roll" class="leg_roll" joint="l_hip_roll"/>
     <position name="l_hip_pitch" class="leg" joint="l_hip_pitch"/>
     <position name="l_knee" class="leg" joint="l_knee"/>
     <position name="l_ankle_pitch" class="leg" joint="l_ankle_pitch"/>
-    <position name="l_ankle_roll" class="leg" joint="l_ankle_roll"/>
-    <position name="r_hip_yaw" class="leg" joint="r_hip_yaw"/>
-    <position name="r_hip_roll" class="leg" joint="r_hip_roll"/>
+    <position name="l_ankle_roll" class="leg_roll" joint="l_ankle_roll"/>
+    <position name="r_hip_yaw" class="leg_roll" joint="r_hip_yaw"/>
+    <position name="r_hip_roll" class="leg_roll" joint="r_hip_roll"/>
     <position name="r_hip_pitch" class="leg" joint="r_hip_pitch"/>
     <position name="r_knee" class="leg" joint="r_knee"/>
     <position name="r_ankle_pitch" class="leg" joint="r_ankle_pitch"/>
-    <position name="r_ankle_roll" class="leg" joint="r_ankle_roll"/>
+    <position name="r_ankle_roll" class="leg_roll" joint="r_ankle_roll"/>
     <position name="l_shoulder_pitch" class="arm" joint="l_shoulder_pitch"/>
     <position name="l_shoulder_roll" class="arm" joint="l_shoulder_roll"/>
     <position name="l_elbow" class="arm" joint="l_elbow"/>
