@@ -35,10 +35,31 @@ def test_walks_forward_without_a_fall(formulation):
         assert step.scheduled_time - half_swing - 1e-9 <= step.touchdown_time <= step.scheduled_time + 1e-9
 
 
+def test_push_lateral_fixed_falls_and_the_adapted_steps_recover():
+    """push_lateral (2.9 N s at mid single support, towards the swing foot): `fixed` falls after
+    the push, with its reason; l1 and linf put the swing step further out than its reference (it
+    lands further out than fixed's), recover, and bring the later steps back exactly onto their
+    reference (1e-9 m)."""
+    scenario = load_scenario(SCENARIOS / "push_lateral.toml")
+    push = scenario.pushes[0]
+    fixed = run_scenario(scenario, "fixed")
+    assert fixed.fell and fixed.fall_time > push.start and fixed.fall_reason
+    landed_fixed = {s.index: s for s in fixed.footsteps}
+    swing = scenario.raw["pushes"][0]["step"] + 1  # the push acts in that step's single support
+    assert swing in landed_fixed
+    for formulation in ("l1", "linf"):
+        result = run_scenario(scenario, formulation)
+        assert not result.fell, (formulation, result.fall_reason)
+        step = next(s for s in result.footsteps if s.index == swing)
+        assert step.planned[1] - step.reference[1] > 0.01, (formulation, step)
+        assert step.actual[1] > landed_fixed[swing].actual[1] + 0.005, (formulation, step)
+        assert result.final_foot_deviation < 1e-9, formulation
+
+
 @pytest.mark.slow
 def test_push_beyond_the_fixed_limit_makes_fixed_fall():
-    """A 3.5 N s lateral push at mid single support (beyond the 2.4 N s that `fixed` survives,
-    scripts/push_limits.py) makes it fall after the push, with its reason and time."""
+    """A 3.5 N s lateral push at mid single support (beyond the 2.7-3.3 N s that the formulations
+    survive, scripts/push_limits.py) makes `fixed` fall after the push, with its reason and time."""
     scenario = load_scenario(SCENARIOS / "push_lateral_strong.toml")
     result = run_scenario(scenario, "fixed")
     assert result.fell and result.fall_time > scenario.pushes[0].start
