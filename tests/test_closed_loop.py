@@ -36,7 +36,7 @@ def test_walks_forward_without_a_fall(formulation):
 
 
 def test_push_lateral_fixed_falls_and_the_adapted_steps_recover():
-    """push_lateral (2.9 N s at mid single support, towards the swing foot): `fixed` falls after
+    """push_lateral (3.1 N s at mid single support, towards the swing foot): `fixed` falls after
     the push, with its reason; l1 and linf put the swing step further out than its reference (it
     lands further out than fixed's), recover, and bring the later steps back exactly onto their
     reference (1e-9 m)."""
@@ -58,7 +58,7 @@ def test_push_lateral_fixed_falls_and_the_adapted_steps_recover():
 
 @pytest.mark.slow
 def test_push_beyond_the_fixed_limit_makes_fixed_fall():
-    """A 3.5 N s lateral push at mid single support (beyond the 2.7-3.3 N s that the formulations
+    """A 3.5 N s lateral push at mid single support (beyond the 2.8-3.4 N s that the formulations
     survive, scripts/push_limits.py) makes `fixed` fall after the push, with its reason and time."""
     scenario = load_scenario(SCENARIOS / "push_lateral_strong.toml")
     result = run_scenario(scenario, "fixed")

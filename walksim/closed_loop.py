@@ -116,7 +116,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
                 fall_reason = f"MPC solver failed {ctrl.consecutive_failures} times in a row ({plan.solution.status})"
                 break
         out = ctrl.control(t, data.subtree_com[1])
-        data.ctrl[:] = out.joint_targets
+        data.ctrl[:] = out.actuator_targets
         ik_us.append(out.ik_us)
         ik_res.append(out.ik_residual)
         c1 = time.perf_counter()

@@ -27,10 +27,12 @@ MAX_CONSECUTIVE_FAILURES = 3
 
 @dataclass
 class ControlOutput:
-    """Joint position targets (nu,) [rad] in actuator order, and what produced them."""
+    """Joint position targets (nu,) [rad] in actuator order, the actuator commands, and what
+    produced them."""
 
     joint_targets: np.ndarray
     joint_velocities: np.ndarray  # (nu,) [rad/s]: IK joint motion over the last control period
+    actuator_targets: np.ndarray  # (nu,) [rad]: joint targets plus the lead that cancels the joint damping
     com_target_in_world: np.ndarray  # (3,) [m]
     feet_targets_in_world: dict[str, np.ndarray]  # side -> (4,) x, y, z, yaw
     ik_residual: float  # [m]
@@ -70,6 +72,11 @@ class WalkingController:
         self.footstep_feedback = sim["footstep_feedback"]
         self.touchdown_force = sim["touchdown_force"] * robot.mass * 9.81
         self.touchdown_blend = sim["touchdown_blend"]
+        # A position servo kp (ctrl - q) on a joint with damping b lags a moving target by
+        # (b / kp) qdot: the lead (b / kp) qdot_target cancels it (sim.velocity_feedforward).
+        mj = robot.mj_model
+        dofs = mj.jnt_dofadr[mj.actuator_trnid[:, 0]]
+        self.damping_lead = sim["velocity_feedforward"] * mj.dof_damping[dofs] / mj.actuator_gainprm[:, 0]
         replans_per_sample = int(round(self.lipm.T * sim["replan_rate"]))  # whole: checked by the loader
         self.pg.prepare([self.lipm.T * (1 - j / replans_per_sample) for j in range(replans_per_sample)])
         self.plan: Plan | None = None
@@ -255,4 +262,5 @@ class WalkingController:
         idx = self.robot.pin_q_index
         velocities = (result.q[idx] - self.q_ik[idx]) / self.control_period
         self.q_ik = result.q
-        return ControlOutput(result.q[idx], velocities, com, feet, result.residual, ik_us)
+        targets = result.q[idx]
+        return ControlOutput(targets, velocities, targets + self.damping_lead * velocities, com, feet, result.residual, ik_us)
