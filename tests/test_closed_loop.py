@@ -21,13 +21,17 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 @pytest.mark.parametrize("formulation", ["fixed", "l2", "l1", "linf"])
 def test_walks_forward_without_a_fall(formulation):
     """6 s of forward walking on the MuJoCo robot: no fall, the robot advances, no MPC failure,
-    and every landed step is within 2 cm of where the controller put it."""
+    every landed step is within 2 cm of where the controller put it, and l1 and linf, whose
+    footstep QP starts from the measured state, move no step (1e-9 m: the measured errors stay
+    inside their dead zone)."""
     scenario = load_scenario(SCENARIOS / "walk_forward.toml", ["duration=6.0"])
     result = run_scenario(scenario, formulation)
     assert not result.fell, result.fall_reason
     assert result.distance > 0.25
     assert result.mpc.failures == 0
     assert len(result.footsteps) >= 7
+    if formulation in ("l1", "linf"):
+        assert result.max_foot_deviation < 1e-9
     half_swing = 0.5 * scenario.gait.ss_samples * scenario.lipm.T
     for step in result.footsteps:
         assert np.hypot(step.actual[0] - step.planned[0], step.actual[1] - step.planned[1]) < 0.02
