@@ -165,24 +165,27 @@ def test_sweep_writes_its_frontier_and_the_found_impulse_survives(tmp_path):
     assert list(tmp_path.glob("fixed_0deg_phase0.5_fall.rrd"))
 
 
-def test_early_touchdown_holds_the_foot_and_fixes_the_step():
-    """A swing sole that carries enough weight in the second half of its swing has landed: the
-    controller holds it where it touched and the MPC no longer moves that step; in the first half
-    of the swing, or with little force, nothing happens."""
-    import mujoco
-
+def _controller_in_a_swing():
+    """walk_forward's l1 controller at home, and the swing of step 3: (scenario, robot, controller,
+    step, side, lift-off and touch-down times [s])."""
     from walksim.controller import WalkingController
     from walksim.robot import Robot
 
     scenario = load_scenario(SCENARIOS / "walk_forward.toml")
     robot = Robot.load(scenario.model)
-    data = mujoco.MjData(robot.mj_model)
-    mujoco.mj_resetDataKeyframe(robot.mj_model, data, robot.mj_model.key("home").id)
-    ctrl = WalkingController(robot, scenario, "l1", data.qpos.copy())
-    T, timeline, pg = scenario.lipm.T, ctrl.pg.timeline, ctrl.pg
+    ctrl = WalkingController(robot, scenario, "l1", robot.home_qpos)
+    T, timeline = scenario.lipm.T, ctrl.pg.timeline
     swing = 3
     lift, land = timeline.liftoff[swing - 2] * T, timeline.touchdown[swing] * T
-    side = pg.steps[swing].side
+    return scenario, robot, ctrl, swing, ctrl.pg.steps[swing].side, lift, land
+
+
+def test_early_touchdown_holds_the_foot_and_fixes_the_step():
+    """A swing sole that carries enough weight in the second half of its swing has landed: the
+    controller holds it where it touched and the MPC no longer moves that step; in the first half
+    of the swing, or with little force, nothing happens."""
+    scenario, robot, ctrl, swing, side, lift, land = _controller_in_a_swing()
+    T, pg = scenario.lipm.T, ctrl.pg
     weight = robot.mass * 9.81
     threshold = scenario.raw["sim"]["touchdown_force"]
     early, late = lift + 0.3 * (land - lift), lift + 0.7 * (land - lift)
@@ -201,20 +204,7 @@ def test_a_landed_sole_target_moves_continuously_to_where_it_landed():
     """At touch-down the sole's IK target is what it was commanded (no step in the joint
     targets); it reaches the landed pose, on the floor, after ``sim.touchdown_blend``, along a
     smoothstep (half-way at half the time)."""
-    import mujoco
-
-    from walksim.controller import WalkingController
-    from walksim.robot import Robot
-
-    scenario = load_scenario(SCENARIOS / "walk_forward.toml")
-    robot = Robot.load(scenario.model)
-    data = mujoco.MjData(robot.mj_model)
-    mujoco.mj_resetDataKeyframe(robot.mj_model, data, robot.mj_model.key("home").id)
-    ctrl = WalkingController(robot, scenario, "l1", data.qpos.copy())
-    T, timeline, pg = scenario.lipm.T, ctrl.pg.timeline, ctrl.pg
-    swing = 3
-    lift, land = timeline.liftoff[swing - 2] * T, timeline.touchdown[swing] * T
-    side = pg.steps[swing].side
+    scenario, _, ctrl, swing, side, lift, land = _controller_in_a_swing()
     t0 = lift + 0.7 * (land - lift)
     blend = scenario.raw["sim"]["touchdown_blend"]
     assert 0 < blend < land - t0
