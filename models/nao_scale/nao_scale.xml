@@ -11,7 +11,7 @@
     <default class="leg">
       <joint damping="1.2" armature="0.005"/>
       <position kp="150" forcerange="-7.8 7.8"/>
-      <default class="leg_roll">
+      <default class="leg_201">  <!-- the joints with reduction 201.3: hip yaw, hip roll, ankle roll -->
         <joint damping="2.9"/>
         <position forcerange="-12 12"/>
       </default>
@@ -69,10 +69,10 @@
       </body>
       <body name="l_pelvis" pos="0 0.05 -0.085">
         <inertial pos="0 0 0" mass="0.07" diaginertia="3e-5 3e-5 2e-5"/>
-        <joint name="l_hip_yaw" class="leg_roll" axis="0 0 1" range="-1.145303 0.740810"/>
+        <joint name="l_hip_yaw" class="leg_201" axis="0 0 1" range="-1.145303 0.740810"/>
         <body name="l_hip">
           <inertial pos="0 0 0" mass="0.13" diaginertia="3e-5 5e-5 5e-5"/>
-          <joint name="l_hip_roll" class="leg_roll" axis="1 0 0" range="-0.379472 0.790477"/>
+          <joint name="l_hip_roll" class="leg_201" axis="1 0 0" range="-0.379472 0.790477"/>
           <body name="l_thigh">
             <inertial pos="0.0014 0 -0.0450" mass="0.39" diaginertia="4.0e-4 4.0e-4 1.5e-4"/>
             <joint name="l_hip_pitch" class="leg" axis="0 1 0" range="-1.535889 0.484090"/>
@@ -86,7 +86,7 @@
                 <joint name="l_ankle_pitch" class="leg" axis="0 1 0" range="-1.189516 0.922747"/>
                 <body name="l_foot">
                   <inertial pos="0.0250 0.0040 -0.0320" mass="0.16" diaginertia="1.0e-4 3.0e-4 3.0e-4"/>
-                  <joint name="l_ankle_roll" class="leg_roll" axis="1 0 0" range="-0.397880 0.769001"/>
+                  <joint name="l_ankle_roll" class="leg_201" axis="1 0 0" range="-0.397880 0.769001"/>
                   <geom name="l_sole" class="sole" pos="0.0315 0.006 -0.04019" size="0.0785 0.044 0.005"/>
                   <site name="l_sole" pos="0 0 -0.04519" size="0.005"/>
                 </body>
@@ -97,10 +97,10 @@
       </body>
       <body name="r_pelvis" pos="0 -0.05 -0.085">
         <inertial pos="0 0 0" mass="0.07" diaginertia="3e-5 3e-5 2e-5"/>
-        <joint name="r_hip_yaw" class="leg_roll" axis="0 0 1" range="-0.740810 1.145303"/>
+        <joint name="r_hip_yaw" class="leg_201" axis="0 0 1" range="-0.740810 1.145303"/>
         <body name="r_hip">
           <inertial pos="0 0 0" mass="0.13" diaginertia="3e-5 5e-5 5e-5"/>
-          <joint name="r_hip_roll" class="leg_roll" axis="1 0 0" range="-0.790477 0.379472"/>
+          <joint name="r_hip_roll" class="leg_201" axis="1 0 0" range="-0.790477 0.379472"/>
           <body name="r_thigh">
             <inertial pos="0.0014 0 -0.0450" mass="0.39" diaginertia="4.0e-4 4.0e-4 1.5e-4"/>
             <joint name="r_hip_pitch" class="leg" axis="0 1 0" range="-1.535889 0.484090"/>
@@ -114,7 +114,7 @@
                 <joint name="r_ankle_pitch" class="leg" axis="0 1 0" range="-1.189516 0.922747"/>
                 <body name="r_foot">
                   <inertial pos="0.0250 -0.0040 -0.0320" mass="0.16" diaginertia="1.0e-4 3.0e-4 3.0e-4"/>
-                  <joint name="r_ankle_roll" class="leg_roll" axis="1 0 0" range="-0.769001 0.397880"/>
+                  <joint name="r_ankle_roll" class="leg_201" axis="1 0 0" range="-0.769001 0.397880"/>
                   <geom name="r_sole" class="sole" pos="0.0315 -0.006 -0.04019" size="0.0785 0.044 0.005"/>
                   <site name="r_sole" pos="0 0 -0.04519" size="0.005"/>
                 </body>
@@ -127,18 +127,18 @@
   </worldbody>
 
   <actuator>
-    <position name="l_hip_yaw" class="leg_roll" joint="l_hip_yaw"/>
-    <position name="l_hip_roll" class="leg_roll" joint="l_hip_roll"/>
+    <position name="l_hip_yaw" class="leg_201" joint="l_hip_yaw"/>
+    <position name="l_hip_roll" class="leg_201" joint="l_hip_roll"/>
     <position name="l_hip_pitch" class="leg" joint="l_hip_pitch"/>
     <position name="l_knee" class="leg" joint="l_knee"/>
     <position name="l_ankle_pitch" class="leg" joint="l_ankle_pitch"/>
-    <position name="l_ankle_roll" class="leg_roll" joint="l_ankle_roll"/>
-    <position name="r_hip_yaw" class="leg_roll" joint="r_hip_yaw"/>
-    <position name="r_hip_roll" class="leg_roll" joint="r_hip_roll"/>
+    <position name="l_ankle_roll" class="leg_201" joint="l_ankle_roll"/>
+    <position name="r_hip_yaw" class="leg_201" joint="r_hip_yaw"/>
+    <position name="r_hip_roll" class="leg_201" joint="r_hip_roll"/>
     <position name="r_hip_pitch" class="leg" joint="r_hip_pitch"/>
     <position name="r_knee" class="leg" joint="r_knee"/>
     <position name="r_ankle_pitch" class="leg" joint="r_ankle_pitch"/>
-    <position name="r_ankle_roll" class="leg_roll" joint="r_ankle_roll"/>
+    <position name="r_ankle_roll" class="leg_201" joint="r_ankle_roll"/>
     <position name="l_shoulder_pitch" class="arm" joint="l_shoulder_pitch"/>
     <position name="l_shoulder_roll" class="arm" joint="l_shoulder_roll"/>
     <position name="l_elbow" class="arm" joint="l_elbow"/>
