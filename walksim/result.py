@@ -34,12 +34,14 @@ class FootstepRecord:
 
 @dataclass
 class TimingStats:
-    """Solve counts and times [us]."""
+    """Solve counts and times [us]. The first solve of a run loads the compiled kernels (tens of
+    ms once per process): it is ``first_us``, and the median and p99 are over the others."""
 
     solves: int = 0
     failures: int = 0
     solve_us_median: float = 0.0
     solve_us_p99: float = 0.0
+    first_us: float = 0.0
 
     @classmethod
     def from_samples(cls, times_us: list[float], failures: int) -> "TimingStats":
@@ -48,7 +50,8 @@ class TimingStats:
         if not times_us:
             return cls(0, failures)
         t = np.asarray(times_us)
-        return cls(len(t), failures, float(np.median(t)), float(np.percentile(t, 99)))
+        rest = t[1:] if len(t) > 1 else t
+        return cls(len(t), failures, float(np.median(rest)), float(np.percentile(rest, 99)), float(t[0]))
 
 
 @dataclass
@@ -116,7 +119,7 @@ class RunResult:
         if self.zmp_margin_min is not None:
             lines.append(f"minimum ZMP margin inside the support polygon: {round(self.zmp_margin_min * 1e3, 1) + 0.0:.1f} mm")
         lines.append(
-            f"MPC: {self.mpc.solves} solves, {self.mpc.failures} failures, median {self.mpc.solve_us_median:.0f} us, p99 {self.mpc.solve_us_p99:.0f} us"
+            f"MPC: {self.mpc.solves} re-plans, {self.mpc.failures} QP failures, per re-plan median {self.mpc.solve_us_median:.0f} us, p99 {self.mpc.solve_us_p99:.0f} us"
         )
         if self.ik:
             lines.append(f"IK: median {self.ik.get('solve_us_median', 0):.0f} us, max residual {self.ik.get('residual_max', 0) * 1e3:.2f} mm")
