@@ -127,12 +127,10 @@ class WalkingController:
         the floor, reached from the target at touch-down along a smoothstep."""
         pose = self.landed_pose[m]
         target = np.array([pose[0], pose[1], 0.0, pose[2]])
-        if m in self.blend_from:
+        if m in self.blend_from and self.touchdown_blend > 0.0:
             t0, start = self.blend_from[m]
-            a = 1.0 if self.touchdown_blend <= 0.0 else min(max((t - t0) / self.touchdown_blend, 0.0), 1.0)
-            if a >= 1.0:
-                del self.blend_from[m]
-            else:
+            a = min(max((t - t0) / self.touchdown_blend, 0.0), 1.0)
+            if a < 1.0:
                 a = a * a * (3.0 - 2.0 * a)
                 start = start.copy()
                 start[3] = target[3] + (start[3] - target[3] + np.pi) % (2 * np.pi) - np.pi
