@@ -3,13 +3,17 @@
     python scripts/bench_mpc.py [--json OUT] [--repeat R]
 
 Over a whole ``scenarios/paper.toml`` walk (with its push for l2, l1, linf; without for the
-fixed-feet problems, which cannot absorb it): for each sample of the walk every variant is timed
-in turn on the same state, R times, so that machine noise hits them alike (passes with walksim's
-solvers and with proxsuite alternate). Prints the median and
+fixed-feet problems, which cannot absorb it): every variant solves the same states, one pass over
+the walk at a time, the variants taking turns pass by pass, R times, so that machine noise hits
+them alike. Prints the median and
 p99 in microseconds and the ratio of each median to ``fixed``, once with walksim's own solvers
 (what the pattern generator uses: the box solver for the bound-only ``fixed``, the dual
 active-set solver for the others) and once with proxsuite for every variant (its box-constrained
 dense QP for ``fixed``), so that each column compares the formulations with one solver.
+
+``fixed`` with the own solvers is timed as the pattern generator runs it: ``PatternGenerator.plan``,
+one compiled call for window, QP, box solve and the plan's ZMP and jerks (``walksim.mpc.fused``);
+every other variant as window + QP build + solve (without the maps to the plan's ZMP and jerks).
 
 Variants: ``fixed`` (16), ``fixed_general`` (15) with general constraints in Z, ``jerk`` (Herdt
 et al. 2010 in U), ``l2`` (18), ``l1`` (20), ``linf`` (21). With ``--json`` it writes each name to its
@@ -68,6 +72,19 @@ def _time_one(pg: PatternGenerator, solver: Solver, build, k, state, planned, la
     return (end - start) * 1e6, parts, solution.x
 
 
+def _time_fused(pg: PatternGenerator, k, state, planned, last_x):
+    """Time ``pg.plan`` of ``fixed`` [us]: window, QP, box solve and the plan's ZMP and jerks in one
+    compiled call (``walksim.mpc.fused``). Returns (total, None, x)."""
+    pg.planned[:] = planned
+    pg._last_x, pg._last_k = last_x, k - 1
+    start = time.perf_counter()
+    plan = pg.plan(k, state)
+    end = time.perf_counter()
+    if not plan.found:
+        raise RuntimeError(f"fixed failed at k={k}: {plan.solution.status}")
+    return (end - start) * 1e6, None, plan.solution.x
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--json", metavar="OUT")
@@ -94,17 +111,21 @@ def main() -> None:
     parts: dict[str, list[tuple[float, float, float]]] = {}
     for formulation, push, variants in groups.values():
         pg, samples = _walk_states(scenario, formulation, push)
-        # Alternate passes of the own solvers and of proxsuite (interleaving them sample by sample
-        # would let proxsuite's memory traffic slow the small compiled solvers down).
+        # One pass over the walk per variant, as in a receding-horizon loop, the variants taking
+        # turns pass by pass (interleaving them sample by sample let the larger problems' memory
+        # traffic slow the smaller ones down: fixed 10.8 us alone, 17 us between fixed_general
+        # and jerk).
         for _ in range(args.repeat):
-            for family in (own, prox):
-                last = {name: None for name in variants}
+            for name, (solver, build) in variants.items():
+                last = None
                 for k, state, planned in samples:
-                    for name, (solver, build) in variants.items():
-                        if solver is family:
-                            elapsed, split, last[name] = _time_one(pg, solver, build, k, state, planned, last[name])
-                            times.setdefault(name, []).append(elapsed)
-                            parts.setdefault(name, []).append(split)
+                    if name == "fixed":
+                        elapsed, split, last = _time_fused(pg, k, state, planned, last)
+                    else:
+                        elapsed, split, last = _time_one(pg, solver, build, k, state, planned, last)
+                    times.setdefault(name, []).append(elapsed)
+                    if split is not None:
+                        parts.setdefault(name, []).append(split)
     out = {name: {"median_us": float(np.median(t)), "p99_us": float(np.percentile(t, 99))} for name, t in times.items()}
     print(f"one MPC iteration (window + QP + solve), N = {scenario.lipm.N}, {args.repeat} passes over {Path(args.scenario).name}")
     print(f"{'':<14}{'own solvers':^28}{'proxsuite':^28}")
@@ -116,7 +137,8 @@ def main() -> None:
               f"{b['median_us']:>10.1f}{b['p99_us']:>9.1f}{b['median_us'] / base_prox:>9.2f}{len(times[name]):>9d}")
     print("\nwhere the time goes with the own solvers (median us): the window is the same for every variant")
     print(f"{'variant':<14}{'window':>9}{'QP build':>10}{'solve':>9}")
-    for name in ("fixed", "fixed_general", "jerk", "l2", "l1", "linf"):
+    print(f"{'fixed':<14}{'one compiled call (walksim.mpc.fused), with the ZMP and jerks of the plan':>9}")
+    for name in ("fixed_general", "jerk", "l2", "l1", "linf"):
         w, b, sv = np.median(np.array(parts[name]), axis=0)
         print(f"{name:<14}{w:>9.1f}{b:>10.1f}{sv:>9.1f}")
     if args.json:

@@ -52,6 +52,37 @@ def test_fixed_box_general_and_jerk_agree(seed):
         np.testing.assert_allclose(z, zmps["jerk"], atol=Z_TOL, rtol=0, err_msg=name)
 
 
+@pytest.mark.parametrize("yaw_per_step", [0.0, 0.2])
+def test_fused_fixed_iteration_equals_the_three_calls(yaw_per_step):
+    """A ``fixed`` plan is one compiled call (``mpc.fused``); along a pushed walk, straight and
+    turning (F-F samples with a free theta included, some re-plans between two samples), its
+    solution equals that of the window, (16) and the box solver called one by one (same kernels,
+    same warm start: 1e-12 relative), and its ZMP and jerks equal the QP's maps of it."""
+    lipm = Lipm()
+    gait = Gait(step_length=0.04, yaw_per_step=yaw_per_step, n_steps=8)
+    pg = PatternGenerator(lipm, MpcParams(), Gains("fixed"), gait)
+    plant = LipmPlant(lipm, 5.3, [Push(np.array([0.0, 3.0, 0.0]), 0.5, 0.1)])
+    solver, n_ff = Solver(), 0
+    for k in range(pg.timeline.duration_samples + 5):
+        first_period = None if k % 3 else 0.06
+        objective = pg.objective_for(first_period)
+        window = pg.window(k)
+        qp = build_fixed(window, objective, plant.state)
+        expected = solver.solve(qp, pg._warm_start(qp, k))
+        plan = pg.plan(k, plant.state, first_period)
+        assert plan.found and expected.found and plan.solution.status == "BOX_SOLVED", k
+        scale = max(1.0, np.abs(expected.x).max())
+        np.testing.assert_allclose(plan.solution.x, expected.x, atol=1e-12 * scale, rtol=0, err_msg=str(k))
+        np.testing.assert_allclose(plan.zmp, _zmp(qp, expected), atol=1e-12, rtol=0)
+        jerks = objective.jerks_from_zmp(plant.state, _zmp(qp, expected))
+        np.testing.assert_allclose(plan.jerks, jerks, atol=1e-12 * max(1.0, np.abs(jerks).max()), rtol=0)
+        np.testing.assert_array_equal(plan.qp.H, qp.H)  # the lazily rebuilt problem is the same
+        np.testing.assert_array_equal(plan.window.samples, window.samples)
+        n_ff += window.n_ff
+        plant.step(k * lipm.T, plan.jerks[0])
+    assert n_ff > 0
+
+
 PAPER_PUSH = 0.53  # [N s]: 5.3 N for 0.1 s on 5.3 kg, +y in the first right single support
 
 

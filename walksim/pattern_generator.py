@@ -10,7 +10,9 @@ touch-down.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Callable
 
 import numpy as np
 
@@ -18,7 +20,8 @@ from .footsteps import DS, Footstep, Gait, Timeline, reference_footsteps
 from .lipm import Lipm
 from .mpc.objective import Objective
 from .mpc.params import Gains, MpcParams
-from .mpc.qp import QP, build_qp
+from .mpc.fused import fused_inputs, solve_fixed
+from .mpc.qp import QP, build_fixed, build_qp
 from .mpc.solve import Solution, Solver
 from .mpc.window import StepTable, Window, build_window
 
@@ -34,19 +37,33 @@ class Plan:
         found: whether the QP was solved.
         zmp: (N, 2) planned ZMP z_{k+1..k+N} in the world [m] (NaN if not found).
         jerks: (N, 2) CoM jerks over the window [m/s^3].
-        window, qp, solution: the problem and its solution, for inspection.
-        build_us, solve_us: time to build the window and QP, and to solve it [us].
+        solution: the QP's solution.
+        build_us, solve_us: time to build the window and QP, and to solve it [us] (a ``fixed``
+            iteration does all in one compiled call, counted in ``solve_us``).
+        window, qp: the problem, for inspection (a ``fixed`` iteration builds them only when they
+            are asked for, from the inputs it was solved with).
     """
 
     k: int
     found: bool
     zmp: np.ndarray
     jerks: np.ndarray
-    window: Window
-    qp: QP
     solution: Solution
     build_us: float
     solve_us: float
+    problem: Callable[[], tuple[Window, QP]] = field(repr=False, compare=False)
+
+    @cached_property
+    def _problem(self) -> tuple[Window, QP]:
+        return self.problem()
+
+    @property
+    def window(self) -> Window:
+        return self._problem[0]
+
+    @property
+    def qp(self) -> QP:
+        return self._problem[1]
 
 
 class PatternGenerator:
@@ -72,6 +89,9 @@ class PatternGenerator:
         self.touchdown = self.timeline.touchdown.copy()  # sample of each landing (earlier if early)
         self._last_x: np.ndarray | None = None
         self._last_k = 0
+        zone = params.safety_zone
+        self._zone = None if zone is None else np.asarray(zone, dtype=np.float64)
+        self._fused_static: dict = {}  # by first period: see mpc.fused.fused_inputs
 
     @property
     def reference(self) -> np.ndarray:
@@ -98,10 +118,13 @@ class PatternGenerator:
         the foot in swing may move by ``max_swing_speed`` times it. ``feet_fixed``: every step is
         fixed where the plan has it now (the formulation's footstep variables are not used).
         """
+        return self._window(k, swing_interval, feet_fixed, self.planned, self.touchdown)
+
+    def _window(self, k, swing_interval, feet_fixed, planned, touchdown) -> Window:
         return build_window(
-            k, self.lipm.N, self.timeline, self.table, self.planned, self.params,
+            k, self.lipm.N, self.timeline, self.table, planned, self.params,
             self.gains.formulation != "fixed" and not feet_fixed, self.gait.step_width,
-            self.lipm.T if swing_interval is None else swing_interval, self.touchdown,
+            self.lipm.T if swing_interval is None else swing_interval, touchdown,
         )
 
     def _warm_start(self, qp: QP, k: int) -> np.ndarray | None:
@@ -146,6 +169,10 @@ class PatternGenerator:
         """
         start = time.perf_counter()
         objective = self.objective_for(first_period)
+        if (feet_fixed or self.gains.formulation == "fixed") and self.solver.box_solver:
+            plan = self._plan_fixed(k, state, objective, start)
+            if plan is not None:
+                return plan
         window = self.window(k, swing_interval, feet_fixed)
         qp = build_qp(window, objective, state, FIXED if feet_fixed else self.gains)
         build_us = (time.perf_counter() - start) * 1e6
@@ -161,4 +188,31 @@ class PatternGenerator:
         else:
             zmp = jerks = np.full((self.lipm.N, 2), np.nan)
             self._last_x = None
-        return Plan(k, solution.found, zmp, jerks, window, qp, solution, build_us, solution.solve_us)
+        return Plan(k, solution.found, zmp, jerks, solution, build_us, solution.solve_us, lambda: (window, qp))
+
+    def _plan_fixed(self, k: int, state: np.ndarray, objective: Objective, start: float) -> Plan | None:
+        """``plan`` of the fixed-feet QP (16) in one compiled call (``mpc.fused``); None if the box
+        solver did not converge (``plan`` then solves the QP with the solver, which falls back to
+        proxsuite)."""
+        static = self._fused_static.get(objective.lipm.first_period)
+        if static is None:
+            static = self._fused_static[objective.lipm.first_period] = fused_inputs(self.lipm.N, self.timeline, self.table, self.params, self.gait.step_width, objective)
+        last_x = self._last_x if self._last_x is not None else _EMPTY
+        x, z, zmp, jerks, iterations, ok = solve_fixed(*static, self.touchdown, self.planned, state, last_x,
+                                                       k - self._last_k, k)
+        elapsed = (time.perf_counter() - start) * 1e6
+        if not ok:
+            return None
+        self._last_k, self._last_x = k, x
+        planned, touchdown, state = self.planned.copy(), self.touchdown.copy(), state.copy()
+
+        def problem() -> tuple[Window, QP]:
+            window = self._window(k, None, True, planned, touchdown)
+            return window, build_fixed(window, objective, state)
+
+        solution = Solution(True, x, _EMPTY, z, "BOX_SOLVED", int(iterations), False, elapsed)
+        return Plan(k, True, zmp, jerks, solution, 0.0, elapsed, problem)
+
+
+_EMPTY = np.zeros(0)
+_ZERO_ZONE = np.zeros(4)

@@ -28,6 +28,9 @@ import numpy as np
 
 from .activeset import cholesky, cholesky_solve
 
+BOX_MAX_ITER = 200  # iterations; warm-started windows take one to three
+BOX_TOL = 1e-11  # multiplier sign tolerance, in the units of g
+
 
 @dataclass
 class BoxSolution:
@@ -45,8 +48,8 @@ def solve_box_qp(
     lb: np.ndarray,
     ub: np.ndarray,
     x0: np.ndarray | None = None,
-    max_iter: int = 200,
-    tol: float = 1e-11,
+    max_iter: int = BOX_MAX_ITER,
+    tol: float = BOX_TOL,
     inverse: np.ndarray | None = None,
 ) -> BoxSolution:
     """Solve the box QP. ``tol`` is the multiplier sign tolerance, in the units of g;

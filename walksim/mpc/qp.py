@@ -65,7 +65,7 @@ def build_fixed(window: Window, objective: Objective, state: np.ndarray) -> QP:
     scale = objective.cost_scale
     H, g, lb, ub, Z_map, H_inv = _fixed_qp(
         objective.H_axis, objective.H_axis_inv, objective.P_c, objective.velocity_gradient, objective.velocity_ref,
-        objective.params.beta, state, window.samples, window.ff, window.theta_max, scale,
+        objective.params.beta, state, window.samples, window.ff, window.theta_max, scale, True,
     )
     n = len(g)
     empty = np.zeros((0, n))
@@ -87,11 +87,13 @@ def _rotated_blocks(A, c, s, factor, out):
 
 
 @numba.njit(cache=True)
-def _fixed_qp(H_axis, H_axis_inv, P_c, velocity_gradient, velocity_ref, beta, state, samples, ff, theta_max, scale):
+def _fixed_qp(H_axis, H_axis_inv, P_c, velocity_gradient, velocity_ref, beta, state, samples, ff, theta_max, scale,
+              with_H):
     """(H, g, lb, ub, Z_map, H^-1) of (16); Z = Z_map x with Z_map = [R, ff columns].
 
     H^-1 = R^T (H_Z)^-1 R costs no more than H when there is no free theta (R is orthogonal);
-    with one, H is singular and the returned inverse is empty (0, 0).
+    with one, H is singular and the returned inverse is empty (0, 0). ``with_H`` false: H is
+    left unset (uninitialised) when the inverse is returned (the box solver then needs only it).
     """
     g_z = gradient_z(P_c, velocity_gradient, velocity_ref, beta, state, samples[:, ZMP_REF : ZMP_REF + 2])
     yaw = samples[:, YAW]
@@ -103,7 +105,8 @@ def _fixed_qp(H_axis, H_axis_inv, P_c, velocity_gradient, velocity_ref, beta, st
     n = 2 * N + n_ff
     c, s = np.cos(yaw), np.sin(yaw)
     H = np.empty((n, n))
-    _rotated_blocks(H_axis, c, s, scale, H)  # block (i, j) of R^T H R is H_axis[i, j] R_i^T R_j
+    if with_H or n_ff > 0:
+        _rotated_blocks(H_axis, c, s, scale, H)  # block (i, j) of R^T H R is H_axis[i, j] R_i^T R_j
     if n_ff == 0:
         H_inv = np.empty((n, n))
         _rotated_blocks(H_axis_inv, c, s, 1.0 / scale, H_inv)
