@@ -57,7 +57,7 @@ def _walk_states(scenario, formulation: str, push: bool):
 def _time_one(pg: PatternGenerator, solver: Solver, build, k, state, planned, last_x):
     """Time window + build + solve [us] (total and each part); the box solver is warm-started as
     the pattern generator does. Returns (total, (window, QP, solve), x)."""
-    pg.planned[:] = planned
+    pg.planned = planned
     pg._last_x, pg._last_k = last_x, k - 1
     start = time.perf_counter()
     window = pg.window(k)
@@ -75,7 +75,7 @@ def _time_one(pg: PatternGenerator, solver: Solver, build, k, state, planned, la
 def _time_fused(pg: PatternGenerator, k, state, planned, last_x):
     """Time ``pg.plan`` of ``fixed`` [us]: window, QP, box solve and the plan's ZMP and jerks in one
     compiled call (``walksim.mpc.fused``). Returns (total, None, x)."""
-    pg.planned[:] = planned
+    pg.planned = planned
     pg._last_x, pg._last_k = last_x, k - 1
     start = time.perf_counter()
     plan = pg.plan(k, state)
@@ -137,7 +137,7 @@ def main() -> None:
               f"{b['median_us']:>10.1f}{b['p99_us']:>9.1f}{b['median_us'] / base_prox:>9.2f}{len(times[name]):>9d}")
     print("\nwhere the time goes with the own solvers (median us): the window is the same for every variant")
     print(f"{'variant':<14}{'window':>9}{'QP build':>10}{'solve':>9}")
-    print(f"{'fixed':<14}{'one compiled call (walksim.mpc.fused), with the ZMP and jerks of the plan':>9}")
+    print(f"{'fixed':<14}   (one compiled call, walksim.mpc.fused, with the plan's ZMP and jerks)")
     for name in ("fixed_general", "jerk", "l2", "l1", "linf"):
         w, b, sv = np.median(np.array(parts[name]), axis=0)
         print(f"{name:<14}{w:>9.1f}{b:>10.1f}{sv:>9.1f}")

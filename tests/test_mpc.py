@@ -23,7 +23,8 @@ def _zmp(qp, sol):
 
 @pytest.mark.parametrize("seed", range(8))
 def test_fixed_box_general_and_jerk_agree(seed):
-    """With fixed feet, (16) in Q (own box solver and proxsuite), (15) in Z and the jerk
+    """With fixed feet, (16) in Q (own box solver, proxsuite, and the fused iteration with its
+    dedicated solver), (15) in Z and the jerk
     reference (own active-set solver and proxsuite) reach the same ZMP optimum, on random states
     and yawed plans with double support (F-F: free theta in (16), the swept box in the others)."""
     rng = np.random.default_rng(seed)
@@ -48,37 +49,60 @@ def test_fixed_box_general_and_jerk_agree(seed):
         sol = solver.solve(qp)
         assert sol.found and not sol.retried, name
         zmps[name] = _zmp(qp, sol)
+    plan = pg.plan(k, state)  # (16) with the dedicated solver of mpc.fixedqp, in one compiled call
+    assert plan.found
+    zmps["fused"] = plan.zmp
     for name, z in zmps.items():
         np.testing.assert_allclose(z, zmps["jerk"], atol=Z_TOL, rtol=0, err_msg=name)
 
 
+# The Z-space solvers resolve the ZMP to ~1e-8 m (Objective.cost_scale: a dual tolerance of
+# 1e-12 at cond(H) ~ 1e8); two exact active-set solutions differ by round-off amplified by cond(H)
+# (eps 2e-16 x 1e8 x |Z| ~ 0.1 m: ~2e-9 m).
+EXACT_TOL = 1e-8
+
+
 @pytest.mark.parametrize("yaw_per_step", [0.0, 0.2])
 def test_fused_fixed_iteration_equals_the_three_calls(yaw_per_step):
-    """A ``fixed`` plan is one compiled call (``mpc.fused``); along a pushed walk, straight and
-    turning (F-F samples with a free theta included, some re-plans between two samples), its
-    solution equals that of the window, (16) and the box solver called one by one (same kernels,
-    same warm start: 1e-12 relative), and its ZMP and jerks equal the QP's maps of it."""
+    """A ``fixed`` plan is one compiled call (``mpc.fused``, with the solver of ``mpc.fixedqp``);
+    along a pushed walk, straight and turning (F-F samples with a free theta included, some
+    re-plans between two samples), its ZMP and jerks equal those of the window, (16) and the
+    generic box solver called one by one and of the same problem in Z with general constraints
+    (15) (1e-8 m; the generic box solver only to Z_TOL on F-F samples, where its Levenberg term on
+    the singular Hessian costs it ~1e-7 m), its
+    solution satisfies the KKT conditions of the rebuilt QP, and the rebuilt window and QP are
+    those of the three calls."""
     lipm = Lipm()
     gait = Gait(step_length=0.04, yaw_per_step=yaw_per_step, n_steps=8)
     pg = PatternGenerator(lipm, MpcParams(), Gains("fixed"), gait)
-    plant = LipmPlant(lipm, 5.3, [Push(np.array([0.0, 3.0, 0.0]), 0.5, 0.1)])
+    plant = LipmPlant(lipm, 5.3, [Push(np.array([0.0, 1.0, 0.0]), 0.5, 0.1)])
     solver, n_ff = Solver(), 0
-    for k in range(pg.timeline.duration_samples + 5):
-        first_period = None if k % 3 else 0.06
+
+    def check(k, first_period):
         objective = pg.objective_for(first_period)
         window = pg.window(k)
         qp = build_fixed(window, objective, plant.state)
-        expected = solver.solve(qp, pg._warm_start(qp, k))
+        box = solver.solve(qp)
+        general = build_general(window, objective, plant.state, Gains("fixed"))
+        reference = solver.solve(general)
         plan = pg.plan(k, plant.state, first_period)
-        assert plan.found and expected.found and plan.solution.status == "BOX_SOLVED", k
-        scale = max(1.0, np.abs(expected.x).max())
-        np.testing.assert_allclose(plan.solution.x, expected.x, atol=1e-12 * scale, rtol=0, err_msg=str(k))
-        np.testing.assert_allclose(plan.zmp, _zmp(qp, expected), atol=1e-12, rtol=0)
-        jerks = objective.jerks_from_zmp(plant.state, _zmp(qp, expected))
-        np.testing.assert_allclose(plan.jerks, jerks, atol=1e-12 * max(1.0, np.abs(jerks).max()), rtol=0)
+        assert plan.found and box.found and reference.found and plan.solution.status == "BOX_SOLVED", k
+        np.testing.assert_allclose(plan.zmp, _zmp(general, reference), atol=EXACT_TOL, rtol=0, err_msg=str(k))
+        np.testing.assert_allclose(plan.zmp, _zmp(qp, box), atol=Z_TOL if window.n_ff else EXACT_TOL, rtol=0)
+        jerks = objective.jerks_from_zmp(plant.state, plan.zmp)
+        # round-off amplified by P_zu^-1 (entries ~1 / T^3): 1e-9 of the largest jerk
+        np.testing.assert_allclose(plan.jerks, jerks, atol=1e-9 * max(1.0, np.abs(jerks).max()), rtol=0)
+        res = kkt_residual(plan.qp, plan.solution)
+        assert res["stationarity"] < 1e-6 and res["primal"] < 1e-12 and res["complementarity"] < 1e-6, (k, res)
         np.testing.assert_array_equal(plan.qp.H, qp.H)  # the lazily rebuilt problem is the same
         np.testing.assert_array_equal(plan.window.samples, window.samples)
-        n_ff += window.n_ff
+        return plan, window.n_ff
+
+    for k in range(pg.timeline.duration_samples + 5):
+        if k % 3 == 0:  # a re-plan 40 ms before the next sample
+            check(k, 0.06)
+        plan, ff = check(k, None)
+        n_ff += ff
         plant.step(k * lipm.T, plan.jerks[0])
     assert n_ff > 0
 

@@ -84,7 +84,9 @@ class PatternGenerator:
         self._objectives: dict[float, Objective] = {lipm.T: self.objective}  # by first period
         self.solver = solver or Solver()
         self.table = StepTable.build(self.steps, params)
-        self.planned = self.table.reference.copy()
+        # ``planned`` and ``touchdown`` are replaced, never written in place, when a step moves or
+        # lands (a plan inspects them later as they were when it was solved).
+        self.planned = self.table.reference.copy()  # (n_steps, 2) where each step is [m]
         self.planned_at_touchdown: dict[int, np.ndarray] = {}
         self.touchdown = self.timeline.touchdown.copy()  # sample of each landing (earlier if early)
         self._last_x: np.ndarray | None = None
@@ -144,8 +146,10 @@ class PatternGenerator:
         """Record where a step really landed (the MuJoCo plant measures it) [m]; ``k``: the sample
         of an early touchdown (from then on the step is fixed)."""
         self.planned_at_touchdown.setdefault(step, self.planned[step].copy())
+        self.planned = self.planned.copy()  # replaced, not written in place: plans keep the old one
         self.planned[step] = position_in_world
         if k is not None:
+            self.touchdown = self.touchdown.copy()
             self.touchdown[step] = min(self.touchdown[step], k)
 
     def horizon_steps(self, k: int) -> list[int]:
@@ -182,6 +186,8 @@ class PatternGenerator:
             zmp = (qp.Z_map @ solution.x + qp.Z_offset).reshape(-1, 2)
             jerks = objective.jerks_from_zmp(state, zmp)
             dF = (qp.dF_map @ solution.x).reshape(-1, 2)
+            if len(window.variable_steps):
+                self.planned = self.planned.copy()
             for n, m in enumerate(window.variable_steps):
                 self.planned[m] = self.steps[m].position_in_world + dF[n]
             self._last_x = solution.x
@@ -204,7 +210,7 @@ class PatternGenerator:
         if not ok:
             return None
         self._last_k, self._last_x = k, x
-        planned, touchdown, state = self.planned.copy(), self.touchdown.copy(), state.copy()
+        planned, touchdown, state = self.planned, self.touchdown, state.copy()  # planned, touchdown: never written in place
 
         def problem() -> tuple[Window, QP]:
             window = self._window(k, None, True, planned, touchdown)

@@ -65,7 +65,7 @@ def build_fixed(window: Window, objective: Objective, state: np.ndarray) -> QP:
     scale = objective.cost_scale
     H, g, lb, ub, Z_map, H_inv = _fixed_qp(
         objective.H_axis, objective.H_axis_inv, objective.P_c, objective.velocity_gradient, objective.velocity_ref,
-        objective.params.beta, state, window.samples, window.ff, window.theta_max, scale, True,
+        objective.params.beta, state, window.samples, window.ff, window.theta_max, scale,
     )
     n = len(g)
     empty = np.zeros((0, n))
@@ -87,26 +87,22 @@ def _rotated_blocks(A, c, s, factor, out):
 
 
 @numba.njit(cache=True)
-def _fixed_qp(H_axis, H_axis_inv, P_c, velocity_gradient, velocity_ref, beta, state, samples, ff, theta_max, scale,
-              with_H):
+def _fixed_qp(H_axis, H_axis_inv, P_c, velocity_gradient, velocity_ref, beta, state, samples, ff, theta_max, scale):
     """(H, g, lb, ub, Z_map, H^-1) of (16); Z = Z_map x with Z_map = [R, ff columns].
 
     H^-1 = R^T (H_Z)^-1 R costs no more than H when there is no free theta (R is orthogonal);
-    with one, H is singular and the returned inverse is empty (0, 0). ``with_H`` false: H is
-    left unset (uninitialised) when the inverse is returned (the box solver then needs only it).
+    with one, H is singular and the returned inverse is empty (0, 0).
     """
     g_z = gradient_z(P_c, velocity_gradient, velocity_ref, beta, state, samples[:, ZMP_REF : ZMP_REF + 2])
     yaw = samples[:, YAW]
-    lo, hi = samples[:, LO : LO + 2], samples[:, HI : HI + 2]
-    centre, ff_dir = samples[:, CENTRE : CENTRE + 2], samples[:, FF_DIR : FF_DIR + 2]
+    ff_dir = samples[:, FF_DIR : FF_DIR + 2]
     N = yaw.shape[0]
     ffs = np.flatnonzero(ff)
     n_ff = ffs.shape[0]
     n = 2 * N + n_ff
     c, s = np.cos(yaw), np.sin(yaw)
     H = np.empty((n, n))
-    if with_H or n_ff > 0:
-        _rotated_blocks(H_axis, c, s, scale, H)  # block (i, j) of R^T H R is H_axis[i, j] R_i^T R_j
+    _rotated_blocks(H_axis, c, s, scale, H)  # block (i, j) of R^T H R is H_axis[i, j] R_i^T R_j
     if n_ff == 0:
         H_inv = np.empty((n, n))
         _rotated_blocks(H_axis_inv, c, s, 1.0 / scale, H_inv)
@@ -123,25 +119,38 @@ def _fixed_qp(H_axis, H_axis_inv, P_c, velocity_gradient, velocity_ref, beta, st
         for r in range(n_ff):
             kr = ffs[r]
             H[2 * N + t, 2 * N + r] = scale * H_axis[k, kr] * (dx * ff_dir[kr, 0] + dy * ff_dir[kr, 1])
+    lb, ub = fixed_bounds(samples, ffs, theta_max)
     g = np.empty(n)
-    lb = np.empty(n)
-    ub = np.empty(n)
     Z_map = np.zeros((2 * N, n))
     for i in range(N):
         gx, gy = g_z[2 * i], g_z[2 * i + 1]
         g[2 * i], g[2 * i + 1] = scale * (c[i] * gx + s[i] * gy), scale * (-s[i] * gx + c[i] * gy)
-        cx, cy = centre[i, 0], centre[i, 1]
-        q0, q1 = c[i] * cx + s[i] * cy, -s[i] * cx + c[i] * cy  # R_i^T centre_i
-        lb[2 * i], ub[2 * i] = lo[i, 0] + q0, hi[i, 0] + q0
-        lb[2 * i + 1], ub[2 * i + 1] = lo[i, 1] + q1, hi[i, 1] + q1
         Z_map[2 * i, 2 * i], Z_map[2 * i, 2 * i + 1] = c[i], -s[i]
         Z_map[2 * i + 1, 2 * i], Z_map[2 * i + 1, 2 * i + 1] = s[i], c[i]
     for t in range(n_ff):
         k = ffs[t]
         g[2 * N + t] = scale * (ff_dir[k, 0] * g_z[2 * k] + ff_dir[k, 1] * g_z[2 * k + 1])
-        lb[2 * N + t], ub[2 * N + t] = 0.0, theta_max
         Z_map[2 * k, 2 * N + t], Z_map[2 * k + 1, 2 * N + t] = ff_dir[k, 0], ff_dir[k, 1]
     return H, g, lb, ub, Z_map, H_inv
+
+
+@numba.njit(cache=True)
+def fixed_bounds(samples, ffs, theta_max):
+    """(lb, ub) of x = (Q, theta) in (16): R_i^T centre_i + the box, and [0, theta_max] for the
+    free theta of each F-F sample ``ffs[t]``."""
+    N = samples.shape[0]
+    n = 2 * N + ffs.shape[0]
+    lb = np.empty(n)
+    ub = np.empty(n)
+    for i in range(N):
+        c, s = np.cos(samples[i, YAW]), np.sin(samples[i, YAW])
+        cx, cy = samples[i, CENTRE], samples[i, CENTRE + 1]
+        q0, q1 = c * cx + s * cy, -s * cx + c * cy  # R_i^T centre_i
+        lb[2 * i], ub[2 * i] = samples[i, LO] + q0, samples[i, HI] + q0
+        lb[2 * i + 1], ub[2 * i + 1] = samples[i, LO + 1] + q1, samples[i, HI + 1] + q1
+    for t in range(ffs.shape[0]):
+        lb[2 * N + t], ub[2 * N + t] = 0.0, theta_max
+    return lb, ub
 
 
 def build_general(
