@@ -13,7 +13,9 @@ dense QP for ``fixed``), so that each column compares the formulations with one 
 
 ``fixed`` with the own solvers is timed as the pattern generator runs it: ``PatternGenerator.plan``,
 one compiled call for window, QP, box solve and the plan's ZMP and jerks (``walksim.mpc.fused``);
-every other variant as window + QP build + solve (without the maps to the plan's ZMP and jerks).
+every other variant as window + QP build + solve (without the maps to the plan's ZMP and jerks),
+among them ``fixed_3calls``: (16) built by ``build_fixed`` and solved by the generic box solver,
+the way ``fixed`` ran before the fused iteration.
 
 Variants: ``fixed`` (16), ``fixed_general`` (15) with general constraints in Z, ``jerk`` (Herdt
 et al. 2010 in U), ``l2`` (18), ``l1`` (20), ``linf`` (21). With ``--json`` it writes each name to its
@@ -103,6 +105,7 @@ def main() -> None:
     for name, build in builders.items():
         groups["fixed"][2][name] = (own, build)
         groups["fixed"][2][name + "_proxsuite"] = (prox, build)
+    groups["fixed"][2]["fixed_3calls"] = (own, builders["fixed"])  # window, (16), generic box solver
     for name in ("l2", "l1", "linf"):
         gains = scenario.gains[name]
         build = lambda w, o, s, g=gains: build_qp(w, o, s, g)
@@ -135,10 +138,13 @@ def main() -> None:
         a, b = out[name], out[name + "_proxsuite"]
         print(f"{name:<14}{a['median_us']:>10.1f}{a['p99_us']:>9.1f}{a['median_us'] / base:>9.2f}"
               f"{b['median_us']:>10.1f}{b['p99_us']:>9.1f}{b['median_us'] / base_prox:>9.2f}{len(times[name]):>9d}")
+    a = out["fixed_3calls"]
+    print(f"{'fixed_3calls':<14}{a['median_us']:>10.1f}{a['p99_us']:>9.1f}{a['median_us'] / base:>9.2f}"
+          f"{'':>28}{len(times['fixed_3calls']):>9d}   (16) as three calls, generic box solver")
     print("\nwhere the time goes with the own solvers (median us): the window is the same for every variant")
     print(f"{'variant':<14}{'window':>9}{'QP build':>10}{'solve':>9}")
     print(f"{'fixed':<14}   (one compiled call, walksim.mpc.fused, with the plan's ZMP and jerks)")
-    for name in ("fixed_general", "jerk", "l2", "l1", "linf"):
+    for name in ("fixed_3calls", "fixed_general", "jerk", "l2", "l1", "linf"):
         w, b, sv = np.median(np.array(parts[name]), axis=0)
         print(f"{name:<14}{w:>9.1f}{b:>10.1f}{sv:>9.1f}")
     if args.json:
