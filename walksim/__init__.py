@@ -4,6 +4,10 @@ The flat API: load a scenario, run it, or use the pieces (pattern generator, rob
 MuJoCo, Pinocchio and rerun are imported only by the modules that need them.
 """
 
+from . import _kernel_cache
+
+_kernel_cache.configure()  # before any module defines a kernel
+
 from .errors import ConfigError, ScenarioError, WalksimError
 from .footsteps import Footstep, Gait
 from .lipm import Lipm
