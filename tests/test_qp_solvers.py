@@ -105,3 +105,58 @@ def test_solver_falls_back_to_proxsuite_and_says_so():
     sol = Solver().solve(qp)
     assert sol.found and sol.retried and sol.status == "PROXQP_SOLVED"
     np.testing.assert_allclose(sol.x[:2], [-1.0, 1.0], atol=1e-6)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_fixed_qp_solver_on_random_problems_of_the_shape_of_16(seed):
+    """``fixedqp.solve_fixed_qp`` on random problems shaped like (16): yawed boxes in Q, two free
+    thetas (one whose direction is parallel to a box axis of its sample, where x is not unique
+    once its Q is free), random gradients that push ZMPs onto the bounds. Its solution satisfies
+    the KKT conditions of H = P^T H_Z P (stationarity 1e-9 scaled, the multipliers' signs, the
+    bounds exactly), and its Z and cost equal proxsuite's (Z is unique: H_Z is definite)."""
+    from walksim.mpc.fixedqp import solve_fixed_qp
+
+    rng = np.random.default_rng(seed)
+    N, n_ff = 8, 2
+    A = rng.normal(size=(N, N))
+    H_axis = A @ A.T + np.eye(N)
+    yaw = rng.uniform(-0.6, 0.6, N)
+    c, s = np.cos(yaw), np.sin(yaw)
+    f = np.zeros((N, 2))
+    f[0] = rng.normal(size=2) * 0.05
+    axis = seed % 2  # f_1 along the box's x or y axis of sample 1
+    f[1] = 0.04 * (np.array([c[1], s[1]]) if axis == 0 else np.array([-s[1], c[1]]))
+    ffv = np.full(N, -1)
+    ffv[:n_ff] = np.arange(n_ff)
+    n = 2 * N + n_ff
+    P = np.zeros((2 * N, n))  # Z = P x
+    for i in range(N):
+        P[2 * i : 2 * i + 2, 2 * i : 2 * i + 2] = [[c[i], -s[i]], [s[i], c[i]]]
+        if ffv[i] >= 0:
+            P[2 * i : 2 * i + 2, 2 * N + ffv[i]] = f[i]
+    H_Z = np.kron(H_axis, np.eye(2))
+    g_z = rng.normal(size=2 * N) * 3
+    across = np.array([-s[1], c[1]]) if axis == 0 else np.array([c[1], s[1]])
+    g_z[2:4] = -50.0 * across  # z_1 pressed onto its bound across f_1, free along it
+    H, g = P.T @ H_Z @ P, P.T @ g_z
+    centre = rng.uniform(-0.05, 0.05, 2 * N)
+    lb = np.r_[centre - rng.uniform(0.005, 0.03, 2 * N), np.zeros(n_ff)]
+    ub = np.r_[centre + rng.uniform(0.005, 0.03, 2 * N), np.full(n_ff, 0.85)]
+    lb[2 + axis], ub[2 + axis] = centre[2 + axis] - 0.2, centre[2 + axis] + 0.2  # along f_1: wide
+    reference = _proxsuite(H, g, np.zeros((0, n)), np.zeros(0), np.zeros(0), lb, ub)
+    cost = lambda v: 0.5 * v @ H @ v + g @ v
+    scale = max(1.0, np.abs(g).max())
+    tol = 1e-9 * scale
+    # Cold, and warm from inside the box (the thetas free from the start, so that the face where
+    # theta_1 and the Q_1 along f_1 are both free, and x is not unique, is met).
+    for x0, cold in ((np.zeros(n), True), (lb + rng.uniform(0.2, 0.8, n) * (ub - lb), False)):
+        x, z, Z, iterations, ok = solve_fixed_qp(np.linalg.inv(H_axis), g_z, c, s, ffv, f, lb, ub, x0, cold,
+                                                 200, 1e-11)
+        assert ok, iterations
+        assert np.abs(H @ x + g + z).max() < tol
+        assert np.all(x >= lb) and np.all(x <= ub)
+        at_lb, at_ub = x <= lb, x >= ub
+        assert np.all(z[at_lb] <= tol) and np.all(z[at_ub] >= -tol) and np.all(np.abs(z[~(at_lb | at_ub)]) < tol)
+        np.testing.assert_allclose(Z, P @ x, atol=1e-12)
+        np.testing.assert_allclose(Z, P @ reference, atol=1e-6)
+        assert cost(x) <= cost(reference) + 1e-9 * abs(cost(reference))

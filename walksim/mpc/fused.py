@@ -7,7 +7,8 @@ compiled kernels and boxing their arrays. ``solve_fixed`` builds the window with
 dedicated solver of (16) (``fixedqp``, whose linear algebra is in Z and never forms the 2N x 2N
 Hessian), all inside one call, and returns only the solution; the window and the QP themselves
 are rebuilt by the ordinary builders when someone inspects them (``Plan.window``, ``Plan.qp``).
-The tests check the fused iteration against the generic box solver on the rebuilt QP.
+The tests check the fused iteration against the general-constraint form (15) of the same problem
+and against the generic box solver on the rebuilt QP.
 """
 
 from __future__ import annotations
