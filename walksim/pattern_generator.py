@@ -91,8 +91,6 @@ class PatternGenerator:
         self.touchdown = self.timeline.touchdown.copy()  # sample of each landing (earlier if early)
         self._last_x: np.ndarray | None = None
         self._last_k = 0
-        zone = params.safety_zone
-        self._zone = None if zone is None else np.asarray(zone, dtype=np.float64)
         self._fused_static: dict = {}  # by first period: see mpc.fused.fused_inputs
 
     @property
@@ -202,7 +200,8 @@ class PatternGenerator:
         proxsuite)."""
         static = self._fused_static.get(objective.lipm.first_period)
         if static is None:
-            static = self._fused_static[objective.lipm.first_period] = fused_inputs(self.lipm.N, self.timeline, self.table, self.params, self.gait.step_width, objective)
+            static = fused_inputs(self.lipm.N, self.timeline, self.table, self.params, self.gait.step_width, objective)
+            self._fused_static[objective.lipm.first_period] = static
         last_x = self._last_x if self._last_x is not None else _EMPTY
         x, z, zmp, jerks, iterations, ok = solve_fixed(*static, self.touchdown, self.planned, state, last_x,
                                                        k - self._last_k, k)
@@ -210,7 +209,7 @@ class PatternGenerator:
         if not ok:
             return None
         self._last_k, self._last_x = k, x
-        planned, touchdown, state = self.planned, self.touchdown, state.copy()  # planned, touchdown: never written in place
+        planned, touchdown, state = self.planned, self.touchdown, state.copy()  # the first two: never written in place
 
         def problem() -> tuple[Window, QP]:
             window = self._window(k, None, True, planned, touchdown)
@@ -221,4 +220,3 @@ class PatternGenerator:
 
 
 _EMPTY = np.zeros(0)
-_ZERO_ZONE = np.zeros(4)

@@ -64,14 +64,10 @@ def solve_fixed_qp(M_axis, g_z, c, s, ffv, f, lb, ub, x0, cold, max_iter, tol):
                 acc -= M_axis[i, j] * g_z[2 * j + a]
             z_u[2 * i + a] = acc
     x = np.empty(n)
-    if cold:
-        for t in range(n - 2 * N):
-            x[2 * N + t] = 0.0
+    if cold:  # the unconstrained minimiser with every theta at 0: Q_i = R_i^T z_u,i
+        x[2 * N :] = 0.0
         for i in range(N):
             zx, zy = z_u[2 * i], z_u[2 * i + 1]
-            if ffv[i] >= 0:
-                zx -= f[i, 0] * x[theta_of[i]]
-                zy -= f[i, 1] * x[theta_of[i]]
             x[2 * i], x[2 * i + 1] = c[i] * zx + s[i] * zy, -s[i] * zx + c[i] * zy
     else:
         x[:] = x0
