@@ -107,6 +107,23 @@ def test_fused_fixed_iteration_equals_the_three_calls(yaw_per_step):
     assert n_ff > 0
 
 
+def test_a_fused_iteration_that_does_not_converge_falls_back_and_says_so(monkeypatch):
+    """If the fused iteration's solver reports no convergence, the plan comes from the generic
+    solvers (the same optimum) and its solution is marked as retried, not passed off as first-try."""
+    import walksim.pattern_generator as module
+
+    lipm = Lipm()
+    pg = PatternGenerator(lipm, MpcParams(), Gains("fixed"), Gait(n_steps=4))
+    state = np.array([[0.0, 0.01], [0.05, 0.0], [0.0, 0.0]])
+    expected = pg.plan(10, state)
+    real = module.solve_fixed
+    monkeypatch.setattr(module, "solve_fixed", lambda *args: (*real(*args)[:5], False))
+    pg2 = PatternGenerator(lipm, MpcParams(), Gains("fixed"), Gait(n_steps=4))
+    plan = pg2.plan(10, state)
+    assert plan.found and plan.solution.retried and not expected.solution.retried
+    np.testing.assert_allclose(plan.zmp, expected.zmp, atol=EXACT_TOL, rtol=0)
+
+
 PAPER_PUSH = 0.53  # [N s]: 5.3 N for 0.1 s on 5.3 kg, +y in the first right single support
 
 

@@ -171,14 +171,17 @@ class PatternGenerator:
         """
         start = time.perf_counter()
         objective = self.objective_for(first_period)
+        fused_failed = False
         if (feet_fixed or self.gains.formulation == "fixed") and self.solver.box_solver:
             plan = self._plan_fixed(k, state, objective, start)
             if plan is not None:
                 return plan
+            fused_failed = True
         window = self.window(k, swing_interval, feet_fixed)
         qp = build_qp(window, objective, state, FIXED if feet_fixed else self.gains)
         build_us = (time.perf_counter() - start) * 1e6
         solution = self.solver.solve(qp, self._warm_start(qp, k))
+        solution.retried |= fused_failed  # the fused iteration's solver did not converge
         self._last_k = k
         if solution.found:
             zmp = (qp.Z_map @ solution.x + qp.Z_offset).reshape(-1, 2)
