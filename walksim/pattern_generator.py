@@ -20,7 +20,7 @@ from .footsteps import DS, Footstep, Gait, Timeline, reference_footsteps
 from .lipm import Lipm
 from .mpc.objective import Objective
 from .mpc.params import Gains, MpcParams
-from .mpc.fused import fused_inputs, solve_fixed
+from .mpc.fused import fused_inputs, shifted_start, solve_fixed
 from .mpc.qp import QP, build_fixed, build_qp
 from .mpc.solve import Solution, Solver
 from .mpc.window import StepTable, Window, build_window
@@ -129,16 +129,10 @@ class PatternGenerator:
 
     def _warm_start(self, qp: QP, k: int) -> np.ndarray | None:
         """The previous solution shifted to sample k (box solver only; it clips to the bounds)."""
-        x = self._last_x
-        n2 = 2 * self.lipm.N
-        shift = 2 * (k - self._last_k)
-        if x is None or len(qp.C) or len(x) < n2 or not 0 <= shift < n2:
+        if self._last_x is None or len(qp.C):
             return None
-        shifted = np.zeros(qp.n)
-        shifted[: n2 - shift] = x[shift:n2]
-        for j in range(n2 - shift, n2, 2):  # new samples: the last one repeated
-            shifted[j : j + 2] = x[n2 - 2 : n2]
-        return shifted
+        shifted, usable = shifted_start(self._last_x, k - self._last_k, self.lipm.N, qp.n)
+        return shifted if usable else None
 
     def land(self, step: int, position_in_world: np.ndarray, k: int | None = None) -> None:
         """Record where a step really landed (the MuJoCo plant measures it) [m]; ``k``: the sample

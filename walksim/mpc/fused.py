@@ -18,7 +18,7 @@ import numpy as np
 
 from .boxqp import BOX_MAX_ITER, BOX_TOL
 from .fixedqp import solve_fixed_qp
-from .objective import gradient_z
+from .objective import gradient_z, jerks_from_zmp
 from .qp import fixed_bounds
 from .window import CENTRE, FF_DIR, YAW, ZMP_REF, _window_arrays
 
@@ -42,6 +42,23 @@ def fused_inputs(N: int, timeline, table, params, step_width: float, objective) 
     scalars = np.array([N, params.ds_margin, params.theta_max, step_width, zone is not None,
                         *(np.zeros(4) if zone is None else zone), *o.velocity_ref, params.beta, o.cost_scale], dtype=np.float64)
     return per_sample, np.ascontiguousarray(timeline.theta, dtype=np.float64), per_step_int, per_step, matrices, scalars
+
+
+@numba.njit(cache=True)
+def shifted_start(last_x, shift, N, n):
+    """(x0 (n,), usable) the previous solution ``last_x`` shifted by ``shift`` samples: its first
+    2N entries (one pair per sample) move forward, the new samples repeat the last pair, the rest
+    (free thetas) are 0. Not usable (zeros) if last_x is shorter than 2N or the shift is outside
+    [0, N)."""
+    x0 = np.zeros(n)
+    n2 = 2 * N
+    if last_x.shape[0] < n2 or not 0 <= shift < N:
+        return x0, False
+    s2 = 2 * shift
+    x0[: n2 - s2] = last_x[s2:n2]
+    for j in range(n2 - s2, n2, 2):  # new samples: the last one repeated
+        x0[j], x0[j + 1] = last_x[n2 - 2], last_x[n2 - 1]
+    return x0, True
 
 
 @numba.njit(cache=True)
@@ -71,21 +88,16 @@ def solve_fixed(per_sample, thetas, per_step_int, per_step, matrices, scalars, t
     for e in range(2 * N):
         g_z[e] *= scale
     ffs = np.flatnonzero(ff)
-    lb, ub = fixed_bounds(samples, ffs, theta_max)
-    n, n2 = lb.shape[0], 2 * N
+    yaw = samples[:, YAW]
+    c, s = np.cos(yaw), np.sin(yaw)
+    lb, ub = fixed_bounds(samples, ffs, theta_max, c, s)
+    n = lb.shape[0]
     ffv = np.full(N, -1, dtype=np.int64)
     for t in range(ffs.shape[0]):
         ffv[ffs[t]] = t
-    yaw = samples[:, YAW]
-    c, s = np.cos(yaw), np.sin(yaw)
-    x0 = np.zeros(n)
-    cold = True
-    if last_x.shape[0] >= n2 and 0 <= 2 * shift < n2:
-        cold = False
-        s2 = 2 * shift
-        x0[: n2 - s2] = last_x[s2:n2]
-        for j in range(n2 - s2, n2, 2):  # new samples: the last one repeated
-            x0[j], x0[j + 1] = last_x[n2 - 2], last_x[n2 - 1]
+    x0, warm = shifted_start(last_x, shift, N, n)
+    cold = not warm
+    if warm:
         # On an F-F sample the previous plan's z_k (taken as R_k Q_k) is split into a theta, its
         # projection on the sweep, and the rest in Q_k: with theta = 0 instead the start sat on
         # the far side of the box and took 25 iterations instead of 5.
@@ -98,19 +110,9 @@ def solve_fixed(per_sample, thetas, per_step_int, per_step, matrices, scalars, t
             th = min(max(th, 0.0), theta_max)
             zx, zy = zx - fx * th, zy - fy * th
             x0[2 * i], x0[2 * i + 1] = c[i] * zx + s[i] * zy, -s[i] * zx + c[i] * zy
-            x0[n2 + t] = th
+            x0[2 * N + t] = th
     x, z, Z, it, ok = solve_fixed_qp(M_axis, g_z, c, s, ffv, samples[:, FF_DIR : FF_DIR + 2], lb, ub, x0, cold,
                                      BOX_MAX_ITER, BOX_TOL)
     zmp = Z.reshape((N, 2)).copy()
-    rel = np.empty((N, 2))  # Z - P_zs c_hat
-    for j in range(N):
-        for a in range(2):
-            rel[j, a] = zmp[j, a] - (P_zs[j, 0] * state[0, a] + P_zs[j, 1] * state[1, a] + P_zs[j, 2] * state[2, a])
-    jerks = np.empty((N, 2))
-    for i in range(N):
-        for a in range(2):
-            acc = 0.0
-            for j in range(N):
-                acc += P_zu_inv[i, j] * rel[j, a]
-            jerks[i, a] = acc
+    jerks = jerks_from_zmp(P_zu_inv, P_zs, state, zmp)
     return x, z, zmp, jerks, it, ok

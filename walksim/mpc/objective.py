@@ -99,7 +99,7 @@ class Objective:
 
     def jerks_from_zmp(self, state: np.ndarray, Z: np.ndarray) -> np.ndarray:
         """U = P_zu^-1 (Z - P_zs c_hat), shape (N, 2) [m/s^3]."""
-        return self.lipm.P_zu_inv @ (Z.reshape(-1, 2) - self.lipm.P_zs @ state)
+        return jerks_from_zmp(self.lipm.P_zu_inv, self.lipm.P_zs, state, np.ascontiguousarray(Z).reshape(-1, 2))
 
     @cached_property
     def cost_scale(self) -> float:
@@ -152,3 +152,21 @@ def gradient_z(P_c, velocity_gradient, velocity_ref, beta, state, zmp_ref):
                 acc += P_c[i, j] * state[j, a]
             g[2 * i + a] = acc
     return g
+
+
+@numba.njit(cache=True)
+def jerks_from_zmp(P_zu_inv, P_zs, state, zmp):
+    """U = P_zu^-1 (Z - P_zs c_hat) (N, 2) [m/s^3] from the ZMP (N, 2) and the state (3, 2)."""
+    N = zmp.shape[0]
+    rel = np.empty((N, 2))
+    for j in range(N):
+        for a in range(2):
+            rel[j, a] = zmp[j, a] - (P_zs[j, 0] * state[0, a] + P_zs[j, 1] * state[1, a] + P_zs[j, 2] * state[2, a])
+    jerks = np.empty((N, 2))
+    for i in range(N):
+        for a in range(2):
+            acc = 0.0
+            for j in range(N):
+                acc += P_zu_inv[i, j] * rel[j, a]
+            jerks[i, a] = acc
+    return jerks

@@ -119,7 +119,7 @@ def _fixed_qp(H_axis, H_axis_inv, P_c, velocity_gradient, velocity_ref, beta, st
         for r in range(n_ff):
             kr = ffs[r]
             H[2 * N + t, 2 * N + r] = scale * H_axis[k, kr] * (dx * ff_dir[kr, 0] + dy * ff_dir[kr, 1])
-    lb, ub = fixed_bounds(samples, ffs, theta_max)
+    lb, ub = fixed_bounds(samples, ffs, theta_max, c, s)
     g = np.empty(n)
     Z_map = np.zeros((2 * N, n))
     for i in range(N):
@@ -135,17 +135,16 @@ def _fixed_qp(H_axis, H_axis_inv, P_c, velocity_gradient, velocity_ref, beta, st
 
 
 @numba.njit(cache=True)
-def fixed_bounds(samples, ffs, theta_max):
+def fixed_bounds(samples, ffs, theta_max, c, s):
     """(lb, ub) of x = (Q, theta) in (16): R_i^T centre_i + the box, and [0, theta_max] for the
-    free theta of each F-F sample ``ffs[t]``."""
+    free theta of each F-F sample ``ffs[t]``; c, s (N,): cos and sin of each sample's yaw."""
     N = samples.shape[0]
     n = 2 * N + ffs.shape[0]
     lb = np.empty(n)
     ub = np.empty(n)
     for i in range(N):
-        c, s = np.cos(samples[i, YAW]), np.sin(samples[i, YAW])
         cx, cy = samples[i, CENTRE], samples[i, CENTRE + 1]
-        q0, q1 = c * cx + s * cy, -s * cx + c * cy  # R_i^T centre_i
+        q0, q1 = c[i] * cx + s[i] * cy, -s[i] * cx + c[i] * cy  # R_i^T centre_i
         lb[2 * i], ub[2 * i] = samples[i, LO] + q0, samples[i, HI] + q0
         lb[2 * i + 1], ub[2 * i + 1] = samples[i, LO + 1] + q1, samples[i, HI + 1] + q1
     for t in range(ffs.shape[0]):
