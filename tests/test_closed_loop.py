@@ -222,8 +222,9 @@ def test_a_support_sole_measured_elsewhere_is_relocalised():
     """A landed support sole measured farther than ``sim.support_relocalise`` from where the
     controller has it (it slid, or landed again after a bounce) is moved there for the MPC (its
     ZMP box) and for the IK (its target, reached after ``sim.touchdown_blend``); closer than that,
-    nothing changes. The footstep record keeps the pose measured at touch-down and says how far
-    the sole moved (`slid`)."""
+    nothing changes, and nor does a sole that carries less than ``sim.touchdown_force``. The
+    footstep record keeps the pose measured at touch-down and says how far the sole moved
+    (`slid`)."""
     scenario, _, ctrl, swing, _, lift, land = _controller_in_a_swing()
     pg, T = ctrl.pg, scenario.lipm.T
     support = swing - 1
@@ -243,7 +244,10 @@ def test_a_support_sole_measured_elsewhere_is_relocalised():
     moved = landed + [0.0, 3 * tol, 0.01]
     commanded = np.r_[landed[:2], 0.0, landed[2]]
     ctrl.feet_commanded = {side: commanded}
-    assert ctrl.relocalise(support, moved, t)
+    light = {side: 0.9 * ctrl.touchdown_force}  # a sole that does not carry the weight is not re-localised
+    assert ctrl.relocalise_supports(t, light, {side: moved}) == []
+    np.testing.assert_array_equal(ctrl.landed_pose[support], landed)
+    assert ctrl.relocalise_supports(t, {side: ctrl.touchdown_force}, {side: moved}) == [support]
     np.testing.assert_allclose(pg.planned[support], moved[:2] - ctrl.origin[:2], atol=1e-12)
     np.testing.assert_allclose(pg.window(k).centre[0] - centre_before, moved[:2] - landed[:2], atol=1e-12)
     blend = scenario.raw["sim"]["touchdown_blend"]

@@ -111,10 +111,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
                     ctrl.land(int(m), _sole_pose(data, SOLE_FRAMES[pg.steps[m].side]), t)
         if tick % replan_ticks == 0:
             if sensed is not None:  # the soles as measured at the end of the previous tick
-                for m in ctrl.support_steps(t):
-                    side = pg.steps[m].side
-                    if sensed.force_by_side.get(side, 0.0) >= ctrl.touchdown_force:
-                        ctrl.relocalise(m, _sole_pose(data, SOLE_FRAMES[side]), t)
+                ctrl.relocalise_supports(t, sensed.force_by_side, {s: _sole_pose(data, f) for s, f in SOLE_FRAMES.items()})
             com, com_vel = ctrl.measure_com(data.qpos, data.qvel)
             plan = ctrl.replan(t, com, com_vel)
             if ctrl.consecutive_failures >= 3:

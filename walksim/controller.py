@@ -144,6 +144,18 @@ class WalkingController:
         self._hold(step, sole_pose_in_world, t)
         return True
 
+    def relocalise_supports(self, t: float, forces_by_side: dict[str, float],
+                            sole_poses_by_side: dict[str, np.ndarray]) -> list[int]:
+        """``relocalise`` every support step (``support_steps``) whose sole carries at least
+        ``sim.touchdown_force`` [N, from ``forces_by_side``], at its measured pose (x, y, yaw in
+        the world, from ``sole_poses_by_side``). Returns the steps that moved."""
+        moved = []
+        for m in self.support_steps(t):
+            side = self.pg.steps[m].side
+            if forces_by_side.get(side, 0.0) >= self.touchdown_force and self.relocalise(m, sole_poses_by_side[side], t):
+                moved.append(m)
+        return moved
+
     def _step_pose(self, m: int) -> np.ndarray:
         """(x, y, yaw) in the world of step m: where it landed, or its plan."""
         if m in self.landed_pose:
