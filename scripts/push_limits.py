@@ -7,9 +7,14 @@ The push: 0.1 s on the torso at mid single support of a support step (the scenar
 or each of ``--steps``), towards the swing foot's side (+y in a right single support, -y in a left
 one, when walking along +x). Prints, per formulation, re-planning rate (``sim.replan_rate``; 10 Hz
 is once per sample T) and step, the largest survived impulse [N s], its ratio to `fixed` at the
-same rate and step, the median of those ratios over the steps, and the LIPM bound of a
-fixed-footstep controller (the capture point reaching the sole's edge: impulse = m * omega *
-edge, with the CoM at rest above the ankle). The bisection assumes that survival is monotone in
+same rate and step, the median of those ratios over the steps, and two LIPM yardsticks: the
+bound of a fixed-footstep controller on its stance sole alone (the capture point reaching the
+sole's edge: impulse = m * omega * edge, with the CoM at rest above the ankle), and, per step,
+the bound with the next step (``walksim.capture``: the CoM state measured at the push's start
+on the robot walking without it, the ZMP at the stance sole's edge until the scheduled
+touch-down, the capture point then inside the next sole), with that sole at its reference and
+placed the safety zone's outward reach (0.06 m) further out, beside the measured gain of each
+formulation over `fixed`. The bisection assumes that survival is monotone in
 the impulse; near the limit it is not always (a failure can sit between two survived impulses),
 so one limit is good to a few tenths of N s; several steps show the spread. ``--scan STEP`` also
 runs every impulse of a grid and prints where each formulation first falls, and the pattern of
@@ -24,10 +29,15 @@ from multiprocessing import Pool
 from pathlib import Path
 from statistics import median
 
+import numpy as np
+
+from walksim.capture import largest_capturable_impulse, sole_extent
+from walksim.closed_loop import run_mujoco
+from walksim.controller import SOLE_FRAMES
 from walksim.footsteps import reference_footsteps
 from walksim.robot import Robot
 from walksim.scenario import load_scenario
-from walksim.sweep import survives, largest_survived
+from walksim.sweep import survives, largest_survived, _overrides
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -44,6 +54,64 @@ def lateral_direction(scenario, step: int) -> float:
     (the support sole's lateral axis, + for a right support)."""
     support = reference_footsteps(scenario.gait)[step]
     return math.degrees(support.yaw) + (90.0 if support.side == "right" else -90.0)
+
+
+class _StateAtPush:
+    """A recorder for ``run_mujoco`` that keeps, at the first tick at or after ``t_push`` [s], the
+    measured CoM (position, velocity (2,) in the world), the soles' poses (x, y, yaw) and the
+    sole rectangles (centre in the sole frame, half sizes (2,) [m]), the reference pose of each
+    step in the world and the scheduled touch-down time of each step [s]."""
+
+    def __init__(self, t_push: float):
+        self.t_push, self.state = t_push, None
+
+    def tick(self, t, data, ctrl, out, zmp, margin):
+        if self.state is not None or t < self.t_push - 1e-9:
+            return
+        com, com_velocity = ctrl.measure_com(data.qpos, data.qvel)
+        soles, rectangles = {}, {}
+        for side, name in SOLE_FRAMES.items():
+            site, geom = data.site(name), data.geom(name)
+            R = site.xmat.reshape(3, 3)
+            soles[side] = np.array([site.xpos[0], site.xpos[1], np.arctan2(R[1, 0], R[0, 0])])
+            rectangles[side] = ((R.T @ (geom.xpos - site.xpos))[:2], data.model.geom(name).size[:2].copy())
+        pg = ctrl.pg
+        self.state = dict(com=com[:2], com_velocity=com_velocity[:2], soles=soles, rectangles=rectangles,
+                          reference={m: np.r_[st.position_in_world + ctrl.origin[:2], st.yaw] for m, st in enumerate(pg.steps)},
+                          sides={m: st.side for m, st in enumerate(pg.steps)},
+                          touchdown_time={m: float(pg.timeline.touchdown[m]) * ctrl.lipm.T for m in range(len(pg.steps))})
+
+    def support_polygon(self, *args):
+        pass
+
+    def push(self, *args):
+        pass
+
+    def finish(self, result):
+        pass
+
+
+def lipm_with_next_step(args) -> tuple[float, float]:
+    """The LIPM yardstick [N s] at this step (walksim.capture): the largest impulse of the push,
+    with the CoM state measured at its start time on the robot walking without it (``fixed``),
+    the ZMP at the stance sole's edge until the swing sole's scheduled touch-down and the capture
+    point then inside that sole at its reference; and the same with that sole ``displacement`` [m]
+    further out along the push."""
+    path, step, direction, duration, displacement = args
+    scenario = load_scenario(path, [f"pushes.0.step={step}"] + _overrides(direction, 0.5, duration, 1.0))
+    t_push = scenario.pushes[0].start
+    probe = _StateAtPush(t_push)
+    run_mujoco(scenario, "fixed", push=False, recorder=probe)
+    st, omega = probe.state, scenario.lipm.omega
+    u = np.array([np.cos(np.radians(direction)), np.sin(np.radians(direction))])
+    support, swing = st["sides"][step], st["sides"][step + 1]
+    xi_0 = float(u @ (st["com"] + st["com_velocity"] / omega))
+    zmp = sole_extent(st["soles"][support], *st["rectangles"][support], u)
+    far_edge = sole_extent(st["reference"][step + 1], *st["rectangles"][swing], u)
+    tau = st["touchdown_time"][step + 1] - t_push
+    mass = Robot.load(scenario.model).mass
+    return tuple(largest_capturable_impulse(xi_0, zmp, far_edge + d, duration, tau, mass, omega)
+                 for d in (0.0, displacement))
 
 
 def main() -> None:
@@ -93,6 +161,19 @@ def main() -> None:
                 cells.append(f"{v:6.2f} N s x{ratios[-1]:4.2f} {v / bound * 100:4.0f} %")
             print(f"{f:<13}" + "".join(f"{c:>26}" for c in cells) + (f"   x{median(ratios):4.2f}" if len(steps) > 1 else ""))
     print("(x: ratio to fixed at the same rate and step; %: of the LIPM bound)")
+    displacement = scenario.mpc.safety_zone[3] if scenario.mpc.safety_zone is not None else 0.06
+    with Pool(args.jobs) as pool:
+        yardsticks = pool.map(lipm_with_next_step, [(args.scenario, s, directions[s], args.duration, displacement)
+                                                    for s in steps])
+    print(f"\nLIPM with the next step (the CoM state measured at the push's start on the robot walking without it; "
+          f"ZMP at the stance sole's edge until the scheduled touch-down, the capture point then inside the next sole):")
+    r = rates[-1]
+    for s, (fixed_feet, stepped_out) in zip(steps, yardsticks):
+        gains = ", ".join(f"{f} {limits[(r, f, s)] - limits[(r, 'fixed', s)]:+.2f}" for f in forms
+                          if f != "fixed" and (r, "fixed", s) in limits)
+        print(f"  step {s}: next sole at its reference {fixed_feet:.2f} N s, {displacement:g} m further out "
+              f"{stepped_out:.2f} N s (x{stepped_out / fixed_feet:4.2f}, {stepped_out - fixed_feet:+.2f} N s)"
+              + (f"; measured at {r:g} Hz over fixed: {gains}" if gains else ""))
     if args.scan > 0:
         scan(args, forms, rates, steps, directions, max(limits.values()))
 
