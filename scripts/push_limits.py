@@ -32,12 +32,12 @@ from statistics import median
 import numpy as np
 
 from walksim.capture import largest_capturable_impulse, sole_extent
-from walksim.closed_loop import run_mujoco
+from walksim.closed_loop import run_mujoco, sole_pose_in_world
 from walksim.controller import SOLE_FRAMES
 from walksim.footsteps import reference_footsteps
 from walksim.robot import Robot
 from walksim.scenario import load_scenario
-from walksim.sweep import survives, largest_survived, _overrides
+from walksim.sweep import survives, largest_survived, push_overrides
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -73,7 +73,7 @@ class _StateAtPush:
         for side, name in SOLE_FRAMES.items():
             site, geom = data.site(name), data.geom(name)
             R = site.xmat.reshape(3, 3)
-            soles[side] = np.array([site.xpos[0], site.xpos[1], np.arctan2(R[1, 0], R[0, 0])])
+            soles[side] = sole_pose_in_world(data, name)
             rectangles[side] = ((R.T @ (geom.xpos - site.xpos))[:2], data.model.geom(name).size[:2].copy())
         pg = ctrl.pg
         self.state = dict(com=com[:2], com_velocity=com_velocity[:2], soles=soles, rectangles=rectangles,
@@ -98,7 +98,7 @@ def lipm_with_next_step(args) -> tuple[float, float]:
     point then inside that sole at its reference; and the same with that sole ``displacement`` [m]
     further out along the push."""
     path, step, direction, duration, displacement = args
-    scenario = load_scenario(path, [f"pushes.0.step={step}"] + _overrides(direction, 0.5, duration, 1.0))
+    scenario = load_scenario(path, [f"pushes.0.step={step}"] + push_overrides(direction, 0.5, duration, 1.0))
     t_push = scenario.pushes[0].start
     probe = _StateAtPush(t_push)
     run_mujoco(scenario, "fixed", push=False, recorder=probe)

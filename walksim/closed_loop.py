@@ -25,8 +25,8 @@ from .scenario import Scenario
 from .sensing import sense_soles
 
 
-def _sole_pose(data: mujoco.MjData, site: str) -> np.ndarray:
-    """(x, y, yaw) of a sole site in the world."""
+def sole_pose_in_world(data: mujoco.MjData, site: str) -> np.ndarray:
+    """(x, y, yaw) [m, m, rad] of a sole site in the world, as MuJoCo measures it now."""
     s = data.site(site)
     R = s.xmat.reshape(3, 3)
     return np.array([s.xpos[0], s.xpos[1], np.arctan2(R[1, 0], R[0, 0])])
@@ -73,7 +73,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
     ctrl = WalkingController(robot, scenario, formulation, data.qpos.copy())
     pg = ctrl.pg
     for m in (0, 1):
-        ctrl.land(m, _sole_pose(data, SOLE_FRAMES[pg.steps[m].side]), 0.0)
+        ctrl.land(m, sole_pose_in_world(data, SOLE_FRAMES[pg.steps[m].side]), 0.0)
     rate = scenario.raw["sim"]["control_rate"]
     dt_control = 1.0 / rate
     substeps = max(1, int(round(dt_control / model.opt.timestep)))
@@ -108,10 +108,10 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
             k = tick // ticks_per_sample
             for m in np.flatnonzero(pg.timeline.touchdown == k):
                 if m >= 2 and m not in ctrl.landed_pose:  # (an early touchdown already landed it)
-                    ctrl.land(int(m), _sole_pose(data, SOLE_FRAMES[pg.steps[m].side]), t)
+                    ctrl.land(int(m), sole_pose_in_world(data, SOLE_FRAMES[pg.steps[m].side]), t)
         if tick % replan_ticks == 0:
             if sensed is not None:  # the soles as measured at the end of the previous tick
-                ctrl.relocalise_supports(t, sensed.force_by_side, {s: _sole_pose(data, f) for s, f in SOLE_FRAMES.items()})
+                ctrl.relocalise_supports(t, sensed.force_by_side, {s: sole_pose_in_world(data, f) for s, f in SOLE_FRAMES.items()})
             com, com_vel = ctrl.measure_com(data.qpos, data.qvel)
             plan = ctrl.replan(t, com, com_vel)
             if ctrl.consecutive_failures >= 3:
@@ -141,7 +141,7 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         zmp, margin = sensed.zmp, sensed.margin
         early = ctrl.early_touchdown(t + dt_control, sensed.force_by_side)
         if early is not None:
-            ctrl.land(early, _sole_pose(data, SOLE_FRAMES[pg.steps[early].side]), t + dt_control, early=True)
+            ctrl.land(early, sole_pose_in_world(data, SOLE_FRAMES[pg.steps[early].side]), t + dt_control, early=True)
         if margin is not None:
             margins.append(margin)
             if recorder is not None and tick % ticks_per_sample == 0:

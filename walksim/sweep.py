@@ -30,7 +30,9 @@ class SweepCell:
     runs: int
 
 
-def _overrides(direction_deg: float, phase: float, duration: float, impulse: float) -> list[str]:
+def push_overrides(direction_deg: float, phase: float, duration: float, impulse: float) -> list[str]:
+    """Scenario overrides of the first push: ``impulse`` [N s] over ``duration`` [s] in the world
+    direction ``direction_deg`` [deg] (0: +x, 90: +y), at ``phase`` of its step's single support."""
     force = impulse / duration
     fx, fy = force * math.cos(math.radians(direction_deg)), force * math.sin(math.radians(direction_deg))
     return [f"pushes.0.force=[{fx:.9g}, {fy:.9g}, 0.0]", f"pushes.0.duration={duration}", f"pushes.0.phase={phase}"]
@@ -39,7 +41,7 @@ def _overrides(direction_deg: float, phase: float, duration: float, impulse: flo
 def survives(path, base, formulation, direction, phase, duration, impulse, recording=None) -> bool:
     from .run import run_scenario
 
-    scenario = load_scenario(path, base + _overrides(direction, phase, duration, impulse))
+    scenario = load_scenario(path, base + push_overrides(direction, phase, duration, impulse))
     recorder = None
     if recording is not None and scenario.plant == "mujoco":
         from pathlib import Path
