@@ -37,7 +37,7 @@ from walksim.controller import SOLE_FRAMES
 from walksim.footsteps import reference_footsteps
 from walksim.robot import Robot
 from walksim.scenario import load_scenario
-from walksim.sweep import survives, largest_survived, push_overrides
+from walksim.sweep import survives, largest_survived
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -58,28 +58,25 @@ def lateral_direction(scenario, step: int) -> float:
 
 class _StateAtPush:
     """A recorder for ``run_mujoco`` that keeps, at the first tick at or after ``t_push`` [s], the
-    measured CoM (position, velocity (2,) in the world), the soles' poses (x, y, yaw) and the
-    sole rectangles (centre in the sole frame, half sizes (2,) [m]), the reference pose of each
-    step in the world and the scheduled touch-down time of each step [s]."""
+    controller, the measured CoM position and velocity (2,) in the world [m, m/s], and per side
+    the sole's pose (x, y, yaw) in the world and its rectangle (centre in the sole frame, half
+    sizes (2,) [m])."""
 
     def __init__(self, t_push: float):
-        self.t_push, self.state = t_push, None
+        self.t_push, self.ctrl = t_push, None
 
     def tick(self, t, data, ctrl, out, zmp, margin):
-        if self.state is not None or t < self.t_push - 1e-9:
+        if self.ctrl is not None or t < self.t_push - 1e-9:
             return
+        self.ctrl = ctrl
         com, com_velocity = ctrl.measure_com(data.qpos, data.qvel)
-        soles, rectangles = {}, {}
+        self.com, self.com_velocity = com[:2], com_velocity[:2]
+        self.soles, self.rectangles = {}, {}
         for side, name in SOLE_FRAMES.items():
             site, geom = data.site(name), data.geom(name)
-            R = site.xmat.reshape(3, 3)
-            soles[side] = sole_pose_in_world(data, name)
-            rectangles[side] = ((R.T @ (geom.xpos - site.xpos))[:2], data.model.geom(name).size[:2].copy())
-        pg = ctrl.pg
-        self.state = dict(com=com[:2], com_velocity=com_velocity[:2], soles=soles, rectangles=rectangles,
-                          reference={m: np.r_[st.position_in_world + ctrl.origin[:2], st.yaw] for m, st in enumerate(pg.steps)},
-                          sides={m: st.side for m, st in enumerate(pg.steps)},
-                          touchdown_time={m: float(pg.timeline.touchdown[m]) * ctrl.lipm.T for m in range(len(pg.steps))})
+            self.soles[side] = sole_pose_in_world(data, name)
+            self.rectangles[side] = ((site.xmat.reshape(3, 3).T @ (geom.xpos - site.xpos))[:2],
+                                     data.model.geom(name).size[:2].copy())
 
     def support_polygon(self, *args):
         pass
@@ -98,19 +95,19 @@ def lipm_with_next_step(args) -> tuple[float, float]:
     point then inside that sole at its reference; and the same with that sole ``displacement`` [m]
     further out along the push."""
     path, step, direction, duration, displacement = args
-    scenario = load_scenario(path, [f"pushes.0.step={step}"] + push_overrides(direction, 0.5, duration, 1.0))
+    scenario = load_scenario(path, [f"pushes.0.step={step}", "pushes.0.phase=0.5"])
     t_push = scenario.pushes[0].start
     probe = _StateAtPush(t_push)
     run_mujoco(scenario, "fixed", push=False, recorder=probe)
-    st, omega = probe.state, scenario.lipm.omega
+    ctrl, omega = probe.ctrl, scenario.lipm.omega
+    support, swing = ctrl.pg.steps[step], ctrl.pg.steps[step + 1]
     u = np.array([np.cos(np.radians(direction)), np.sin(np.radians(direction))])
-    support, swing = st["sides"][step], st["sides"][step + 1]
-    xi_0 = float(u @ (st["com"] + st["com_velocity"] / omega))
-    zmp = sole_extent(st["soles"][support], *st["rectangles"][support], u)
-    far_edge = sole_extent(st["reference"][step + 1], *st["rectangles"][swing], u)
-    tau = st["touchdown_time"][step + 1] - t_push
-    mass = Robot.load(scenario.model).mass
-    return tuple(largest_capturable_impulse(xi_0, zmp, far_edge + d, duration, tau, mass, omega)
+    xi_0 = float(u @ (probe.com + probe.com_velocity / omega))
+    zmp = sole_extent(probe.soles[support.side], *probe.rectangles[support.side], u)
+    swing_reference = np.r_[swing.position_in_world + ctrl.origin[:2], swing.yaw]
+    far_edge = sole_extent(swing_reference, *probe.rectangles[swing.side], u)
+    tau = float(ctrl.pg.timeline.touchdown[step + 1]) * ctrl.lipm.T - t_push
+    return tuple(largest_capturable_impulse(xi_0, zmp, far_edge + d, duration, tau, ctrl.robot.mass, omega)
                  for d in (0.0, displacement))
 
 

@@ -34,12 +34,11 @@ def capture_point_at_touchdown(xi_0: float, zmp: float, impulse: float, duration
 def largest_capturable_impulse(xi_0: float, zmp: float, far_edge: float, duration: float, tau: float,
                                mass: float, omega: float) -> float:
     """The impulse [N s] along u for which xi(tau) reaches ``far_edge`` [m] (the next sole's far
-    edge along u); 0 if even no push leaves the capture point beyond it."""
-    if not 0.0 < duration <= tau:
-        raise ValueError(f"the push ({duration} s) must end by the touch-down ({tau} s)")
-    growth = exp(omega * tau)
-    slack = far_edge - zmp - growth * (xi_0 - zmp)
-    return max(0.0, slack * mass * omega**2 * duration / (growth - exp(omega * (tau - duration))))
+    edge along u); 0 if even no push leaves the capture point beyond it. xi(tau) is affine in
+    the impulse: its value without a push and its change per N s give the crossing."""
+    unpushed = capture_point_at_touchdown(xi_0, zmp, 0.0, duration, tau, mass, omega)
+    per_impulse = capture_point_at_touchdown(xi_0, zmp, 1.0, duration, tau, mass, omega) - unpushed
+    return max(0.0, (far_edge - unpushed) / per_impulse)
 
 
 def sole_extent(sole_in_world: np.ndarray, centre_in_sole: np.ndarray, half_size: np.ndarray, u: np.ndarray) -> float:
