@@ -155,8 +155,8 @@ def main() -> None:
             for s in steps:
                 v, base = limits[(r, f, s)], limits.get((r, "fixed", s))
                 ratios.append(v / base if base else float("nan"))
-                cells.append(f"{v:6.2f} N s x{ratios[-1]:4.2f} {v / bound * 100:4.0f} %")
-            print(f"{f:<13}" + "".join(f"{c:>26}" for c in cells) + (f"   x{median(ratios):4.2f}" if len(steps) > 1 else ""))
+                cells.append(f"{v:6.3f} N s x{ratios[-1]:5.3f} {v / bound * 100:4.0f} %")
+            print(f"{f:<13}" + "".join(f"{c:>26}" for c in cells) + (f"   x{median(ratios):5.3f}" if len(steps) > 1 else ""))
     print("(x: ratio to fixed at the same rate and step; %: of the LIPM bound)")
     displacement = scenario.mpc.safety_zone[3] if scenario.mpc.safety_zone is not None else 0.06
     with Pool(args.jobs) as pool:
@@ -204,11 +204,11 @@ def scan(args, forms: list[str], rates: list[float], steps: list[int], direction
                 last = max((x for x, o in zip(grid, ok) if o), default=None)
                 ratio = below[f] / below["fixed"] if below.get("fixed") else float("nan")
                 ratios[f].append(ratio)
-                print(f"{r:g} Hz step {s} {f:<6} no fall up to {below[f]:5.2f} N s (x{ratio:4.2f}), last survived "
+                print(f"{r:g} Hz step {s} {f:<6} no fall up to {below[f]:5.2f} N s (x{ratio:5.3f}), last survived "
                       f"{last if last is not None else float('nan'):5.2f}  {''.join('o' if o else '.' for o in ok)}")
         if len(steps) > 1:
             print(f"{r:g} Hz median over steps {', '.join(str(s) for s in steps)}: "
-                  + ", ".join(f"{f} x{median(v):4.2f}" for f, v in ratios.items()))
+                  + ", ".join(f"{f} x{median(v):5.3f}" for f, v in ratios.items()))
 
 
 if __name__ == "__main__":
