@@ -135,8 +135,8 @@ def main() -> None:
     # LIPM bound of fixed footsteps: with the CoM at rest above the ankle, the capture point
     # may reach the sole's swing-side edge; impulse = m * omega * edge (the model is symmetric).
     robot = Robot.load(scenario.model)
-    sole = robot.mj_model.geom("r_sole")
-    edge = float(sole.pos[1] + sole.size[1])
+    sole = robot.mj_model.geom("r_sole")  # its pos is in the foot body frame, whose origin is the ankle
+    edge = sole_extent(np.zeros(3), sole.pos[:2], sole.size[:2], np.array([0.0, 1.0]))
     bound = robot.mass * scenario.lipm.omega * edge
     forms = args.formulations.split(",")
     rates = [float(r) for r in args.replan_rates.split(",")]
