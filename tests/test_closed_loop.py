@@ -40,7 +40,7 @@ def test_walks_forward_without_a_fall(formulation):
 
 
 def test_push_lateral_fixed_falls_and_the_adapted_steps_recover():
-    """push_lateral (3.1 N s at mid single support, towards the swing foot): `fixed` falls after
+    """push_lateral (3.2 N s at mid single support, towards the swing foot): `fixed` falls after
     the push, with its reason; l1 and linf put the swing step further out than its reference (it
     lands further out than fixed's), recover, and bring the later steps back exactly onto their
     reference (1e-9 m)."""
@@ -62,7 +62,7 @@ def test_push_lateral_fixed_falls_and_the_adapted_steps_recover():
 
 @pytest.mark.slow
 def test_push_beyond_the_fixed_limit_makes_fixed_fall():
-    """A 4.4 N s lateral push at mid single support (beyond the 2.75-3.53 N s that the formulations
+    """A 4.6 N s lateral push at mid single support (beyond the 2.94-3.62 N s that the formulations
     survive, scripts/push_limits.py) makes `fixed` fall after the push, with its reason and time."""
     scenario = load_scenario(SCENARIOS / "push_lateral_strong.toml")
     result = run_scenario(scenario, "fixed")
@@ -261,3 +261,97 @@ def test_a_support_sole_measured_elsewhere_is_relocalised():
     record = next(r for r in records if r.index == support)
     np.testing.assert_allclose(record.actual, landed, atol=1e-12)
     assert record.slid == pytest.approx(3 * tol, abs=1e-12)
+
+
+class _PhysicsSteps:
+    """Stands in for the ``mujoco`` module inside ``walksim.closed_loop``: every ``mj_step`` runs
+    one physics step at a time and records, before it, the actuator commands (nu,) [rad] and,
+    after it, the ZMP (2,) in the world [m] and whether one sole only carries the robot."""
+
+    def __init__(self):
+        self.ctrl, self.zmp, self.single_support = [], [], []
+
+    def __getattr__(self, name):
+        return getattr(mujoco, name)
+
+    def mj_step(self, model, data, nstep=1):
+        soles = {"left": model.geom("l_sole").id, "right": model.geom("r_sole").id}
+        for _ in range(nstep):
+            self.ctrl.append(data.ctrl.copy())
+            mujoco.mj_step(model, data)
+            sensed = sense_soles(model, data, soles)
+            self.zmp.append(sensed.zmp if sensed.zmp is not None else np.full(2, np.nan))
+            self.single_support.append(min(sensed.force_by_side.values()) == 0.0)
+
+
+class _Ticks:
+    """A recorder for ``run_mujoco`` keeping each tick's ControlOutput."""
+
+    def __init__(self):
+        self.outputs = []
+
+    def tick(self, t, data, ctrl, out, zmp, margin):
+        self.outputs.append(out)
+
+    def support_polygon(self, *args):
+        pass
+
+    def push(self, *args):
+        pass
+
+    def finish(self, result):
+        pass
+
+
+def _walk_physics_steps(monkeypatch, overrides):
+    """1.5 s of walk_forward with l1, physics step by physics step: (_PhysicsSteps, _Ticks, scenario)."""
+    import walksim.closed_loop as closed_loop
+
+    steps, ticks = _PhysicsSteps(), _Ticks()
+    monkeypatch.setattr(closed_loop, "mujoco", steps)
+    scenario = load_scenario(SCENARIOS / "walk_forward.toml", ["duration=1.5", *overrides])
+    result = closed_loop.run_mujoco(scenario, "l1", recorder=ticks)
+    assert not result.fell, result.fall_reason
+    return steps, ticks, scenario
+
+
+def test_actuator_commands_between_two_ticks(monkeypatch):
+    """The joint velocity of a tick is the IK's joint motion over the last re-plan interval; the
+    actuator commands are the IK's joint targets plus the damping lead on that velocity, and
+    between two ticks they move on at ``sim.command_ramp`` times it, physics step by physics step
+    (0: held)."""
+    for ramp in (1.0, 0.0):
+        steps, ticks, scenario = _walk_physics_steps(monkeypatch, [f"sim.command_ramp={ramp}"])
+        sim = scenario.raw["sim"]
+        window = int(round(sim["control_rate"] / sim["replan_rate"]))
+        period = 1.0 / sim["control_rate"]
+        substeps = len(steps.ctrl) // len(ticks.outputs)
+        dt = period / substeps
+        targets = np.array([out.joint_targets for out in ticks.outputs])
+        for n in range(window, len(ticks.outputs)):
+            out = ticks.outputs[n]
+            np.testing.assert_allclose(out.joint_velocities, (targets[n] - targets[n - window]) / (window * period),
+                                       atol=1e-9)
+            for j in range(substeps):
+                np.testing.assert_allclose(steps.ctrl[n * substeps + j],
+                                           out.actuator_targets + ramp * j * dt * out.joint_velocities, atol=1e-12)
+
+
+def test_command_ramp_smooths_the_measured_zmp(monkeypatch):
+    """Held for a control period, the commands step at each tick and the ZMP measured at every
+    physics step jumps with them; ramped, its deviation from its own 20 ms moving average in
+    single support (rms over x and y) is less than half of that."""
+
+    def chatter(ramp):
+        steps, _, scenario = _walk_physics_steps(monkeypatch, [f"sim.command_ramp={ramp}"])
+        zmp, single = np.array(steps.zmp), np.array(steps.single_support)
+        n = int(round(0.02 / Robot.load(scenario.model).mj_model.opt.timestep))
+        mean = np.array([np.convolve(zmp[:, a], np.ones(n) / n, mode="same") for a in range(2)]).T
+        keep = single & np.isfinite(zmp).all(axis=1)
+        keep[:n] = keep[-n:] = False  # the moving average is whole only n steps in
+        # ... and only where its whole window is in single support
+        keep &= np.convolve(single.astype(float), np.ones(n), mode="same") == n
+        return float(np.sqrt(np.mean(np.sum((zmp - mean)[keep] ** 2, axis=1))))
+
+    held, ramped = chatter(0.0), chatter(1.0)
+    assert ramped < 0.5 * held, (ramped, held)

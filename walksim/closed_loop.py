@@ -85,6 +85,8 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
                             f"steps of {model.opt.timestep} s, and lipm.T = {T} s must be a whole number of them")
     replan_ticks = int(round(rate / scenario.raw["sim"]["replan_rate"]))  # checked by the loader
     n_ticks = int(round(scenario.duration / dt_control))
+    ramp = scenario.raw["sim"]["command_ramp"]
+    ramp_per_step = ramp * model.opt.timestep if ramp > 0.0 and substeps > 1 else None  # [s] of IK motion per step
     floor = model.geom("floor").id
     sole_geoms = {side: model.geom(SOLE_FRAMES[side]).id for side in SOLE_FRAMES}
     soles = np.zeros(model.ngeom, dtype=bool)  # mask over the geoms: True for a sole
@@ -123,13 +125,17 @@ def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder
         ik_us.append(out.ik_us)
         ik_res.append(out.ik_residual)
         c1 = time.perf_counter()
-        if any(p.start < t + dt_control and p.end > t for p in pushes):
-            for sub in range(substeps):  # a push acts in this tick: set the forces substep by substep
-                ts = t + sub * model.opt.timestep
-                data.xfrc_applied[:] = 0.0
-                for p, body in zip(pushes, push_bodies):
-                    if p.active(ts):
-                        data.xfrc_applied[body, :3] += p.force_in_world
+        pushed = any(p.start < t + dt_control and p.end > t for p in pushes)
+        if pushed or ramp_per_step is not None:
+            for sub in range(substeps):  # set the commands (and the forces of a push) physics step by physics step
+                if ramp_per_step is not None:
+                    data.ctrl[:] = out.actuator_targets + (sub * ramp_per_step) * out.joint_velocities
+                if pushed:
+                    ts = t + sub * model.opt.timestep
+                    data.xfrc_applied[:] = 0.0
+                    for p, body in zip(pushes, push_bodies):
+                        if p.active(ts):
+                            data.xfrc_applied[body, :3] += p.force_in_world
                 mujoco.mj_step(model, data)
             data.xfrc_applied[:] = 0.0
         else:

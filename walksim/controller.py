@@ -31,7 +31,7 @@ class ControlOutput:
     produced them."""
 
     joint_targets: np.ndarray
-    joint_velocities: np.ndarray  # (nu,) [rad/s]: IK joint motion over the last control period
+    joint_velocities: np.ndarray  # (nu,) [rad/s]: IK joint motion over the last re-plan interval
     actuator_targets: np.ndarray  # (nu,) [rad]: joint targets plus the lead that cancels the joint damping
     com_target_in_world: np.ndarray  # (3,) [m]
     feet_targets_in_world: dict[str, np.ndarray]  # side -> (4,) x, y, z, yaw
@@ -65,6 +65,8 @@ class WalkingController:
         self.q_ik = q0
         sim = scenario.raw["sim"]
         self.control_period = 1.0 / sim["control_rate"]
+        window = int(round(sim["control_rate"] / sim["replan_rate"]))  # control periods per re-plan (whole: checked by the loader)
+        self.q_history = [q0[robot.pin_q_index].copy() for _ in range(window)]  # (nu,) IK joint targets [rad], oldest first
         self.swing_height = sim["swing_height"]
         self.landing_freeze = sim["landing_freeze"]
         self.com_feedback = sim["com_feedback"]
@@ -299,7 +301,12 @@ class WalkingController:
         result = self.ik.solve(self.q_ik, targets)
         ik_us = (time.perf_counter() - start) * 1e6
         idx = self.robot.pin_q_index
-        velocities = (result.q[idx] - self.q_ik[idx]) / self.control_period
+        # Joint velocity over the last re-plan interval (a whole number of control periods): each
+        # re-plan moves the CoM target a little, and a window of one interval holds exactly one such
+        # move, so the velocity does not alternate between ticks at the re-planning rate.
+        past = self.q_history[0]
+        velocities = (result.q[idx] - past) / (len(self.q_history) * self.control_period)
+        self.q_history = self.q_history[1:] + [result.q[idx].copy()]
         self.q_ik = result.q
         targets = result.q[idx]
         return ControlOutput(targets, velocities, targets + self.damping_lead * velocities, com, feet, result.residual, ik_us)

@@ -119,6 +119,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "state_feedback": Key("float", 0.3, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state, per lipm.T (1: measured only); re-planning n times per T applies 1 - (1 - w)^(1/n) each time.", "", 0.0, 1.0),
         "footstep_feedback": Key("float", 1.0, "The same weight for the state of the footstep QP (l2, l1, linf): the steps are moved from it, the CoM plan then comes from the fixed-feet QP at those steps from the state of state_feedback.", "", 0.0, 1.0),
         "velocity_feedforward": Key("float", 1.0, "Fraction of the joint damping's lag cancelled in the actuator commands: target + f (damping / kp) joint velocity of the IK (0: position targets only).", "", 0.0, 1.0),
+        "command_ramp": Key("float", 1.0, "Between two control ticks the actuator commands move on at this fraction of the IK's joint velocity, physics step by physics step (0: held for the whole control period, a zero-order hold).", "", 0.0, 1.0),
         "com_feedback": Key("float", 2.0, "Gain of the CoM tracking-error correction added to the IK's CoM target.", "", 0.0, 20.0),
         "touchdown_force": Key("float", 0.2, "A swing sole carrying this fraction of the robot's weight in the second half of its swing has landed early: it is held there and fixed in the MPC (above 1: never).", "", 0.01, 10.0),
         "touchdown_blend": Key("float", 0.1, "Time over which a landed sole's IK target moves from its target at touch-down to the pose it landed in (0: at once).", "s", 0.0, 1.0),
