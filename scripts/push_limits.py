@@ -32,7 +32,7 @@ from statistics import median
 import numpy as np
 
 from walksim.capture import largest_capturable_impulse, sole_extent
-from walksim.closed_loop import run_mujoco, sole_pose_in_world
+from walksim.closed_loop import LoopProbe, run_mujoco, sole_pose_in_world
 from walksim.controller import SOLE_FRAMES
 from walksim.footsteps import reference_footsteps
 from walksim.robot import Robot
@@ -56,7 +56,7 @@ def lateral_direction(scenario, step: int) -> float:
     return math.degrees(support.yaw) + (90.0 if support.side == "right" else -90.0)
 
 
-class _StateAtPush:
+class _StateAtPush(LoopProbe):
     """A recorder for ``run_mujoco`` that keeps, at the first tick at or after ``t_push`` [s], the
     controller, the measured CoM position and velocity (2,) in the world [m, m/s], and per side
     the sole's pose (x, y, yaw) in the world and its rectangle (centre in the sole frame, half
@@ -77,15 +77,6 @@ class _StateAtPush:
             self.soles[side] = sole_pose_in_world(data, name)
             self.rectangles[side] = ((site.xmat.reshape(3, 3).T @ (geom.xpos - site.xpos))[:2],
                                      data.model.geom(name).size[:2].copy())
-
-    def support_polygon(self, *args):
-        pass
-
-    def push(self, *args):
-        pass
-
-    def finish(self, result):
-        pass
 
 
 def lipm_with_next_step(args) -> tuple[float, float]:

@@ -12,6 +12,7 @@ from walksim.run import run_scenario
 from walksim.scenario import load_scenario
 import mujoco
 
+from walksim.closed_loop import LoopProbe
 from walksim.robot import Robot
 from walksim.sensing import convex_hull, polygon_margin, sense_soles
 
@@ -284,7 +285,7 @@ class _PhysicsSteps:
             self.single_support.append(min(sensed.force_by_side.values()) == 0.0)
 
 
-class _Ticks:
+class _Ticks(LoopProbe):
     """A recorder for ``run_mujoco`` keeping each tick's ControlOutput."""
 
     def __init__(self):
@@ -292,15 +293,6 @@ class _Ticks:
 
     def tick(self, t, data, ctrl, out, zmp, margin):
         self.outputs.append(out)
-
-    def support_polygon(self, *args):
-        pass
-
-    def push(self, *args):
-        pass
-
-    def finish(self, result):
-        pass
 
 
 def _walk_physics_steps(monkeypatch, overrides):

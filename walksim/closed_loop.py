@@ -25,6 +25,25 @@ from .scenario import Scenario
 from .sensing import sense_soles
 
 
+class LoopProbe:
+    """The hooks that ``run_mujoco`` calls on its ``recorder`` (``walksim.log.Recorder`` records
+    them all to rerun); each does nothing here: a probe overrides the ones it needs."""
+
+    def tick(self, t: float, data: mujoco.MjData, ctrl: WalkingController, out, zmp, margin) -> None:
+        """After each control tick: time t [s] at its end, the MuJoCo state, the controller, its
+        ControlOutput, the measured ZMP (2,) in the world [m] (or None) and its margin [m] (or None)."""
+
+    def support_polygon(self, t: float, hull: np.ndarray) -> None:
+        """Once per MPC sample: the soles' support polygon (k, 2) in the world [m]."""
+
+    def push(self, t: float, position: np.ndarray, force: np.ndarray | None) -> None:
+        """While a push acts (and at the tick after): the pushed body's position (3,) [m] and the
+        force (3,) [N] in the world, or None once it has ended."""
+
+    def finish(self, result: RunResult) -> None:
+        """Once, with the run's result."""
+
+
 def sole_pose_in_world(data: mujoco.MjData, site: str) -> np.ndarray:
     """(x, y, yaw) [m, m, rad] of a sole site in the world, as MuJoCo measures it now."""
     s = data.site(site)
@@ -59,8 +78,9 @@ def _fall(model, data, scenario: Scenario, floor: int, soles: np.ndarray, torso:
     return None
 
 
-def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder=None) -> RunResult:
-    """Run the scenario on the MuJoCo robot; see the module docstring."""
+def run_mujoco(scenario: Scenario, formulation: str, push: bool = True, recorder: LoopProbe | None = None) -> RunResult:
+    """Run the scenario on the MuJoCo robot; see the module docstring. ``recorder``: anything with
+    the hooks of ``LoopProbe``."""
     wall_start = time.perf_counter()
     robot = Robot.load(scenario.model)
     model = robot.mj_model
