@@ -166,6 +166,27 @@ def test_sweep_writes_its_frontier_and_the_found_impulse_survives(tmp_path):
     assert list(tmp_path.glob("fixed_0deg_phase0.5_fall.rrd"))
 
 
+def test_a_sweep_cell_over_several_steps_reports_the_median(monkeypatch):
+    """With several steps a cell is bisected at each (the push moved to that step) and reports
+    the median; steps with the other support foot are refused before anything runs. (A stand-in
+    survival function, survived up to 1 + 0.25 step N s, in place of the simulations.)"""
+    import walksim.sweep as sweep
+    from walksim.errors import ScenarioError
+
+    def survives(path, overrides, formulation, direction, phase, duration, impulse, recording=None):
+        step = int([o for o in overrides if o.startswith("pushes.0.step=")][-1].split("=")[1])
+        return impulse <= 1.0 + 0.25 * step
+
+    monkeypatch.setattr(sweep, "survives", survives)
+    path = str(SCENARIOS / "push_lateral.toml")
+    cell = sweep._cell((path, [], "l1", 90.0, 0.5, 0.1, 0.01, 1.0, None, [3, 5, 9]))
+    assert cell.steps == [3, 5, 9]
+    np.testing.assert_allclose(cell.impulse_by_step, [1.75, 2.25, 3.25], atol=0.01)
+    assert cell.impulse_max == cell.impulse_by_step[1]
+    with pytest.raises(ScenarioError, match="step 4 is a left support"):
+        sweep.run_sweep(path, ["fixed"], 1, [0.5], 0.1, 0.5, steps=[3, 4], progress=None)
+
+
 def _controller_in_a_swing():
     """walk_forward's l1 controller at home, and the swing of step 3: (scenario, robot, controller,
     step, side, lift-off and touch-down times [s])."""

@@ -73,6 +73,8 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--phases", default="0.5", help="comma-separated fractions of the single support (default: 0.5)")
     sw.add_argument("--duration", type=float, default=0.1, help="push duration [s] (default: 0.1)")
     sw.add_argument("--resolution", type=float, default=0.1, help="impulse resolution [N s] (default: 0.1)")
+    sw.add_argument("--steps", default="", help="support steps to push in, comma separated, all with the same support "
+                    "foot; each cell reports the median over them (default: the scenario's push step)")
     sw.add_argument("--out", default="sweep", help="output stem (default: sweep)")
     sw.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
     sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
@@ -138,11 +140,18 @@ def _cmd_sweep(args) -> int:
         raise ScenarioError(f"--phases: {args.phases} (valid: fractions in [0, 1])")
     if not 1 <= args.directions <= 360 or not args.resolution > 0 or not args.duration > 0:
         raise ScenarioError("--directions must be in [1, 360], --resolution and --duration > 0")
+    try:
+        steps = [int(m) for m in args.steps.split(",") if m.strip()]
+    except ValueError:
+        raise ScenarioError(f"--steps: {args.steps!r} is not a list of step numbers (valid: e.g. 3,5,7)") from None
     cells = run_sweep(args.scenario, formulations, args.directions, phases, args.duration, args.resolution, args.set,
-                      args.jobs, rerun_dir=args.rerun_dir)
-    print(f"{'formulation':<12}{'direction':>10}{'phase':>7}{'impulse [N s]':>15}")
+                      args.jobs, rerun_dir=args.rerun_dir, steps=steps)
+    several = len(cells[0].steps) > 1
+    print(f"{'formulation':<12}{'direction':>10}{'phase':>7}{'impulse [N s]':>15}"
+          + (f"   by step ({', '.join(map(str, cells[0].steps))})" if several else ""))
     for c in cells:
-        print(f"{c.formulation:<12}{c.direction_deg:>9.0f}\u00b0{c.phase:>7.2f}{c.impulse_max:>15.2f}")
+        print(f"{c.formulation:<12}{c.direction_deg:>9.0f}\u00b0{c.phase:>7.2f}{c.impulse_max:>15.2f}"
+              + ("   " + " ".join(f"{x:.2f}" for x in c.impulse_by_step) if several else ""))
     print("wrote " + ", ".join(write_outputs(cells, args.out)))
     return 0
 

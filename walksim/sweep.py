@@ -1,8 +1,10 @@
 """``walksim sweep``: the largest survivable push impulse per (formulation, direction, phase).
 
-Each cell is a bisection on the impulse of the scenario's first push (its body and step are
-kept; its direction, phase and duration are the cell's): the largest impulse [N s] that the
-formulation survives, to the given resolution. Cells run in parallel across the cores.
+Each cell is a bisection on the impulse of the scenario's first push (its body is kept; its
+direction, phase and duration are the cell's): the largest impulse [N s] that the formulation
+survives, to the given resolution. Near a limit survival is chaotic (a fall can sit between two
+survived impulses), so a cell can also be bisected at several steps of the gait, all with the
+same support foot, and report the median. Cells run in parallel across the cores.
 """
 
 from __future__ import annotations
@@ -13,21 +15,27 @@ import math
 import os
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
+from statistics import median
 
 from .errors import ScenarioError
+from .footsteps import reference_footsteps
 from .scenario import load_scenario
 
 
 @dataclass
 class SweepCell:
-    """One cell: the largest survived impulse [N s] (0 if even the resolution falls) and how many runs it took."""
+    """One cell: the largest survived impulse [N s] (0 if even the resolution falls; with several
+    steps, the median over them), how many runs it took, and the push's steps with the largest
+    impulse survived at each."""
 
     formulation: str
     direction_deg: float
     phase: float
     impulse_max: float
     runs: int
+    steps: list[int] = field(default_factory=list)
+    impulse_by_step: list[float] = field(default_factory=list)
 
 
 def push_overrides(direction_deg: float, phase: float, duration: float, impulse: float) -> list[str]:
@@ -68,17 +76,17 @@ def largest_survived(ok, resolution: float, start: float = 1.0, ceiling: float =
 
 
 def _cell(job) -> SweepCell:
-    path, base, formulation, direction, phase, duration, resolution, start, rerun_dir = job
+    path, base, formulation, direction, phase, duration, resolution, start, rerun_dir, steps = job
     runs = 0
     keep = None
     if rerun_dir is not None:
         keep = os.path.join(rerun_dir, f"{formulation}_{direction:g}deg_phase{phase:g}_fall.rrd")
         probe = keep + ".probe"
 
-    def ok(impulse):
+    def ok(impulse, overrides):
         nonlocal runs
         runs += 1
-        survived = survives(path, base, formulation, direction, phase, duration, impulse, probe if keep else None)
+        survived = survives(path, overrides, formulation, direction, phase, duration, impulse, probe if keep else None)
         if keep:
             # Keep the recording of the smallest impulse that fell: the failing side of the frontier.
             if survived:
@@ -91,16 +99,22 @@ def _cell(job) -> SweepCell:
         return survived
 
     smallest_fall = [math.inf]
-    lo = largest_survived(ok, resolution, start)
-    return SweepCell(formulation, direction, phase, lo, runs)
+    by_step = []
+    for step in steps:
+        at_step = [*base, f"pushes.0.step={step}"]
+        by_step.append(largest_survived(lambda impulse: ok(impulse, at_step), resolution, start))
+    return SweepCell(formulation, direction, phase, median(by_step), runs, list(steps), by_step)
 
 
 def run_sweep(path: str, formulations: list[str], directions: int, phases: list[float], duration: float,
               resolution: float, overrides: list[str] = (), jobs: int | None = None, progress=sys.stderr,
-              rerun_dir: str | None = None) -> list[SweepCell]:
+              rerun_dir: str | None = None, steps: list[int] | None = None) -> list[SweepCell]:
     """Every cell of the grid; validates the scenario first (it must have a push to vary).
 
-    With ``rerun_dir``, each cell keeps the recording of the smallest impulse that fell there.
+    ``steps``: the support steps to push in, each cell bisected at each of them and reporting
+    the median (None: the scenario's push step); they must all have the support foot of the
+    scenario's push step, so that a direction means the same towards the swing foot. With
+    ``rerun_dir``, each cell keeps the recording of the smallest impulse that fell there.
     """
     if rerun_dir is not None and not os.path.isdir(rerun_dir):
         raise ScenarioError(f"--rerun-dir {rerun_dir}: no such directory")
@@ -109,8 +123,17 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
         raise ScenarioError(f"{path}: pushes: the sweep varies the scenario's first push; add one [[pushes]] with a step")
     if scenario.raw["pushes"][0]["step"] is None:
         raise ScenarioError(f"{path}: pushes.0.step: the sweep times the push by step and phase; give the step (valid: 1 to {scenario.gait.n_steps + 1})")
+    steps = [scenario.raw["pushes"][0]["step"]] if not steps else list(steps)
+    sides = [footstep.side for footstep in reference_footsteps(scenario.gait)]
+    side = sides[scenario.raw["pushes"][0]["step"]]
+    same_side = [m for m in range(1, scenario.gait.n_steps + 2) if m < len(sides) and sides[m] == side]
+    for step in steps:
+        load_scenario(path, [*overrides, f"pushes.0.step={step}"])  # the loader checks the range
+        if sides[step] != side:
+            raise ScenarioError(f"--steps: step {step} is a {sides[step]} support, the scenario's push step "
+                                f"{scenario.raw['pushes'][0]['step']} a {side} one (valid: {', '.join(map(str, same_side))})")
     jobs_list = [
-        (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0, rerun_dir)
+        (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0, rerun_dir, steps)
         for f in formulations for i in range(directions) for p in phases
     ]
     cells = []
@@ -133,9 +156,10 @@ def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
     paths = [f"{stem}.csv", f"{stem}.json", f"{stem}.png"]
     with open(paths[0] + ".tmp", "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["formulation", "direction_deg", "phase", "impulse_max_Ns", "runs"])
+        w.writerow(["formulation", "direction_deg", "phase", "impulse_max_Ns", "runs", "steps", "impulse_by_step_Ns"])
         for c in cells:
-            w.writerow([c.formulation, c.direction_deg, c.phase, c.impulse_max, c.runs])
+            w.writerow([c.formulation, c.direction_deg, c.phase, c.impulse_max, c.runs, " ".join(map(str, c.steps)),
+                        " ".join(f"{x:g}" for x in c.impulse_by_step)])
     os.replace(paths[0] + ".tmp", paths[0])
     with open(paths[1] + ".tmp", "w") as f:
         json.dump([asdict(c) for c in cells], f, indent=2)
