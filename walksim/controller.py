@@ -8,6 +8,7 @@ translated by the midpoint of the feet at the start; everything else is in the w
 from __future__ import annotations
 
 import time
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,7 +67,7 @@ class WalkingController:
         sim = scenario.raw["sim"]
         self.control_period = 1.0 / sim["control_rate"]
         window = int(round(sim["control_rate"] / sim["replan_rate"]))  # control periods per re-plan (whole: checked by the loader)
-        self.q_history = [q0[robot.pin_q_index].copy() for _ in range(window)]  # (nu,) IK joint targets [rad], oldest first
+        self.q_history = deque([q0[robot.pin_q_index].copy()] * window, maxlen=window)  # (nu,) IK joint targets [rad], oldest first
         self.swing_height = sim["swing_height"]
         self.landing_freeze = sim["landing_freeze"]
         self.com_feedback = sim["com_feedback"]
@@ -300,13 +301,11 @@ class WalkingController:
         start = time.perf_counter()
         result = self.ik.solve(self.q_ik, targets)
         ik_us = (time.perf_counter() - start) * 1e6
-        idx = self.robot.pin_q_index
+        targets = result.q[self.robot.pin_q_index]
         # Joint velocity over the last re-plan interval (a whole number of control periods): each
         # re-plan moves the CoM target a little, and a window of one interval holds exactly one such
         # move, so the velocity does not alternate between ticks at the re-planning rate.
-        past = self.q_history[0]
-        velocities = (result.q[idx] - past) / (len(self.q_history) * self.control_period)
-        self.q_history = self.q_history[1:] + [result.q[idx].copy()]
+        velocities = (targets - self.q_history[0]) / (len(self.q_history) * self.control_period)
+        self.q_history.append(targets)
         self.q_ik = result.q
-        targets = result.q[idx]
         return ControlOutput(targets, velocities, targets + self.damping_lead * velocities, com, feet, result.residual, ik_us)
