@@ -121,17 +121,17 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
     scenario = load_scenario(path, list(overrides))
     if not scenario.pushes:
         raise ScenarioError(f"{path}: pushes: the sweep varies the scenario's first push; add one [[pushes]] with a step")
-    if scenario.raw["pushes"][0]["step"] is None:
+    push_step = scenario.raw["pushes"][0]["step"]
+    if push_step is None:
         raise ScenarioError(f"{path}: pushes.0.step: the sweep times the push by step and phase; give the step (valid: 1 to {scenario.gait.n_steps + 1})")
-    steps = [scenario.raw["pushes"][0]["step"]] if not steps else list(steps)
+    steps = list(steps) if steps else [push_step]
     sides = [footstep.side for footstep in reference_footsteps(scenario.gait)]
-    side = sides[scenario.raw["pushes"][0]["step"]]
-    same_side = [m for m in range(1, scenario.gait.n_steps + 2) if m < len(sides) and sides[m] == side]
     for step in steps:
         load_scenario(path, [*overrides, f"pushes.0.step={step}"])  # the loader checks the range
-        if sides[step] != side:
+        if sides[step] != sides[push_step]:
+            same_side = [m for m in range(1, scenario.gait.n_steps + 2) if sides[m] == sides[push_step]]
             raise ScenarioError(f"--steps: step {step} is a {sides[step]} support, the scenario's push step "
-                                f"{scenario.raw['pushes'][0]['step']} a {side} one (valid: {', '.join(map(str, same_side))})")
+                                f"{push_step} a {sides[push_step]} one (valid: {', '.join(map(str, same_side))})")
     jobs_list = [
         (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0, rerun_dir, steps)
         for f in formulations for i in range(directions) for p in phases
