@@ -15,8 +15,8 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from walksim.ik import IkTargets, WholeBodyIK
-from walksim.robot import Robot
+from walksim.control.ik import IkTargets, WholeBodyIK
+from walksim.plants.robot import Robot
 
 
 def walk(robot: Robot, solver: str, rate: float, seconds: float):

@@ -42,7 +42,7 @@ def main() -> None:
     # Logging cost: the same run, alternately without and with a rerun recording.
     import tempfile
 
-    from walksim.log import Recorder
+    from walksim.app.recording import Recorder
 
     plain, logged, size = [], [], 0
     with tempfile.TemporaryDirectory() as tmp:

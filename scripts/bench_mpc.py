@@ -12,7 +12,7 @@ active-set solver for the others) and once with proxsuite for every variant (its
 dense QP for ``fixed``), so that each column compares the formulations with one solver.
 
 ``fixed`` with the own solvers is timed as the pattern generator runs it: ``PatternGenerator.plan``,
-one compiled call for window, QP, box solve and the plan's ZMP and jerks (``walksim.mpc.fused``);
+one compiled call for window, QP, box solve and the plan's ZMP and jerks (``walksim.planning.mpc.fused``);
 every other variant as window + QP build + solve (without the maps to the plan's ZMP and jerks),
 among them ``fixed_3calls``: (16) built by ``build_fixed`` and solved by the generic box solver,
 the way ``fixed`` ran before the fused iteration.
@@ -32,11 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-from walksim.lipm_plant import LipmPlant
-from walksim.mpc.params import Gains
-from walksim.mpc.qp import build_fixed, build_general, build_qp
-from walksim.mpc.solve import Solver
-from walksim.pattern_generator import PatternGenerator
+from walksim.plants.lipm_plant import LipmPlant
+from walksim.planning.mpc.params import Gains
+from walksim.planning.mpc.qp import build_fixed, build_general, build_qp
+from walksim.qp.solve import Solver
+from walksim.planning.pattern_generator import PatternGenerator
 from walksim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -76,7 +76,7 @@ def _time_one(pg: PatternGenerator, solver: Solver, build, k, state, planned, la
 
 def _time_fused(pg: PatternGenerator, k, state, planned, last_x):
     """Time ``pg.plan`` of ``fixed`` [us]: window, QP, box solve and the plan's ZMP and jerks in one
-    compiled call (``walksim.mpc.fused``). Returns (total, None, x)."""
+    compiled call (``walksim.planning.mpc.fused``). Returns (total, None, x)."""
     pg.planned = planned
     pg._last_x, pg._last_k = last_x, k - 1
     start = time.perf_counter()
@@ -143,7 +143,7 @@ def main() -> None:
           f"{'':>28}{len(times['fixed_3calls']):>9d}   (16) as three calls, generic box solver")
     print("\nwhere the time goes with the own solvers (median us): the window is the same for every variant")
     print(f"{'variant':<14}{'window':>9}{'QP build':>10}{'solve':>9}")
-    print(f"{'fixed':<14}   (one compiled call, walksim.mpc.fused, with the plan's ZMP and jerks)")
+    print(f"{'fixed':<14}   (one compiled call, walksim.planning.mpc.fused, with the plan's ZMP and jerks)")
     for name in ("fixed_3calls", "fixed_general", "jerk", "l2", "l1", "linf"):
         w, b, sv = np.median(np.array(parts[name]), axis=0)
         print(f"{name:<14}{w:>9.1f}{b:>10.1f}{sv:>9.1f}")

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from walksim.run import run_scenario
 from walksim.scenario import load_scenario
-from walksim.sweep import largest_survived
+from walksim.app.sweep import largest_survived
 
 ROOT = Path(__file__).resolve().parents[1]
 

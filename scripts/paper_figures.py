@@ -21,7 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
-from walksim.footsteps import SS, rotation  # noqa: E402
+from walksim.planning.footsteps import SS, rotation  # noqa: E402
 from walksim.run import run_lipm  # noqa: E402
 from walksim.scenario import load_scenario  # noqa: E402
 

@@ -10,7 +10,7 @@ is once per sample T) and step, the largest survived impulse [N s], its ratio to
 same rate and step, the median of those ratios over the steps, and two LIPM yardsticks: the
 bound of a fixed-footstep controller on its stance sole alone (the capture point reaching the
 sole's edge: impulse = m * omega * edge, with the CoM at rest above the ankle), and, per step,
-the bound with the next step (``walksim.capture``: the CoM state measured at the push's start
+the bound with the next step (``walksim.planning.capture``: the CoM state measured at the push's start
 on the robot walking without it, the ZMP at the stance sole's edge until the scheduled
 touch-down, the capture point then inside the next sole), with that sole at its reference and
 placed the safety zone's outward reach (0.06 m) further out, beside the measured gain of each
@@ -31,13 +31,13 @@ from statistics import median
 
 import numpy as np
 
-from walksim.capture import largest_capturable_impulse, sole_extent
+from walksim.planning.capture import largest_capturable_impulse, sole_extent
 from walksim.closed_loop import LoopProbe, run_mujoco, sole_pose_in_world
-from walksim.controller import SOLE_FRAMES
-from walksim.footsteps import reference_footsteps
-from walksim.robot import Robot
+from walksim.control.controller import SOLE_FRAMES
+from walksim.planning.footsteps import reference_footsteps
+from walksim.plants.robot import Robot
 from walksim.scenario import load_scenario
-from walksim.sweep import survives, largest_survived
+from walksim.app.sweep import survives, largest_survived
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -80,7 +80,7 @@ class _StateAtPush(LoopProbe):
 
 
 def lipm_with_next_step(args) -> tuple[float, float]:
-    """The LIPM yardstick [N s] at this step (walksim.capture): the largest impulse of the push,
+    """The LIPM yardstick [N s] at this step (walksim.planning.capture): the largest impulse of the push,
     with the CoM state measured at its start time on the robot walking without it (``fixed``),
     the ZMP at the stance sole's edge until the swing sole's scheduled touch-down and the capture
     point then inside that sole at its reference; and the same with that sole ``displacement`` [m]

@@ -1,9 +1,9 @@
-"""The LIPM push limit with the next step (walksim.capture) against the pendulum integrated."""
+"""The LIPM push limit with the next step (walksim.planning.capture) against the pendulum integrated."""
 
 import numpy as np
 import pytest
 
-from walksim.capture import capture_point_at_touchdown, largest_capturable_impulse, sole_extent
+from walksim.planning.capture import capture_point_at_touchdown, largest_capturable_impulse, sole_extent
 
 MASS, OMEGA = 5.3, np.sqrt(9.81 / 0.26)
 

@@ -13,8 +13,8 @@ from walksim.scenario import load_scenario
 import mujoco
 
 from walksim.closed_loop import LoopProbe
-from walksim.robot import Robot
-from walksim.sensing import convex_hull, polygon_margin, sense_soles
+from walksim.plants.robot import Robot
+from walksim.plants.sensing import convex_hull, polygon_margin, sense_soles
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -88,7 +88,7 @@ def test_same_scenario_twice_gives_identical_footsteps(tmp_path):
     outs = []
     for i in range(2):
         out = tmp_path / f"r{i}.json"
-        subprocess.run([sys.executable, "-m", "walksim.cli", "run", str(SCENARIOS / "push_lateral.toml"),
+        subprocess.run([sys.executable, "-m", "walksim", "run", str(SCENARIOS / "push_lateral.toml"),
                         "--formulation", "l1", "--set", "duration=3.0", "--json", str(out)], capture_output=True)
         outs.append(json.loads(out.read_text()))
     assert _same_footsteps(outs[0]["footsteps"], outs[1]["footsteps"])
@@ -144,7 +144,7 @@ def test_check_regression_of_every_scenario(tmp_path):
     """`walksim check scenarios/`: every (scenario, formulation) outcome matches its expectation
     (the fall / no-fall regression that CI keeps), and the table is written as JSON."""
     out = tmp_path / "check.json"
-    proc = subprocess.run([sys.executable, "-m", "walksim.cli", "check", str(SCENARIOS), "--json", str(out)],
+    proc = subprocess.run([sys.executable, "-m", "walksim", "check", str(SCENARIOS), "--json", str(out)],
                           capture_output=True, text=True)
     rows = json.loads(out.read_text())
     assert len(rows) >= 48
@@ -155,7 +155,7 @@ def test_check_regression_of_every_scenario(tmp_path):
 def test_sweep_writes_its_frontier_and_the_found_impulse_survives(tmp_path):
     """A one-cell sweep: CSV, JSON and PNG are written, the impulse it reports is survived and
     the recording of the smallest impulse that fell is kept."""
-    from walksim.sweep import survives, run_sweep, write_outputs
+    from walksim.app.sweep import survives, run_sweep, write_outputs
 
     path = str(SCENARIOS / "push_lateral.toml")
     cells = run_sweep(path, ["fixed"], 1, [0.5], 0.1, 0.5, ["duration=4.0"], jobs=1, progress=None, rerun_dir=str(tmp_path))
@@ -170,7 +170,7 @@ def test_a_sweep_cell_over_several_steps_reports_the_median(monkeypatch):
     """With several steps a cell is bisected at each (the push moved to that step) and reports
     the median; steps with the other support foot are refused before anything runs. (A stand-in
     survival function, survived up to 1 + 0.25 step N s, in place of the simulations.)"""
-    import walksim.sweep as sweep
+    import walksim.app.sweep as sweep
     from walksim.errors import ScenarioError
 
     def survives(path, overrides, formulation, direction, phase, duration, impulse, recording=None):
@@ -190,8 +190,8 @@ def test_a_sweep_cell_over_several_steps_reports_the_median(monkeypatch):
 def _controller_in_a_swing():
     """walk_forward's l1 controller at home, and the swing of step 3: (scenario, robot, controller,
     step, side, lift-off and touch-down times [s])."""
-    from walksim.controller import WalkingController
-    from walksim.robot import Robot
+    from walksim.control.controller import WalkingController
+    from walksim.plants.robot import Robot
 
     scenario = load_scenario(SCENARIOS / "walk_forward.toml")
     robot = Robot.load(scenario.model)

@@ -7,8 +7,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from walksim.ik import IkTargets, WholeBodyIK, log3
-from walksim.robot import Robot
+from walksim.control.ik import IkTargets, WholeBodyIK, log3
+from walksim.plants.robot import Robot
 
 FEET = ["l_sole", "r_sole"]
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from walksim.lipm import Lipm, preview_by_recursion
+from walksim.planning.lipm import Lipm, preview_by_recursion
 
 
 @pytest.mark.parametrize("T,N,h", [(0.1, 15, 0.26), (0.05, 30, 0.8), (0.2, 7, 0.26)])
@@ -39,7 +39,7 @@ def test_step_matches_preview():
 def test_shortened_first_period_matches_integration(first_period):
     """With a shortened first period, Z = P_zs c + P_zu U and the CoM position and velocity rows
     equal integrating the first jerk over first_period and the others over T (1e-12)."""
-    from walksim.lipm import transition
+    from walksim.planning.lipm import transition
 
     lipm = Lipm(first_period=first_period)
     rng = np.random.default_rng(1)
@@ -56,7 +56,7 @@ def test_shortened_first_period_matches_integration(first_period):
     np.testing.assert_allclose(rows[:, 1], lipm.P_vs @ state + lipm.P_vu @ jerks, rtol=0, atol=1e-12)
     # The controller's propagate (both axes at once) lands on the same samples, and between two
     # samples on the transition over the partial period.
-    from walksim.lipm import propagate
+    from walksim.planning.lipm import propagate
 
     both = np.column_stack([state, -state])
     both_jerks = np.column_stack([jerks, -jerks])

@@ -28,7 +28,7 @@ def test_recording_has_the_tree_and_agrees_with_the_result(tmp_path):
     with the JSON result: the last time on the timeline is the simulated time, and the actual
     footsteps are where the result says the feet landed."""
     rrd, out = tmp_path / "run.rrd", tmp_path / "run.json"
-    proc = subprocess.run([sys.executable, "-m", "walksim.cli", "run", str(SCENARIOS / "push_lateral.toml"),
+    proc = subprocess.run([sys.executable, "-m", "walksim", "run", str(SCENARIOS / "push_lateral.toml"),
                            "--formulation", "fixed", "--set", "pushes.0.force=[0.0, 30.0, 0.0]",
                            "--rerun", str(rrd), "--json", str(out)], capture_output=True, text=True)
     assert proc.returncode in (0, 1), proc.stderr  # 1: the outcome differs from the scenario's expectation

@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from walksim.footsteps import Gait
-from walksim.lipm import Lipm
-from walksim.lipm_plant import LipmPlant
-from walksim.pushes import Push
-from walksim.mpc.params import Gains, MpcParams
-from walksim.mpc.qp import build_fixed, build_general
-from walksim.mpc.solve import Solver, kkt_residual
-from walksim.mpc.window import zmp_violation
-from walksim.pattern_generator import PatternGenerator
+from walksim.planning.footsteps import Gait
+from walksim.planning.lipm import Lipm
+from walksim.plants.lipm_plant import LipmPlant
+from walksim.plants.pushes import Push
+from walksim.planning.mpc.params import Gains, MpcParams
+from walksim.planning.mpc.qp import build_fixed, build_general
+from walksim.qp.solve import Solver, kkt_residual
+from walksim.planning.mpc.window import zmp_violation
+from walksim.planning.pattern_generator import PatternGenerator
 
 # Z-space and jerk-space optima agree to ~1e-7 m (cond(H) ~ 1e8); 1e-6 m leaves room.
 Z_TOL = 1e-6
@@ -110,7 +110,7 @@ def test_fused_fixed_iteration_equals_the_three_calls(yaw_per_step):
 def test_a_fused_iteration_that_does_not_converge_falls_back_and_says_so(monkeypatch):
     """If the fused iteration's solver reports no convergence, the plan comes from the generic
     solvers (the same optimum) and its solution is marked as retried, not passed off as first-try."""
-    import walksim.pattern_generator as module
+    import walksim.planning.pattern_generator as module
 
     lipm = Lipm()
     pg = PatternGenerator(lipm, MpcParams(), Gains("fixed"), Gait(n_steps=4))

@@ -4,10 +4,10 @@ import numpy as np
 import proxsuite
 import pytest
 
-from walksim.mpc.activeset import inverse_factor, solve_qp
-from walksim.mpc.boxqp import solve_box_qp
-from walksim.mpc.qp import QP
-from walksim.mpc.solve import Solver
+from walksim.qp.activeset import inverse_factor, solve_qp
+from walksim.qp.boxqp import solve_box_qp
+from walksim.qp.problem import QP
+from walksim.qp.solve import Solver
 
 
 def _random_qp(rng, n, m):
@@ -114,7 +114,7 @@ def test_fixed_qp_solver_on_random_problems_of_the_shape_of_16(seed):
     once its Q is free), random gradients that push ZMPs onto the bounds. Its solution satisfies
     the KKT conditions of H = P^T H_Z P (stationarity 1e-9 scaled, the multipliers' signs, the
     bounds exactly), and its Z and cost equal proxsuite's (Z is unique: H_Z is definite)."""
-    from walksim.mpc.fixedqp import solve_fixed_qp
+    from walksim.qp.fixedqp import solve_fixed_qp
 
     rng = np.random.default_rng(seed)
     N, n_ff = 8, 2

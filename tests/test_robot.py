@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from walksim.robot import Robot
+from walksim.plants.robot import Robot
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +100,7 @@ def test_damping_lead_cancels_the_servo_lag_on_a_ramp(robot):
     with a lag (b / kp) w; with the controller's lead, ctrl = target + (b / kp) w, the lag is gone.
     Checked on one hinge with the hip roll's damping, armature and gain (no gravity), after the
     transient of its inertia."""
-    from walksim.controller import WalkingController
+    from walksim.control.controller import WalkingController
     from walksim.scenario import load_scenario
 
     model = robot.mj_model

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from walksim.cli import main
+from walksim.app.cli import main
 from walksim.run import run_scenario
 from walksim.scenario import load_scenario
 
@@ -39,7 +39,7 @@ def test_run_is_deterministic(tmp_path):
     results = []
     for i in range(2):
         out = tmp_path / f"r{i}.json"
-        subprocess.run([sys.executable, "-m", "walksim.cli", "run", str(PAPER), "--formulation", "l1", "--json", str(out)],
+        subprocess.run([sys.executable, "-m", "walksim", "run", str(PAPER), "--formulation", "l1", "--json", str(out)],
                        check=True, capture_output=True)
         results.append(json.loads(out.read_text()))
     for key in ("fell", "fall_time"):
@@ -79,7 +79,7 @@ def test_bad_input_gives_one_line_and_status_2(tmp_path, content, needle):
     """Bad scenarios: one error line naming the file and key, exit status 2, no traceback."""
     path = tmp_path / "bad.toml"
     path.write_text(content)
-    proc = subprocess.run([sys.executable, "-m", "walksim.cli", "run", str(path), "--json", str(tmp_path / "o.json")],
+    proc = subprocess.run([sys.executable, "-m", "walksim", "run", str(path), "--json", str(tmp_path / "o.json")],
                           capture_output=True, text=True)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
@@ -89,5 +89,5 @@ def test_bad_input_gives_one_line_and_status_2(tmp_path, content, needle):
 
 
 def test_missing_file_gives_status_2(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "walksim.cli", "run", str(tmp_path / "nope.toml")], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "walksim", "run", str(tmp_path / "nope.toml")], capture_output=True, text=True)
     assert proc.returncode == 2 and "no such file" in proc.stderr

@@ -9,10 +9,10 @@ from . import _kernel_cache
 _kernel_cache.configure()  # before any module defines a kernel
 
 from .errors import ConfigError, ScenarioError, WalksimError
-from .footsteps import Footstep, Gait
-from .lipm import Lipm
-from .mpc.params import FORMULATIONS, Gains, MpcParams
-from .pattern_generator import PatternGenerator, Plan
+from .planning.footsteps import Footstep, Gait
+from .planning.lipm import Lipm
+from .planning.mpc.params import FORMULATIONS, Gains, MpcParams
+from .planning.pattern_generator import PatternGenerator, Plan
 from .result import RunResult
 from .run import run_scenario
 from .scenario import Scenario, load_scenario

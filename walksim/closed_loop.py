@@ -16,13 +16,13 @@ import numba
 import numpy as np
 
 from .errors import ScenarioError
-from .controller import SOLE_FRAMES, WalkingController
-from .footsteps import SS
+from .control.controller import SOLE_FRAMES, WalkingController
+from .planning.footsteps import SS
 from .result import RunResult, TimingStats
-from .robot import Robot
+from .plants.robot import Robot
 from .run import foot_deviations, footstep_records
 from .scenario import Scenario
-from .sensing import sense_soles
+from .plants.sensing import sense_soles
 
 
 class LoopProbe:

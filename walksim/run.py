@@ -6,10 +6,10 @@ import time
 
 import numpy as np
 
-from .footsteps import rotation
-from .lipm_plant import LipmPlant
-from .mpc.params import FORMULATIONS
-from .pattern_generator import PatternGenerator
+from .planning.footsteps import rotation
+from .plants.lipm_plant import LipmPlant
+from .planning.mpc.params import FORMULATIONS
+from .planning.pattern_generator import PatternGenerator
 from .result import FootstepRecord, RunResult, TimingStats
 from .scenario import Scenario
 

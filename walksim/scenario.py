@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 
 from .errors import ConfigError, ScenarioError
-from .footsteps import Gait, Timeline, reference_footsteps
-from .lipm import Lipm
-from .mpc.params import FORMULATIONS, Gains, MpcParams
-from .pushes import Push
+from .planning.footsteps import Gait, Timeline, reference_footsteps
+from .planning.lipm import Lipm
+from .planning.mpc.params import FORMULATIONS, Gains, MpcParams
+from .plants.pushes import Push
 
 INF = math.inf
 
@@ -383,7 +383,7 @@ def _model_bodies(model: str) -> list[str]:
     """Body names of a model's MJCF (for checking where pushes act)."""
     import mujoco
 
-    from .robot import model_dir
+    from .plants.robot import model_dir
 
     m = mujoco.MjModel.from_xml_path(str(model_dir(model) / f"{model}.xml"))
     return [m.body(i).name for i in range(1, m.nbody)]

@@ -14,7 +14,7 @@ from math import sqrt
 import numba
 import numpy as np
 
-from .errors import ConfigError
+from ..errors import ConfigError
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from math import cos, sin
 
 import numpy as np
 
-from .errors import ConfigError
+from ..errors import ConfigError
 
 SS, DS = 0, 1
 

@@ -14,12 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .footsteps import DS, SS
+from ..planning.footsteps import DS, SS
 from .ik import IkTargets, WholeBodyIK
-from .lipm import propagate
-from .pattern_generator import Plan, PatternGenerator
-from .robot import Robot
-from .scenario import Scenario
+from ..planning.lipm import propagate
+from ..planning.pattern_generator import Plan, PatternGenerator
+from ..plants.robot import Robot
+from ..scenario import Scenario
 from .swing import swing_pose
 
 SOLE_FRAMES = {"left": "l_sole", "right": "r_sole"}

@@ -17,9 +17,9 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from .errors import WalksimError
+from ..errors import WalksimError
 
-MODELS = Path(__file__).resolve().parents[1] / "models"
+MODELS = Path(__file__).resolve().parents[2] / "models"
 
 
 def model_dir(name: str) -> Path:

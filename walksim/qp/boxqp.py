@@ -130,7 +130,7 @@ def _solve_box(H, g, lb, ub, x0, max_iter, tol):
             if not released:
                 return x, -grad, it, bool(np.isfinite(x).all())
             continue
-        at_minimiser = not _move_towards(x, d, lb, ub, at_lb, at_ub)
+        at_minimiser = not move_towards(x, d, lb, ub, at_lb, at_ub)
     for i in range(n):
         acc = g[i]
         for j in range(n):
@@ -140,7 +140,7 @@ def _solve_box(H, g, lb, ub, x0, max_iter, tol):
 
 
 @numba.njit(cache=True)
-def _move_towards(x, d, lb, ub, at_lb, at_ub):
+def move_towards(x, d, lb, ub, at_lb, at_ub):
     """x += step d with the largest step <= 1 that keeps every variable within its bounds (d is
     zero on the active ones); the variable that blocks a shorter step goes onto its bound and into
     the active set. Returns whether a bound blocked the step (False: x reached x + d)."""
@@ -216,7 +216,7 @@ def _solve_box_inverse(M, g, lb, ub, x0, cold, max_iter, tol):
             for a in range(na):
                 acc -= M[i, active[a]] * z_act[a]
             d[i] = 0.0 if (at_lb[i] or at_ub[i]) else acc - x[i]
-        if _move_towards(x, d, lb, ub, at_lb, at_ub):
+        if move_towards(x, d, lb, ub, at_lb, at_ub):
             continue
         # At the face minimiser: H x + g = -z on the active bounds. Release the one pulling
         # inwards hardest (a lower bound with z > 0, i.e. a negative gradient; an upper one with

@@ -24,7 +24,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from .errors import WalksimError
+from ..errors import WalksimError
 
 TIMELINE = "sim_time"
 

@@ -27,7 +27,7 @@ import numba
 import numpy as np
 
 from .activeset import cholesky, cholesky_solve
-from .boxqp import _move_towards
+from .boxqp import move_towards
 
 _PARALLEL = 1e-12  # |cross(a, b)| <= this |a| |b|: two directions of z_k are parallel
 
@@ -180,7 +180,7 @@ def solve_fixed_qp(M_axis, g_z, c, s, ffv, f, lb, ub, x0, cold, max_iter, tol):
                 v = (gx * ex + gy * ey) / (gx * gx + gy * gy)
                 var = 2 * i + which[i, 0] if which[i, 0] < 2 else theta_of[i]
                 d[var] = v - x[var]
-        if _move_towards(x, d, lb, ub, at_lb, at_ub):
+        if move_towards(x, d, lb, ub, at_lb, at_ub):
             continue
         # At the face minimiser the gradient in Z is -A^T lam; its multipliers in x are P^T of it.
         grad[:] = 0.0

@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 import proxsuite
 
-from .mpc.boxqp import solve_box_qp
+from ..qp.boxqp import solve_box_qp
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -23,41 +23,14 @@ compiled kernels (``_fixed_qp``, ``_general_qp``); the QP is rebuilt every sampl
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numba
 import numpy as np
 
+from ...qp.problem import QP
 from .objective import Objective, gradient_z
 from .params import Gains
 from .window import (CENTRE, FF_DIR, HI, HULL_HI, HULL_LO, LO, SLAB_HI, SLAB_LO, SLAB_NORMAL, YAW, Z_HI, Z_LO,
                      Z_NEXT_FIXED, Z_NEXT_VAR, Z_PREV_FIXED, Z_PREV_VAR, Z_YAW, ZMP_REF, Window)
-
-
-@dataclass
-class QP:
-    """A QP and the maps from its variables to Z and dF (see the module docstring)."""
-
-    name: str
-    H: np.ndarray
-    g: np.ndarray
-    C: np.ndarray
-    l: np.ndarray
-    u: np.ndarray
-    lb: np.ndarray
-    ub: np.ndarray
-    Z_map: np.ndarray
-    Z_offset: np.ndarray
-    dF_map: np.ndarray
-    cost_scale: float
-    eps_abs: float = 1e-12  # dual tolerance that means ~1e-8 m of ZMP at this cost scale
-    precondition: bool = False  # proxsuite's Ruiz equilibration: only the dense jerk rows need it
-    factor: np.ndarray | None = None  # J^T with J J^T = H^-1 for the active-set solver, if known
-    inverse: np.ndarray | None = None  # H^-1 for the box solver, if known (``fixed`` without a free theta)
-
-    @property
-    def n(self) -> int:
-        return len(self.g)
 
 
 def build_fixed(window: Window, objective: Objective, state: np.ndarray) -> QP:

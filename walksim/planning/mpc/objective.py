@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 from ..lipm import Lipm
-from .activeset import inverse_factor
+from ...qp.activeset import inverse_factor
 from .params import MpcParams
 
 

@@ -18,9 +18,9 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from statistics import median
 
-from .errors import ScenarioError
-from .footsteps import reference_footsteps
-from .scenario import load_scenario
+from ..errors import ScenarioError
+from ..planning.footsteps import reference_footsteps
+from ..scenario import load_scenario
 
 
 @dataclass
@@ -47,14 +47,14 @@ def push_overrides(direction_deg: float, phase: float, duration: float, impulse:
 
 
 def survives(path, base, formulation, direction, phase, duration, impulse, recording=None) -> bool:
-    from .run import run_scenario
+    from ..run import run_scenario
 
     scenario = load_scenario(path, base + push_overrides(direction, phase, duration, impulse))
     recorder = None
     if recording is not None and scenario.plant == "mujoco":
         from pathlib import Path
 
-        from .log import Recorder
+        from .recording import Recorder
 
         recorder = Recorder(recording, scenario_text=Path(path).read_text())
     return not run_scenario(scenario, formulation, recorder=recorder).fell

@@ -10,7 +10,7 @@ of (17) (1 in single support, 1 - theta and theta in double support), and theta_
 theta of an F-F double support (III-B.1: the window starts in double support on two landed feet).
 The safety zones (13) bound R_m^T (F_{m+1} - F_m) in a box around the nominal offset O_L.
 
-The arrays are computed by one compiled kernel (``_window_arrays``): the pattern generator builds
+The arrays are computed by one compiled kernel (``window_arrays``): the pattern generator builds
 a window every sample, and as numpy code this took longer than solving the QP.
 """
 
@@ -215,7 +215,7 @@ def build_window(
             timeline's; earlier where a foot touched down early).
     """
     zone = params.safety_zone
-    out = _window_arrays(
+    out = window_arrays(
         k, N, timeline.kind, timeline.step, timeline.theta, timeline.touchdown if touchdown is None else touchdown,
         timeline.liftoff,
         table.reference, table.yaw, table.left, table.box, table.box_centre_offset, planned,
@@ -228,7 +228,7 @@ def build_window(
 
 
 @numba.njit(cache=True)
-def _window_arrays(k, N, kinds, steps, thetas, touchdown, liftoff, reference, step_yaw, left, box,
+def window_arrays(k, N, kinds, steps, thetas, touchdown, liftoff, reference, step_yaw, left, box,
                    box_offset, planned, ds_margin, theta_max, variable_feet, swing_step, step_width,
                    has_zone, zone):
     """(samples, coef, ff, variable_steps, swing, swing_box, zone_table) of ``Window``."""

@@ -22,7 +22,7 @@ from .mpc.objective import Objective
 from .mpc.params import Gains, MpcParams
 from .mpc.fused import fused_inputs, shifted_start, solve_fixed
 from .mpc.qp import QP, build_fixed, build_qp
-from .mpc.solve import Solution, Solver
+from ..qp.solve import Solution, Solver
 from .mpc.window import StepTable, Window, build_window
 
 FIXED = Gains("fixed")

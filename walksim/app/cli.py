@@ -6,9 +6,9 @@ import argparse
 import os
 import sys
 
-from . import __version__
-from .errors import ScenarioError, WalksimError
-from .mpc.params import FORMULATIONS
+from .. import __version__
+from ..errors import ScenarioError, WalksimError
+from ..planning.mpc.params import FORMULATIONS
 
 EXAMPLES = """examples:
   walksim run scenarios/push_lateral.toml --formulation l1
@@ -86,8 +86,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _cmd_run(args) -> int:
-    from .run import run_scenario
-    from .scenario import load_scenario
+    from ..run import run_scenario
+    from ..scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.set)
     if args.plant:
@@ -98,7 +98,7 @@ def _cmd_run(args) -> int:
             raise ScenarioError(f"{args.scenario}: plant: --rerun and --spawn record the MuJoCo plant (valid: plant = 'mujoco')")
         from pathlib import Path
 
-        from .log import Recorder
+        from .recording import Recorder
 
         if args.rerun and not Path(args.rerun).resolve().parent.is_dir():
             raise ScenarioError(f"{args.rerun}: no such directory for the recording")
@@ -159,7 +159,7 @@ def _cmd_sweep(args) -> int:
 def _cmd_list(args) -> int:
     from pathlib import Path
 
-    from .scenario import load_scenario
+    from ..scenario import load_scenario
 
     directory = Path(args.directory)
     if not directory.is_dir():

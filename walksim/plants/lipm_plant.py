@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .lipm import Lipm
+from ..planning.lipm import Lipm
 from .pushes import Push
 
 

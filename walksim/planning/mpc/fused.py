@@ -3,7 +3,7 @@
 The fixed-feet problem is simply bounded, so its solve takes a few microseconds; posed as three
 calls (window, QP, solve) an iteration spent most of its time crossing from Python into the
 compiled kernels and boxing their arrays. ``solve_fixed`` builds the window with the same kernel
-(``_window_arrays``), the gradient and bounds of (16) with those of ``qp``, and solves it with the
+(``window_arrays``), the gradient and bounds of (16) with those of ``qp``, and solves it with the
 dedicated solver of (16) (``fixedqp``, whose linear algebra is in Z and never forms the 2N x 2N
 Hessian), all inside one call, and returns only the solution; the window and the QP themselves
 are rebuilt by the ordinary builders when someone inspects them (``Plan.window``, ``Plan.qp``).
@@ -16,11 +16,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .boxqp import BOX_MAX_ITER, BOX_TOL
-from .fixedqp import solve_fixed_qp
+from ...qp.boxqp import BOX_MAX_ITER, BOX_TOL
+from ...qp.fixedqp import solve_fixed_qp
 from .objective import gradient_z, jerks_from_zmp
 from .qp import fixed_bounds
-from .window import CENTRE, FF_DIR, YAW, ZMP_REF, _window_arrays
+from .window import CENTRE, FF_DIR, YAW, ZMP_REF, window_arrays
 
 
 def fused_inputs(N: int, timeline, table, params, step_width: float, objective) -> tuple:
@@ -79,7 +79,7 @@ def solve_fixed(per_sample, thetas, per_step_int, per_step, matrices, scalars, t
     M_axis = matrices[:, :N]
     P_c, velocity_gradient = matrices[:, N : N + 3], matrices[:, N + 3]
     P_zu_inv, P_zs = matrices[:, N + 4 : 2 * N + 4], matrices[:, 2 * N + 4 :]
-    samples, coef, ff, variable, swing, swing_box, zone_table = _window_arrays(
+    samples, coef, ff, variable, swing, swing_box, zone_table = window_arrays(
         k, N, per_sample[0], per_sample[1], thetas, touchdown, per_step_int[0], per_step[:, 0:2], per_step[:, 2],
         per_step_int[1], per_step[:, 3:7], per_step[:, 7:9], planned, ds_margin, theta_max, False, 0.0, step_width,
         has_zone, zone,

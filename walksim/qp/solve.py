@@ -15,7 +15,7 @@ import proxsuite
 
 from .activeset import solve_qp
 from .boxqp import solve_box_qp
-from .qp import QP
+from .problem import QP
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 

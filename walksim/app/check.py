@@ -10,8 +10,8 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from .errors import ScenarioError
-from .scenario import load_scenario
+from ..errors import ScenarioError
+from ..scenario import load_scenario
 
 
 @dataclass
@@ -46,7 +46,7 @@ def scenario_files(paths: list[str]) -> list[Path]:
 
 
 def _run_one(job: tuple[str, str, str, list[str], str | None]) -> CheckRow:
-    from .run import run_scenario
+    from ..run import run_scenario
 
     file, name, formulation, overrides, rerun_dir = job
     start = time.perf_counter()
@@ -54,7 +54,7 @@ def _run_one(job: tuple[str, str, str, list[str], str | None]) -> CheckRow:
     expected = scenario.expect[formulation]
     recorder = recording = None
     if rerun_dir and scenario.plant == "mujoco":
-        from .log import Recorder
+        from .recording import Recorder
 
         recording = Path(rerun_dir) / f"{name}_{formulation}.rrd"
         recorder = Recorder(str(recording), scenario_text=Path(file).read_text())
