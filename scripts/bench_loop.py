@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from walksim.run import run_scenario
+from walksim import simulate
 from walksim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -27,10 +27,10 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override")
     args = parser.parse_args()
     # A first short run loads the compiled kernels (numba's cache; compiles them if it is empty).
-    warm = run_scenario(load_scenario(args.scenario, [*args.set, "duration=0.5"]), args.formulation, push=False)
+    warm = simulate(load_scenario(args.scenario, [*args.set, "duration=0.5"]), args.formulation, push=False)
     print(f"first run in this process (loads or compiles the kernels): {warm.wall_time:.2f} s wall for 0.5 s")
     scenario = load_scenario(args.scenario, [*args.set, f"duration={args.seconds}"])
-    result = run_scenario(scenario, args.formulation, push=False)
+    result = simulate(scenario, args.formulation, push=False)
     sim = result.sim_time
     t = result.timing
     other = result.wall_time - t["physics_s"] - t["mpc_s"] - t["ik_s"]
@@ -47,9 +47,9 @@ def main() -> None:
     plain, logged, size = [], [], 0
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(3):
-            plain.append(run_scenario(scenario, args.formulation, push=False).wall_time)
+            plain.append(simulate(scenario, args.formulation, push=False).wall_time)
             path = f"{tmp}/run{i}.rrd"
-            logged.append(run_scenario(scenario, args.formulation, push=False, recorder=Recorder(path)).wall_time)
+            logged.append(simulate(scenario, args.formulation, observers=[Recorder(path)], push=False).wall_time)
             size = Path(path).stat().st_size
     p, q = sorted(plain)[1], sorted(logged)[1]
     print(f"logging: median wall {p:.2f} s without, {q:.2f} s with a recording (x{q / p:.2f}); recording {size / 1e6:.1f} MB for {sim:.0f} s")

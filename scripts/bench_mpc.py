@@ -52,14 +52,14 @@ def _walk_states(scenario, formulation: str, push: bool):
         plan = pg.plan(k, plant.state)
         if not plan.found:
             break
-        plant.step(k * scenario.lipm.T, plan.jerks[0])
+        plant.integrate(k * scenario.lipm.T, plan.jerks[0])
     return pg, samples
 
 
 def _time_one(pg: PatternGenerator, solver: Solver, build, k, state, planned, last_x):
     """Time window + build + solve [us] (total and each part); the box solver is warm-started as
     the pattern generator does. Returns (total, (window, QP, solve), x)."""
-    pg.planned = planned
+    pg.footholds.planned = planned
     pg._last_x, pg._last_k = last_x, k - 1
     start = time.perf_counter()
     window = pg.window(k)
@@ -77,7 +77,7 @@ def _time_one(pg: PatternGenerator, solver: Solver, build, k, state, planned, la
 def _time_fused(pg: PatternGenerator, k, state, planned, last_x):
     """Time ``pg.plan`` of ``fixed`` [us]: window, QP, box solve and the plan's ZMP and jerks in one
     compiled call (``walksim.planning.mpc.fused``). Returns (total, None, x)."""
-    pg.planned = planned
+    pg.footholds.planned = planned
     pg._last_x, pg._last_k = last_x, k - 1
     start = time.perf_counter()
     plan = pg.plan(k, state)

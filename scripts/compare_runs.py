@@ -7,8 +7,9 @@ A refactor or a speed-up must not change behaviour: record on the code before th
 again after it, and compare. A record holds, per (scenario, formulation), the outcome, fall time
 and reason, simulated time, the minimum ZMP margin and every footstep (reference, planned,
 actual, touch-down time). ``compare`` prints one line per run that differs and a summary, and
-exits 1 when an outcome, fall time or touch-down time differs, or a footstep or the ZMP margin
-moves by more than ``--tol`` metres.
+exits 1 when an outcome or fall time differs, or a footstep or the ZMP margin moves by more than
+``--tol`` metres, or a touch-down time by more than ``--tol`` seconds (an early touch-down's time
+is a sum of control periods, whose last bit depends on how it is summed).
 """
 
 from __future__ import annotations
@@ -30,8 +31,7 @@ def _run(job: tuple[str, str]) -> dict:
 
     path, formulation = job
     scenario = walksim.load_scenario(path)
-    simulate = getattr(walksim, "simulate", None)
-    result = simulate(scenario, formulation) if simulate else walksim.run_scenario(scenario, formulation)
+    result = walksim.simulate(scenario, formulation)
     d = result.to_dict()
     return {
         "scenario": Path(path).stem, "formulation": formulation, "fell": d["fell"], "fall_time": d["fall_time"],
@@ -64,7 +64,7 @@ def _differences(a: dict, b: dict, tol: float) -> tuple[list[str], float]:
         diffs.append("different landed steps")
         return diffs, np.inf
     for s, t in zip(a["footsteps"], b["footsteps"]):
-        if s["touchdown_time"] != t["touchdown_time"]:
+        if abs(s["touchdown_time"] - t["touchdown_time"]) > tol:
             diffs.append(f"step {s['index']} touch-down {s['touchdown_time']} -> {t['touchdown_time']}")
         for key in ("reference", "planned", "actual"):
             worst = max(worst, float(np.max(np.abs(np.subtract(s[key], t[key])))))

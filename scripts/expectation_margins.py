@@ -16,7 +16,7 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from walksim.run import run_scenario
+from walksim import simulate
 from walksim.scenario import load_scenario
 from walksim.app.sweep import largest_survived
 
@@ -26,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def _survives(path: str, formulation: str, factor: float) -> bool:
     sc = load_scenario(path)
     overrides = [f"pushes.{i}.force=[{', '.join(f'{v * factor:.9g}' for v in p.force_in_world)}]" for i, p in enumerate(sc.pushes)]
-    return not run_scenario(load_scenario(path, overrides), formulation).fell
+    return not simulate(load_scenario(path, overrides), formulation).fell
 
 
 def limit_factor(job) -> tuple[str, str, float, str]:

@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
 from walksim.planning.footsteps import SS, rotation  # noqa: E402
-from walksim.run import run_lipm  # noqa: E402
+from walksim.simulate import Observer, simulate  # noqa: E402
 from walksim.scenario import load_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,6 +31,21 @@ TITLES = {
     "l1": "Fig. 4: (20), mu = 1000, xi = 4000, S = {x, y, -x, -y}",
     "linf": "Fig. 5: (21), mu = 1000, xi = 4000, nu = 0.001, S = I",
 }
+
+
+class _EachPlan(Observer):
+    """Calls ``on_plan(footholds, plan, state)`` after every plan of the ideal plant, with the
+    CoM state (3, 2) it was planned from."""
+
+    def __init__(self, on_plan):
+        self.on_plan = on_plan
+
+    def tick(self, record) -> None:
+        self.on_plan(record.plan.footholds, record.plan.plan, record.measurement.com_state_in_world)
+
+
+def run_lipm(scenario, formulation: str, push: bool, on_plan):
+    return simulate(scenario, formulation, observers=[_EachPlan(on_plan)], push=push)
 
 
 def box_corners(position, yaw, box) -> np.ndarray:

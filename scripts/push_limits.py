@@ -32,12 +32,12 @@ from statistics import median
 import numpy as np
 
 from walksim.planning.capture import largest_capturable_impulse, sole_extent
-from walksim.closed_loop import LoopProbe, run_mujoco, sole_pose_in_world
-from walksim.control.controller import SOLE_FRAMES
+from walksim.app.sweep import largest_survived, survives
 from walksim.planning.footsteps import reference_footsteps
-from walksim.plants.robot import Robot
+from walksim.plants.mujoco_plant import sole_pose_in_world
+from walksim.plants.robot import SOLE_FRAMES, Robot
 from walksim.scenario import load_scenario
-from walksim.app.sweep import survives, largest_survived
+from walksim.simulate import Observer, simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -56,20 +56,24 @@ def lateral_direction(scenario, step: int) -> float:
     return math.degrees(support.yaw) + (90.0 if support.side == "right" else -90.0)
 
 
-class _StateAtPush(LoopProbe):
-    """A recorder for ``run_mujoco`` that keeps, at the first tick at or after ``t_push`` [s], the
+class _StateAtPush(Observer):
+    """An observer that keeps, at the end of the first tick at or after ``t_push`` [s], the
     controller, the measured CoM position and velocity (2,) in the world [m, m/s], and per side
     the sole's pose (x, y, yaw) in the world and its rectangle (centre in the sole frame, half
     sizes (2,) [m])."""
 
     def __init__(self, t_push: float):
-        self.t_push, self.ctrl = t_push, None
+        self.t_push, self.ctrl, self.found = t_push, None, False
 
-    def tick(self, t, data, ctrl, out, zmp, margin):
-        if self.ctrl is not None or t < self.t_push - 1e-9:
+    def start(self, scenario, plant, controller) -> None:
+        self.ctrl = controller
+
+    def tick(self, record) -> None:
+        if self.found or record.time < self.t_push - 1e-9:
             return
-        self.ctrl = ctrl
-        com, com_velocity = ctrl.measure_com(data.qpos, data.qvel)
+        self.found = True
+        data = record.plant.data
+        com, com_velocity = self.ctrl.measure_com(record.after)
         self.com, self.com_velocity = com[:2], com_velocity[:2]
         self.soles, self.rectangles = {}, {}
         for side, name in SOLE_FRAMES.items():
@@ -89,15 +93,15 @@ def lipm_with_next_step(args) -> tuple[float, float]:
     scenario = load_scenario(path, [f"pushes.0.step={step}", "pushes.0.phase=0.5"])
     t_push = scenario.pushes[0].start
     probe = _StateAtPush(t_push)
-    run_mujoco(scenario, "fixed", push=False, recorder=probe)
+    simulate(scenario, "fixed", observers=[probe], push=False)
     ctrl, omega = probe.ctrl, scenario.lipm.omega
-    support, swing = ctrl.pg.steps[step], ctrl.pg.steps[step + 1]
+    support, swing = ctrl.footholds.steps[step], ctrl.footholds.steps[step + 1]
     u = np.array([np.cos(np.radians(direction)), np.sin(np.radians(direction))])
     xi_0 = float(u @ (probe.com + probe.com_velocity / omega))
     zmp = sole_extent(probe.soles[support.side], *probe.rectangles[support.side], u)
-    swing_reference = np.r_[swing.position_in_world + ctrl.origin[:2], swing.yaw]
+    swing_reference = np.r_[ctrl.footholds.to_world(swing.position_in_world), swing.yaw]
     far_edge = sole_extent(swing_reference, *probe.rectangles[swing.side], u)
-    tau = float(ctrl.pg.timeline.touchdown[step + 1]) * ctrl.lipm.T - t_push
+    tau = float(ctrl.footholds.timeline.touchdown[step + 1]) * ctrl.lipm.T - t_push
     return tuple(largest_capturable_impulse(xi_0, zmp, far_edge + d, duration, tau, ctrl.robot.mass, omega)
                  for d in (0.0, displacement))
 

@@ -8,13 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from walksim.run import run_scenario
-from walksim.scenario import load_scenario
 import mujoco
 
-from walksim.closed_loop import LoopProbe
+from walksim import Observer, simulate
 from walksim.plants.robot import Robot
 from walksim.plants.sensing import convex_hull, polygon_margin, sense_soles
+from walksim.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
@@ -26,7 +25,7 @@ def test_walks_forward_without_a_fall(formulation):
     footstep QP starts from the measured state, move no step (1e-9 m: the measured errors stay
     inside their dead zone)."""
     scenario = load_scenario(SCENARIOS / "walk_forward.toml", ["duration=6.0"])
-    result = run_scenario(scenario, formulation)
+    result = simulate(scenario, formulation)
     assert not result.fell, result.fall_reason
     assert result.distance > 0.25
     assert result.mpc.failures == 0
@@ -47,13 +46,13 @@ def test_push_lateral_fixed_falls_and_the_adapted_steps_recover():
     reference (1e-9 m)."""
     scenario = load_scenario(SCENARIOS / "push_lateral.toml")
     push = scenario.pushes[0]
-    fixed = run_scenario(scenario, "fixed")
+    fixed = simulate(scenario, "fixed")
     assert fixed.fell and fixed.fall_time > push.start and fixed.fall_reason
     landed_fixed = {s.index: s for s in fixed.footsteps}
     swing = scenario.raw["pushes"][0]["step"] + 1  # the push acts in that step's single support
     assert swing in landed_fixed
     for formulation in ("l1", "linf"):
-        result = run_scenario(scenario, formulation)
+        result = simulate(scenario, formulation)
         assert not result.fell, (formulation, result.fall_reason)
         step = next(s for s in result.footsteps if s.index == swing)
         assert step.planned[1] - step.reference[1] > 0.01, (formulation, step)
@@ -66,7 +65,7 @@ def test_push_beyond_the_fixed_limit_makes_fixed_fall():
     """A 4.6 N s lateral push at mid single support (beyond the 2.94-3.62 N s that the formulations
     survive, scripts/push_limits.py) makes `fixed` fall after the push, with its reason and time."""
     scenario = load_scenario(SCENARIOS / "push_lateral_strong.toml")
-    result = run_scenario(scenario, "fixed")
+    result = simulate(scenario, "fixed")
     assert result.fell and result.fall_time > scenario.pushes[0].start
     assert result.fall_reason
 
@@ -188,18 +187,18 @@ def test_a_sweep_cell_over_several_steps_reports_the_median(monkeypatch):
 
 
 def _controller_in_a_swing():
-    """walk_forward's l1 controller at home, and the swing of step 3: (scenario, robot, controller,
-    step, side, lift-off and touch-down times [s])."""
-    from walksim.control.controller import WalkingController
-    from walksim.plants.robot import Robot
+    """walk_forward's l1 controller, made from the MuJoCo plant's first measurement (standing at
+    home), and the swing of step 3: (scenario, robot, controller, step, side, lift-off and
+    touch-down times [s])."""
+    from walksim.simulate import make_controller, make_plant
 
     scenario = load_scenario(SCENARIOS / "walk_forward.toml")
-    robot = Robot.load(scenario.model)
-    ctrl = WalkingController(robot, scenario, "l1", robot.home_qpos)
-    T, timeline = scenario.lipm.T, ctrl.pg.timeline
+    plant = make_plant(scenario)
+    ctrl = make_controller(scenario, "l1", plant, plant.reset())
+    T, timeline = scenario.lipm.T, ctrl.footholds.timeline
     swing = 3
     lift, land = timeline.liftoff[swing - 2] * T, timeline.touchdown[swing] * T
-    return scenario, robot, ctrl, swing, ctrl.pg.steps[swing].side, lift, land
+    return scenario, plant.robot, ctrl, swing, ctrl.footholds.side(swing), lift, land
 
 
 def test_early_touchdown_holds_the_foot_and_fixes_the_step():
@@ -209,7 +208,7 @@ def test_early_touchdown_holds_the_foot_and_fixes_the_step():
     scenario, robot, ctrl, swing, side, lift, land = _controller_in_a_swing()
     T, pg = scenario.lipm.T, ctrl.pg
     weight = robot.mass * 9.81
-    threshold = scenario.raw["sim"]["touchdown_force"]
+    threshold = scenario.sim.touchdown_force
     early, late = lift + 0.3 * (land - lift), lift + 0.7 * (land - lift)
     assert ctrl.early_touchdown(early, {side: weight}) is None
     assert ctrl.early_touchdown(late, {side: 0.5 * threshold * weight}) is None
@@ -228,7 +227,7 @@ def test_a_landed_sole_target_moves_continuously_to_where_it_landed():
     smoothstep (half-way at half the time)."""
     scenario, _, ctrl, swing, side, lift, land = _controller_in_a_swing()
     t0 = lift + 0.7 * (land - lift)
-    blend = scenario.raw["sim"]["touchdown_blend"]
+    blend = scenario.sim.touchdown_blend
     assert 0 < blend < land - t0
     commanded = np.array([0.14, 0.05, 0.012, 0.02])
     ctrl.feet_commanded = {side: commanded}
@@ -254,39 +253,36 @@ def test_a_support_sole_measured_elsewhere_is_relocalised():
     t = lift + 0.5 * (land - lift)
     k = int(np.floor(t / T))
     assert ctrl.support_steps(t) == []  # nothing has landed yet
-    landed = np.r_[pg.steps[support].position_in_world + ctrl.origin[:2], pg.steps[support].yaw]
+    landed = np.r_[ctrl.footholds.to_world(pg.steps[support].position_in_world), pg.steps[support].yaw]
     ctrl.land(support, landed, lift - 0.2)
     assert ctrl.support_steps(t) == [support]
-    tol = scenario.raw["sim"]["support_relocalise"]
+    tol = scenario.sim.support_relocalise
     centre_before = pg.window(k).centre[0].copy()
 
     assert not ctrl.relocalise(support, landed + [0.5 * tol, 0.0, 0.0], t)
-    np.testing.assert_array_equal(ctrl.landed_pose[support], landed)
+    np.testing.assert_array_equal(ctrl.footholds.landed_pose[support], landed)
 
     moved = landed + [0.0, 3 * tol, 0.01]
     commanded = np.r_[landed[:2], 0.0, landed[2]]
     ctrl.feet_commanded = {side: commanded}
     light = {side: 0.9 * ctrl.touchdown_force}  # a sole that does not carry the weight is not re-localised
     assert ctrl.relocalise_supports(t, light, {side: moved}) == []
-    np.testing.assert_array_equal(ctrl.landed_pose[support], landed)
+    np.testing.assert_array_equal(ctrl.footholds.landed_pose[support], landed)
     assert ctrl.relocalise_supports(t, {side: ctrl.touchdown_force}, {side: moved}) == [support]
-    np.testing.assert_allclose(pg.planned[support], moved[:2] - ctrl.origin[:2], atol=1e-12)
+    np.testing.assert_allclose(pg.planned[support], ctrl.footholds.from_world(moved[:2]), atol=1e-12)
     np.testing.assert_allclose(pg.window(k).centre[0] - centre_before, moved[:2] - landed[:2], atol=1e-12)
-    blend = scenario.raw["sim"]["touchdown_blend"]
+    blend = scenario.sim.touchdown_blend
     np.testing.assert_allclose(ctrl.feet_targets(t)[side], commanded, atol=1e-12)  # no jump
     np.testing.assert_allclose(ctrl.feet_targets(t + blend)[side], [moved[0], moved[1], 0.0, moved[2]], atol=1e-12)
-    np.testing.assert_array_equal(ctrl.touchdown_pose[support], landed)
-    from walksim.run import footstep_records
-
-    records = footstep_records(pg, int(pg.timeline.touchdown[support]), ctrl.touchdown_pose, ctrl.origin[:2],
-                               None, ctrl.landed_pose)
+    np.testing.assert_array_equal(ctrl.footholds.touchdown_pose[support], landed)
+    records = ctrl.footholds.records(int(pg.timeline.touchdown[support]))
     record = next(r for r in records if r.index == support)
     np.testing.assert_allclose(record.actual, landed, atol=1e-12)
     assert record.slid == pytest.approx(3 * tol, abs=1e-12)
 
 
 class _PhysicsSteps:
-    """Stands in for the ``mujoco`` module inside ``walksim.closed_loop``: every ``mj_step`` runs
+    """Stands in for the ``mujoco`` module inside ``walksim.plants.mujoco_plant``: every ``mj_step`` runs
     one physics step at a time and records, before it, the actuator commands (nu,) [rad] and,
     after it, the ZMP (2,) in the world [m] and whether one sole only carries the robot."""
 
@@ -306,38 +302,40 @@ class _PhysicsSteps:
             self.single_support.append(min(sensed.force_by_side.values()) == 0.0)
 
 
-class _Ticks(LoopProbe):
-    """A recorder for ``run_mujoco`` keeping each tick's ControlOutput."""
+class _Ticks(Observer):
+    """An observer keeping each tick's command and the plant's servo lead (nu,) [s]."""
 
     def __init__(self):
         self.outputs = []
 
-    def tick(self, t, data, ctrl, out, zmp, margin):
-        self.outputs.append(out)
+    def start(self, scenario, plant, controller):
+        self.servo_lead = plant.servo_lead
+
+    def tick(self, record):
+        self.outputs.append(record.command)
 
 
 def _walk_physics_steps(monkeypatch, overrides):
     """1.5 s of walk_forward with l1, physics step by physics step: (_PhysicsSteps, _Ticks, scenario)."""
-    import walksim.closed_loop as closed_loop
+    import walksim.plants.mujoco_plant as mujoco_plant
 
     steps, ticks = _PhysicsSteps(), _Ticks()
-    monkeypatch.setattr(closed_loop, "mujoco", steps)
+    monkeypatch.setattr(mujoco_plant, "mujoco", steps)
     scenario = load_scenario(SCENARIOS / "walk_forward.toml", ["duration=1.5", *overrides])
-    result = closed_loop.run_mujoco(scenario, "l1", recorder=ticks)
+    result = simulate(scenario, "l1", observers=[ticks])
     assert not result.fell, result.fall_reason
     return steps, ticks, scenario
 
 
 def test_actuator_commands_between_two_ticks(monkeypatch):
     """The joint velocity of a tick is the IK's joint motion over the last re-plan interval; the
-    actuator commands are the IK's joint targets plus the damping lead on that velocity, and
-    between two ticks they move on at ``sim.command_ramp`` times it, physics step by physics step
-    (0: held)."""
+    actuator commands are the IK's joint targets plus the servos' damping lead on that velocity,
+    and between two ticks they move on at it, physics step by physics step (``sim.command_ramp``;
+    false: held)."""
     for ramp in (1.0, 0.0):
-        steps, ticks, scenario = _walk_physics_steps(monkeypatch, [f"sim.command_ramp={ramp}"])
-        sim = scenario.raw["sim"]
-        window = int(round(sim["control_rate"] / sim["replan_rate"]))
-        period = 1.0 / sim["control_rate"]
+        steps, ticks, scenario = _walk_physics_steps(monkeypatch, [f"sim.command_ramp={'true' if ramp else 'false'}"])
+        window = int(round(scenario.sim.control_rate / scenario.sim.replan_rate))
+        period = 1.0 / scenario.sim.control_rate
         substeps = len(steps.ctrl) // len(ticks.outputs)
         dt = period / substeps
         targets = np.array([out.joint_targets for out in ticks.outputs])
@@ -346,8 +344,9 @@ def test_actuator_commands_between_two_ticks(monkeypatch):
             np.testing.assert_allclose(out.joint_velocities, (targets[n] - targets[n - window]) / (window * period),
                                        atol=1e-9)
             for j in range(substeps):
+                actuator_targets = out.joint_targets + ticks.servo_lead * out.joint_velocities
                 np.testing.assert_allclose(steps.ctrl[n * substeps + j],
-                                           out.actuator_targets + ramp * j * dt * out.joint_velocities, atol=1e-12)
+                                           actuator_targets + ramp * j * dt * out.joint_velocities, atol=1e-12)
 
 
 def test_command_ramp_smooths_the_measured_zmp(monkeypatch):
@@ -356,7 +355,7 @@ def test_command_ramp_smooths_the_measured_zmp(monkeypatch):
     single support (rms over x and y) is less than half of that."""
 
     def chatter(ramp):
-        steps, _, scenario = _walk_physics_steps(monkeypatch, [f"sim.command_ramp={ramp}"])
+        steps, _, scenario = _walk_physics_steps(monkeypatch, [f"sim.command_ramp={ramp}"])  # false / true
         zmp, single = np.array(steps.zmp), np.array(steps.single_support)
         n = int(round(0.02 / Robot.load(scenario.model).mj_model.opt.timestep))
         mean = np.array([np.convolve(zmp[:, a], np.ones(n) / n, mode="same") for a in range(2)]).T
@@ -366,5 +365,5 @@ def test_command_ramp_smooths_the_measured_zmp(monkeypatch):
         keep &= np.convolve(single.astype(float), np.ones(n), mode="same") == n
         return float(np.sqrt(np.mean(np.sum((zmp - mean)[keep] ** 2, axis=1))))
 
-    held, ramped = chatter(0.0), chatter(1.0)
+    held, ramped = chatter("false"), chatter("true")
     assert ramped < 0.5 * held, (ramped, held)

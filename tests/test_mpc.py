@@ -103,7 +103,7 @@ def test_fused_fixed_iteration_equals_the_three_calls(yaw_per_step):
             check(k, 0.06)
         plan, ff = check(k, None)
         n_ff += ff
-        plant.step(k * lipm.T, plan.jerks[0])
+        plant.integrate(k * lipm.T, plan.jerks[0])
     assert n_ff > 0
 
 
@@ -137,7 +137,7 @@ def _walk(formulation, impulse=0.0, n_steps=8):
         plan = pg.plan(k, plant.state)
         assert plan.found, (formulation, k, plan.solution.status)
         plans.append(plan)
-        plant.step(k * lipm.T, plan.jerks[0])
+        plant.integrate(k * lipm.T, plan.jerks[0])
     return pg, plans
 
 

@@ -97,26 +97,24 @@ def test_mujoco_and_pinocchio_agree(robot):
 
 def test_damping_lead_cancels_the_servo_lag_on_a_ramp(robot):
     """A position servo kp (ctrl - q) on a joint with damping b follows a target moving at speed w
-    with a lag (b / kp) w; with the controller's lead, ctrl = target + (b / kp) w, the lag is gone.
-    Checked on one hinge with the hip roll's damping, armature and gain (no gravity), after the
-    transient of its inertia."""
-    from walksim.control.controller import WalkingController
-    from walksim.scenario import load_scenario
+    with a lag (b / kp) w; with the MuJoCo plant's servo lead, ctrl = target + (b / kp) w, the lag
+    is gone. Checked on one hinge with the hip roll's damping, armature and gain (no gravity),
+    after the transient of its inertia."""
+    from walksim.plants.mujoco_plant import MujocoPlant
 
     model = robot.mj_model
     a = robot.joint_names.index("l_hip_roll")
     dof = model.jnt_dofadr[model.actuator_trnid[a, 0]]
     b, kp, armature = model.dof_damping[dof], model.actuator_gainprm[a, 0], model.dof_armature[dof]
-    ctrl = WalkingController(robot, load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "walk_forward.toml"),
-                             "fixed", robot.home_qpos)
-    assert ctrl.damping_lead[a] == pytest.approx(b / kp, rel=1e-12)
+    plant = MujocoPlant(robot, [])
+    assert plant.servo_lead[a] == pytest.approx(b / kp, rel=1e-12)
     hinge = mujoco.MjModel.from_xml_string(f"""
       <mujoco><option gravity="0 0 0" timestep="0.001"/>
         <worldbody><body><joint name="j" type="hinge" damping="{b}" armature="{armature}"/>
           <geom type="sphere" size="0.01" mass="1e-6"/></body></worldbody>
         <actuator><position joint="j" kp="{kp}"/></actuator></mujoco>""")
     speed = 1.0  # [rad/s]
-    for lead, lag in ((0.0, b / kp * speed), (ctrl.damping_lead[a], 0.0)):
+    for lead, lag in ((0.0, b / kp * speed), (plant.servo_lead[a], 0.0)):
         data = mujoco.MjData(hinge)
         for i in range(1000):  # 1 s: about 50 time constants b / kp
             data.ctrl[0] = speed * data.time + lead * speed

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from walksim.app.cli import main
-from walksim.run import run_scenario
+from walksim import simulate
 from walksim.scenario import load_scenario
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper.toml"
@@ -16,7 +16,7 @@ PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper.toml"
 
 def test_fixed_does_not_survive_the_paper_push_and_says_why():
     """`fixed` falls after the paper's push; the result gives the time and the reason."""
-    result = run_scenario(load_scenario(PAPER), "fixed")
+    result = simulate(load_scenario(PAPER), "fixed")
     assert result.fell and result.fall_time is not None
     assert "capture point" in result.fall_reason
     push = load_scenario(PAPER).pushes[0]
@@ -26,7 +26,7 @@ def test_fixed_does_not_survive_the_paper_push_and_says_why():
 @pytest.mark.parametrize("formulation", ["l2", "l1", "linf"])
 def test_adaptive_formulations_survive_the_paper_push(formulation):
     """l2, l1 and linf absorb the paper's push by moving feet, with no solver failure."""
-    result = run_scenario(load_scenario(PAPER), formulation)
+    result = simulate(load_scenario(PAPER), formulation)
     assert not result.fell
     assert result.mpc.failures == 0
     assert result.max_foot_deviation > 0.01

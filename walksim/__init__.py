@@ -1,7 +1,8 @@
 """walksim: closed-loop walking simulation with the linear MPC of Dimitrov, Paolillo and Wieber.
 
-The flat API: load a scenario, run it, or use the pieces (pattern generator, robot, IK) alone.
-MuJoCo, Pinocchio and rerun are imported only by the modules that need them.
+The flat API: load a scenario and ``simulate`` it (with the default controller of its plant, or
+your own), observe its ticks, or use the pieces (pattern generator, robot, IK) alone. MuJoCo,
+Pinocchio and rerun are imported only by the modules that need them.
 """
 
 from . import _kernel_cache
@@ -13,14 +14,20 @@ from .planning.footsteps import Footstep, Gait
 from .planning.lipm import Lipm
 from .planning.mpc.params import FORMULATIONS, Gains, MpcParams
 from .planning.pattern_generator import PatternGenerator, Plan
+from .plants.base import Command, Measurement, PlanSummary
 from .result import RunResult
-from .run import run_scenario
 from .scenario import Scenario, load_scenario
+from .simulate import Observer, TickRecord, simulate
 
-__version__ = "0.1.0"
+from ._version import __version__  # noqa: E402
 
 __all__ = [
     "FORMULATIONS",
+    "Command",
+    "Measurement",
+    "Observer",
+    "PlanSummary",
+    "TickRecord",
     "ConfigError",
     "Footstep",
     "Gait",
@@ -35,5 +42,5 @@ __all__ = [
     "WalksimError",
     "__version__",
     "load_scenario",
-    "run_scenario",
+    "simulate",
 ]

@@ -7,6 +7,8 @@ import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+import numpy as np
+
 
 @dataclass
 class FootstepRecord:
@@ -35,6 +37,12 @@ class FootstepRecord:
     slid: float = 0.0
 
 
+def foot_deviations(records: list[FootstepRecord]) -> tuple[float, float]:
+    """(max, final) planar distance between planned and reference over the landed steps [m]."""
+    devs = [float(np.hypot(r.planned[0] - r.reference[0], r.planned[1] - r.reference[1])) for r in records]
+    return (max(devs), devs[-1]) if devs else (0.0, 0.0)
+
+
 @dataclass
 class TimingStats:
     """Solve counts and times [us]. The first solve of a run loads the compiled kernels (tens of
@@ -48,8 +56,6 @@ class TimingStats:
 
     @classmethod
     def from_samples(cls, times_us: list[float], failures: int) -> "TimingStats":
-        import numpy as np
-
         if not times_us:
             return cls(0, failures)
         t = np.asarray(times_us)

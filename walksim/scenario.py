@@ -20,6 +20,7 @@ from .errors import ConfigError, ScenarioError
 from .planning.footsteps import Gait, Timeline, reference_footsteps
 from .planning.lipm import Lipm
 from .planning.mpc.params import FORMULATIONS, Gains, MpcParams
+from .plants.base import FallCriteria
 from .plants.pushes import Push
 
 INF = math.inf
@@ -117,14 +118,16 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "swing_height": Key("float", 0.02, "Apex height of the swing foot.", "m", 0.0, 0.2),
         "replan_rate": Key("float", 50.0, "Rate of the MPC re-planning; above 1 / lipm.T the first period of the window is shortened. A whole number of control periods per re-plan, a whole number of re-plans per lipm.T.", "Hz", 1.0, 1000.0),
         "state_feedback": Key("float", 0.3, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state, per lipm.T (1: measured only); re-planning n times per T applies 1 - (1 - w)^(1/n) each time.", "", 0.0, 1.0),
-        "footstep_feedback": Key("float", 1.0, "The same weight for the state of the footstep QP (l2, l1, linf): the steps are moved from it, the CoM plan then comes from the fixed-feet QP at those steps from the state of state_feedback.", "", 0.0, 1.0),
-        "velocity_feedforward": Key("float", 1.0, "Fraction of the joint damping's lag cancelled in the actuator commands: target + f (damping / kp) joint velocity of the IK (0: position targets only).", "", 0.0, 1.0),
-        "command_ramp": Key("float", 1.0, "Between two control ticks the actuator commands move on at this fraction of the IK's joint velocity, physics step by physics step (0: held for the whole control period, a zero-order hold).", "", 0.0, 1.0),
+        "footstep_feedback": Key("bool", True, "The footstep QP (l2, l1, linf) starts from the measured state (false: from the plan's prediction); the CoM plan then comes from the fixed-feet QP at those steps from the state of state_feedback."),
+        "velocity_feedforward": Key("bool", True, "The servos lead the IK's joint targets by (damping / kp) times its joint velocity, which cancels the lag of a position servo on a damped joint (false: position targets only)."),
+        "command_ramp": Key("bool", True, "Between two control ticks the actuator commands move on at the IK's joint velocity, physics step by physics step (false: held for the whole control period)."),
         "com_feedback": Key("float", 2.0, "Gain of the CoM tracking-error correction added to the IK's CoM target.", "", 0.0, 20.0),
-        "touchdown_force": Key("float", 0.2, "A swing sole carrying this fraction of the robot's weight in the second half of its swing has landed early: it is held there and fixed in the MPC (above 1: never).", "", 0.01, 10.0),
+        "early_touchdown": Key("bool", True, "A swing sole carrying sim.touchdown_force of the weight in the second half of its swing has landed early: it is held there and fixed in the MPC (false: steps land at their scheduled time only)."),
+        "touchdown_force": Key("float", 0.2, "Fraction of the robot's weight on a sole that counts as carrying it (early touch-downs, re-localised supports).", "", 0.01, 1.0),
         "touchdown_blend": Key("float", 0.1, "Time over which a landed sole's IK target moves from its target at touch-down to the pose it landed in (0: at once).", "s", 0.0, 1.0),
         "landing_freeze": Key("float", 0.8, "Fraction of the swing after which the landing point stops changing.", "", 0.0, 1.0),
-        "support_relocalise": Key("float", 0.002, "A landed sole that carries at least sim.touchdown_force of the weight and is measured farther than this from where the controller has it is re-localised there (MPC and IK) at the next re-plan (above 1: never).", "m", 0.0, 10.0),
+        "relocalise_supports": Key("bool", True, "A landed sole that carries sim.touchdown_force of the weight and is measured farther than sim.support_relocalise from where the controller has it is re-localised there (MPC and IK) at the next re-plan."),
+        "support_relocalise": Key("float", 0.002, "Distance beyond which a supporting sole is re-localised (sim.relocalise_supports).", "m", 0.0, 0.1),
     },
     "fall": {
         "capture_point_margin": Key("float", 0.10, "LIPM plant: fall once the capture point is this far outside every foot box of the horizon.", "m", 0.001, 10.0),
@@ -145,12 +148,27 @@ PUSH_SCHEMA: dict[str, Key] = {
 
 
 @dataclass(frozen=True)
-class FallCriteria:
-    """Fall criteria (see the schema for meaning and units)."""
+class SimParams:
+    """The closed loop on the robot (see the schema's ``sim`` keys for meaning and ranges).
 
-    capture_point_margin: float = 0.10  # [m]
-    tilt_max: float = 45.0  # [deg]
-    com_height_ratio: float = 0.6  # [1]
+    Rates [Hz]; ``swing_height`` [m]; ``touchdown_blend`` [s]; ``support_relocalise`` [m];
+    ``touchdown_force`` a fraction of the weight; the feedbacks are weights per lipm.T or gains.
+    """
+
+    control_rate: float = 100.0
+    swing_height: float = 0.02
+    replan_rate: float = 50.0
+    state_feedback: float = 0.3
+    footstep_feedback: bool = True
+    velocity_feedforward: bool = True
+    command_ramp: bool = True
+    com_feedback: float = 2.0
+    early_touchdown: bool = True
+    touchdown_force: float = 0.2
+    touchdown_blend: float = 0.1
+    landing_freeze: float = 0.8
+    relocalise_supports: bool = True
+    support_relocalise: float = 0.002
 
 
 @dataclass(frozen=True)
@@ -171,6 +189,7 @@ class Scenario:
     pushes: list[Push]
     fall: FallCriteria
     expect: dict[str, str]
+    sim: SimParams
     raw: dict = field(repr=False)
 
     def with_plant(self, plant: str) -> "Scenario":
@@ -375,18 +394,19 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
     expect = {k: v for k, v in raw["expect"].items() if v is not None}
     return Scenario(
         path, raw["name"] or Path(path).stem, raw["description"], raw["plant"], raw["duration"], raw["model"],
-        lipm, lipm_raw["mass"], gait, mpc, gains, pushes, FallCriteria(**raw["fall"]), expect, raw,
+        lipm, lipm_raw["mass"], gait, mpc, gains, pushes, FallCriteria(**raw["fall"]), expect, SimParams(**raw["sim"]), raw,
     )
 
 
 def _model_bodies(model: str) -> list[str]:
-    """Body names of a model's MJCF (for checking where pushes act)."""
-    import mujoco
+    """Body names of a model's robot file, read from its XML (for checking where pushes act; the
+    model itself is loaded only when it runs)."""
+    import xml.etree.ElementTree as ElementTree
 
     from .plants.robot import model_dir
 
-    m = mujoco.MjModel.from_xml_path(str(model_dir(model) / f"{model}.xml"))
-    return [m.body(i).name for i in range(1, m.nbody)]
+    root = ElementTree.parse(model_dir(model) / f"{model}.xml").getroot()
+    return [b.get("name") for b in root.iter("body") if b.get("name")]
 
 
 def schema_markdown() -> str:

@@ -46,7 +46,7 @@ def scenario_files(paths: list[str]) -> list[Path]:
 
 
 def _run_one(job: tuple[str, str, str, list[str], str | None]) -> CheckRow:
-    from ..run import run_scenario
+    from ..simulate import simulate
 
     file, name, formulation, overrides, rerun_dir = job
     start = time.perf_counter()
@@ -59,7 +59,7 @@ def _run_one(job: tuple[str, str, str, list[str], str | None]) -> CheckRow:
         recording = Path(rerun_dir) / f"{name}_{formulation}.rrd"
         recorder = Recorder(str(recording), scenario_text=Path(file).read_text())
     try:
-        r = run_scenario(scenario, formulation, recorder=recorder)
+        r = simulate(scenario, formulation, observers=[recorder] if recorder else [])
         if recording is not None and r.outcome == expected:
             recording.unlink(missing_ok=True)  # keep the recordings of failed checks only
         if r.fell:

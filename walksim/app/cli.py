@@ -6,7 +6,7 @@ import argparse
 import os
 import sys
 
-from .. import __version__
+from .._version import __version__
 from ..errors import ScenarioError, WalksimError
 from ..planning.mpc.params import FORMULATIONS
 
@@ -86,7 +86,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _cmd_run(args) -> int:
-    from ..run import run_scenario
+    from ..simulate import simulate
     from ..scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.set)
@@ -103,7 +103,7 @@ def _cmd_run(args) -> int:
         if args.rerun and not Path(args.rerun).resolve().parent.is_dir():
             raise ScenarioError(f"{args.rerun}: no such directory for the recording")
         recorder = Recorder(args.rerun, args.spawn, Path(args.scenario).read_text())
-    result = run_scenario(scenario, args.formulation, push=not args.no_push, recorder=recorder)
+    result = simulate(scenario, args.formulation, observers=[recorder] if recorder else [], push=not args.no_push)
     if args.no_push:
         result.expected = None  # the expectation is for the scenario with its pushes
     print(result.summary())

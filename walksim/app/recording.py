@@ -25,6 +25,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from ..errors import WalksimError
+from ..simulate import Observer, TickRecord
 
 TIMELINE = "sim_time"
 
@@ -47,8 +48,8 @@ def blueprint() -> rrb.Blueprint:
     )
 
 
-class Recorder:
-    """Records one run to an .rrd file (no viewer), or to a spawned viewer.
+class Recorder(Observer):
+    """Records one run of the MuJoCo plant to an .rrd file (no viewer), or to a spawned viewer.
 
     Args:
         path: .rrd file to write, or None.
@@ -76,7 +77,7 @@ class Recorder:
             "zmp_margin", "foot_deviation", "com_height", "torso_tilt", "ik_us")}
         self.mpc_times: list[float] = []
         self.mpc_us: list[float] = []
-        self.started = False
+        self.pushing = False
         self.last_k = -1
         self.landed_logged: set[int] = set()
         self.foot_deviation = 0.0
@@ -85,13 +86,15 @@ class Recorder:
         self.polygons: tuple[list, list] = ([], [])
 
     # -- static data ------------------------------------------------------------------------
-    def _start(self, model: mujoco.MjModel, ctrl) -> None:
+    def start(self, scenario, plant, controller) -> None:
+        """The static data: the scenario, the robot's geoms, the reference footsteps, the floor."""
+        model = plant.model
         rec = self.rec
         rec.log("meta/scenario", rr.TextDocument(self.scenario_text, media_type="text/plain"), static=True)
         self.bodies = list(range(1, model.nbody))
         self.torso = model.body("torso").id
-        self.omega = ctrl.lipm.omega
-        self.h_over_g = ctrl.lipm.com_height / ctrl.lipm.gravity
+        self.T, self.N = scenario.lipm.T, scenario.lipm.N
+        self.omega = scenario.lipm.omega
         self._names = {b: model.body(b).name for b in self.bodies}
         for b in self.bodies:
             body = model.body(b).name
@@ -111,15 +114,15 @@ class Recorder:
                 else:
                     continue
                 rec.log(path, shape, static=True)
-        pg = ctrl.pg
         sole = model.geom("l_sole")
         self.foot_half = np.array([sole.size[0], sole.size[1], 0.001])
         self.foot_offset = {"left": sole.pos[:2].copy(), "right": sole.pos[:2] * np.array([1.0, -1.0])}
-        ref = pg.reference + ctrl.origin[:2]
-        yaws = np.array([s.yaw for s in pg.steps])
-        self._log_feet("world/footsteps/reference", ref, yaws, [s.side for s in pg.steps], [0, 0, 0], static=True)
+        footholds = getattr(controller, "footholds", None)
+        if footholds is not None:
+            yaws = np.array([s.yaw for s in footholds.steps])
+            self._log_feet("world/footsteps/reference", footholds.to_world(footholds.reference), yaws,
+                           [s.side for s in footholds.steps], [0, 0, 0], static=True)
         rec.log("world/floor", rr.Boxes3D(half_sizes=[[2.0, 2.0, 0.0005]], centers=[[0, 0, -0.0005]], colors=[[60, 70, 80]]), static=True)
-        self.started = True
 
     def _feet(self, xy, yaws, sides):
         """Centres (k, 3), half sizes (k, 3) and quaternions (k, 4) xyzw of foot rectangles."""
@@ -142,65 +145,73 @@ class Recorder:
         q.append(quats)
 
     # -- per tick ---------------------------------------------------------------------------
-    def tick(self, t: float, data: mujoco.MjData, ctrl, out, zmp, margin=None) -> None:
-        """Buffer one control tick at simulation time t [s]."""
-        model = ctrl.robot.mj_model
-        if not self.started:
-            self._start(model, ctrl)
-        k = int(np.floor(t / ctrl.lipm.T + 1e-9))
-        if k != self.last_k and ctrl.plan is not None:
-            self.last_k = k
-            self._per_sample(t, data, ctrl)
-        self._landed(t, ctrl, k)
+    def tick(self, record: TickRecord) -> None:
+        """Buffer one control tick, at the time it ends [s]."""
+        t, plant, plan = record.time, record.plant, record.plan
+        model, data = plant.model, plant.data
+        k = int(np.floor(t / self.T + 1e-9))
+        if plan is not None and plan.footholds is not None:
+            if k != self.last_k and plan.plan is not None:
+                self.last_k = k
+                self._per_sample(t, plan)
+            self._landed(t, plan.footholds, k)
         self.times.append(t)
         self.body_pos.append(data.xpos[self.bodies].copy())
         self.body_quat.append(data.xquat[self.bodies].copy())
         s = self.series
         com = data.subtree_com[1].copy()
         s["com_measured"].append(com)
-        s["com_planned"].append(out.com_target_in_world)
-        s["zmp_measured"].append((zmp[0], zmp[1], 0.0) if zmp is not None else (np.nan, np.nan, 0.0))
-        planned = ctrl.predicted_state(t)  # the plan's ZMP: c - (h / g) c_ddot, in the plan frame
-        if planned is not None:
-            zp = planned[0] - self.h_over_g * planned[2] + ctrl.origin[:2]
-            s["zmp_planned"].append((zp[0], zp[1], 0.0))
-        else:
-            s["zmp_planned"].append((np.nan, np.nan, 0.0))
+        no_point = (np.nan, np.nan, 0.0)
+        s["com_planned"].append(plan.com_in_world if plan is not None and plan.com_in_world is not None else (np.nan,) * 3)
+        zmp = plan.zmp_in_world if plan is not None else None
+        s["zmp_planned"].append((zmp[0], zmp[1], 0.0) if zmp is not None else no_point)
+        contact = record.contact
+        measured = contact.zmp if contact is not None else None
+        s["zmp_measured"].append((measured[0], measured[1], 0.0) if measured is not None else no_point)
         mujoco.mj_subtreeVel(model, data)
         com_vel = data.subtree_linvel[1]
         s["capture_point"].append((com[0] + com_vel[0] / self.omega, com[1] + com_vel[1] / self.omega, 0.0))
+        margin = contact.margin if contact is not None else None
         s["zmp_margin"].append(np.nan if margin is None else margin)
         s["foot_deviation"].append(self.foot_deviation)  # changes only when the MPC re-plans
         s["com_height"].append(com[2])
-        s["torso_tilt"].append(np.degrees(np.arccos(min(1.0, max(-1.0, data.xmat[self.torso][8])))))
-        s["ik_us"].append(out.ik_us)
+        s["torso_tilt"].append(plant.torso_tilt())
+        s["ik_us"].append(plan.ik_us if plan is not None and plan.ik_us is not None else np.nan)
+        period = record.time - record.start
+        if margin is not None and record.index % int(round(self.T / period)) == 0:  # once per MPC sample
+            self.support_polygon(t, contact.hull)
+        for push, position in plant.active_pushes(record.start):
+            self.push(record.start, position, push.force_in_world)
+        if self.pushing and not plant.active_pushes(record.start):
+            self.push(record.start, None, None)
+        self.pushing = bool(plant.active_pushes(record.start))
 
-    def _landed(self, t: float, ctrl, k: int) -> None:
+    def _landed(self, t: float, footholds, k: int) -> None:
         """Log the actual footsteps when one more has landed (the result's rule: index >= 2, its
         timeline touch-down by sample k; an early touch-down shows from then on)."""
-        pg = ctrl.pg
-        landed = sorted(m for m in ctrl.touchdown_pose if m >= 2 and pg.timeline.touchdown[m] <= k)
+        landed = sorted(m for m in footholds.touchdown_pose if m >= 2 and footholds.timeline.touchdown[m] <= k)
         if landed and set(landed) != self.landed_logged:
             self.landed_logged = set(landed)
             self.rec.set_time(TIMELINE, duration=t)
-            poses = np.array([ctrl.touchdown_pose[m] for m in landed])
-            self._log_feet("world/footsteps/actual", poses[:, :2], poses[:, 2], [pg.steps[m].side for m in landed], [40, 160, 60])
+            poses = np.array([footholds.touchdown_pose[m] for m in landed])
+            self._log_feet("world/footsteps/actual", poses[:, :2], poses[:, 2], [footholds.side(m) for m in landed],
+                           [40, 160, 60])
 
-    def _per_sample(self, t: float, data: mujoco.MjData, ctrl) -> None:
+    def _per_sample(self, t: float, summary) -> None:
         rec = self.rec
         rec.set_time(TIMELINE, duration=t)
-        pg, plan = ctrl.pg, ctrl.plan
-        self.foot_deviation = float(np.linalg.norm(pg.planned - pg.reference, axis=1).max())
+        footholds, plan = summary.footholds, summary.plan
+        self.foot_deviation = footholds.deviation()
         self.mpc_times.append(t)
-        self.mpc_us.append(ctrl.mpc_us[-1])
-        origin = ctrl.origin[:2]
-        future = [m for m in pg.horizon_steps(plan.k) if pg.timeline.touchdown[m] > plan.k]
+        self.mpc_us.append(summary.mpc_us)
+        future = [m for m in footholds.timeline.horizon_steps(plan.k, self.N) if footholds.timeline.touchdown[m] > plan.k]
         if future:
             self._buffer_boxes("world/footsteps/planned", t, *self._feet(
-                pg.planned[future] + origin, np.array([pg.steps[m].yaw for m in future]), [pg.steps[m].side for m in future]))
+                footholds.to_world(footholds.planned[future]), np.array([footholds.steps[m].yaw for m in future]),
+                [footholds.side(m) for m in future]))
         w = plan.window
         dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
-        centres = w.centre + w.coef @ dF + origin
+        centres = footholds.to_world(w.centre + w.coef @ dF)
         local = (w.lo + w.hi) / 2
         c, s = np.cos(w.yaw), np.sin(w.yaw)
         centres = centres + np.column_stack([c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1]])

@@ -47,7 +47,7 @@ def push_overrides(direction_deg: float, phase: float, duration: float, impulse:
 
 
 def survives(path, base, formulation, direction, phase, duration, impulse, recording=None) -> bool:
-    from ..run import run_scenario
+    from ..simulate import simulate
 
     scenario = load_scenario(path, base + push_overrides(direction, phase, duration, impulse))
     recorder = None
@@ -57,7 +57,7 @@ def survives(path, base, formulation, direction, phase, duration, impulse, recor
         from .recording import Recorder
 
         recorder = Recorder(recording, scenario_text=Path(path).read_text())
-    return not run_scenario(scenario, formulation, recorder=recorder).fell
+    return not simulate(scenario, formulation, observers=[recorder] if recorder else []).fell
 
 
 def largest_survived(ok, resolution: float, start: float = 1.0, ceiling: float = 1e3) -> float:

@@ -1,8 +1,11 @@
-"""The walking controller at the control rate: MPC -> swing-foot trajectories -> IK -> joint targets.
+"""The walking controller of the robot: from a ``Measurement`` to a ``Command`` at the control rate.
 
-Inputs are measurements only (the robot's joint and base state, the soles' contacts); the push
-schedule never reaches it. Frames: the pattern generator plans in the plan frame, the world
-translated by the midpoint of the feet at the start; everything else is in the world frame.
+Each tick: touch-downs (scheduled, or early when a swing sole takes weight), re-localised
+supports and, at the re-plan rate, the MPC from the measured CoM; then the swing feet and the
+whole-body IK give the joint targets and velocities. Inputs are measurements only (the robot's
+joint and base state, the soles' forces and poses); the push schedule never reaches it. The
+footsteps are kept by the pattern generator's ``Footholds`` (plan frame, one conversion to the
+world); everything else here is in the world frame.
 """
 
 from __future__ import annotations
@@ -15,26 +18,23 @@ import numpy as np
 import pinocchio as pin
 
 from ..planning.footsteps import DS, SS
-from .ik import IkTargets, WholeBodyIK
 from ..planning.lipm import propagate
 from ..planning.pattern_generator import Plan, PatternGenerator
-from ..plants.robot import Robot
+from ..plants.base import Command, Measurement, PlanSummary
+from ..plants.robot import SOLE_FRAMES, Robot
 from ..scenario import Scenario
+from .ik import IkTargets, WholeBodyIK
 from .swing import swing_pose
-
-SOLE_FRAMES = {"left": "l_sole", "right": "r_sole"}
-MAX_CONSECUTIVE_FAILURES = 3
 
 
 @dataclass
 class ControlOutput:
-    """Joint position targets (nu,) [rad] in actuator order, the actuator commands, and what
-    produced them."""
+    """Joint position targets (nu,) [rad] in actuator order, their velocities, and what produced them."""
 
     joint_targets: np.ndarray
     joint_velocities: np.ndarray  # (nu,) [rad/s]: IK joint motion over the last re-plan interval
-    actuator_targets: np.ndarray  # (nu,) [rad]: joint targets plus the lead that cancels the joint damping
     com_target_in_world: np.ndarray  # (3,) [m]
+    zmp_target_in_world: np.ndarray  # (2,) [m] the plan's ZMP now
     feet_targets_in_world: dict[str, np.ndarray]  # side -> (4,) x, y, z, yaw
     ik_residual: float  # [m]
     ik_us: float
@@ -44,63 +44,61 @@ class WalkingController:
     """Receding-horizon MPC re-planned every T from the measured CoM, with swing feet and IK.
 
     Args:
-        robot: the model (Pinocchio part used for estimation and IK).
-        scenario: gait, MPC parameters and swing parameters.
+        robot: the model (its Pinocchio part, for estimation and IK).
+        scenario: gait, MPC parameters and the ``sim`` options.
         formulation: "fixed", "l2", "l1" or "linf".
-        qpos0: MuJoCo qpos at the start (feet flat, standing).
+        measurement: the first measurement (standing, feet flat): the feet land there.
+        period: the control period [s] (a whole number of the plant's steps, dividing lipm.T).
     """
 
-    def __init__(self, robot: Robot, scenario: Scenario, formulation: str, qpos0: np.ndarray):
+    def __init__(self, robot: Robot, scenario: Scenario, formulation: str, measurement: Measurement, period: float):
         self.robot = robot
         self.scenario = scenario
         self.lipm = scenario.lipm
-        self.pg = PatternGenerator(self.lipm, scenario.mpc, scenario.gains[formulation], scenario.gait)
+        self.period = period
         model = robot.pin_model
         self.data = model.createData()
-        q0, _ = robot.mujoco_to_pinocchio(qpos0, np.zeros(robot.mj_model.nv))
+        nu = len(robot.joint_names)
+        q0, _ = robot.pinocchio_state(measurement.base_position_in_world, measurement.base_quaternion_in_world,
+                                      np.zeros(3), np.zeros(3), measurement.joint_positions, np.zeros(nu))
         pin.framesForwardKinematics(model, self.data, q0)
         feet = {side: self.data.oMf[model.getFrameId(f)].translation.copy() for side, f in SOLE_FRAMES.items()}
-        self.origin = np.r_[(feet["left"][:2] + feet["right"][:2]) / 2, 0.0]
+        origin = (feet["left"][:2] + feet["right"][:2]) / 2
+        self.pg = PatternGenerator(self.lipm, scenario.mpc, scenario.gains[formulation], scenario.gait,
+                                   origin_in_world=origin)
+        self.footholds = self.pg.footholds
         self.com_height = float(pin.centerOfMass(model, self.data, q0)[2])
         self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0)
         self.q_ik = q0
-        sim = scenario.raw["sim"]
-        self.control_period = 1.0 / sim["control_rate"]
-        window = int(round(sim["control_rate"] / sim["replan_rate"]))  # control periods per re-plan (whole: checked by the loader)
+        sim = scenario.sim
+        self.sim = sim
+        self.control_period = 1.0 / sim.control_rate
+        self.ticks_per_sample = int(round(self.lipm.T / period))
+        self.replan_ticks = int(round(sim.control_rate / sim.replan_rate))  # whole: checked by the loader
+        window = self.replan_ticks  # control periods per re-plan
         self.q_history = deque([q0[robot.pin_q_index].copy()] * window, maxlen=window)  # (nu,) IK joint targets [rad], oldest first
-        self.swing_height = sim["swing_height"]
-        self.landing_freeze = sim["landing_freeze"]
-        self.com_feedback = sim["com_feedback"]
-        self.state_feedback = sim["state_feedback"]
-        self.footstep_feedback = sim["footstep_feedback"]
-        self.touchdown_force = sim["touchdown_force"] * robot.mass * 9.81
-        self.touchdown_blend = sim["touchdown_blend"]
-        self.support_relocalise = sim["support_relocalise"]
-        # A position servo kp (ctrl - q) on a joint with damping b lags a moving target by
-        # (b / kp) qdot: the lead (b / kp) qdot_target cancels it (sim.velocity_feedforward).
-        mj = robot.mj_model
-        dofs = mj.jnt_dofadr[mj.actuator_trnid[:, 0]]
-        self.damping_lead = sim["velocity_feedforward"] * mj.dof_damping[dofs] / mj.actuator_gainprm[:, 0]
-        replans_per_sample = int(round(self.lipm.T * sim["replan_rate"]))  # whole: checked by the loader
+        self.footstep_feedback = 1.0 if sim.footstep_feedback else 0.0
+        self.touchdown_force = sim.touchdown_force * robot.mass * 9.81
+        replans_per_sample = int(round(self.lipm.T * sim.replan_rate))  # whole: checked by the loader
         self.pg.prepare([self.lipm.T * (1 - j / replans_per_sample) for j in range(replans_per_sample)])
         self.plan: Plan | None = None
         self.plan_state: np.ndarray | None = None  # (3, 2) state the plan started from
         self.plan_time = 0.0
         self.plan_first_period = self.lipm.T
-        self.failures = 0
-        self.consecutive_failures = 0
-        self.mpc_us: list[float] = []
         self.frozen_target: dict[int, np.ndarray] = {}
-        self.landed_pose: dict[int, np.ndarray] = {}  # step -> (x, y, yaw) in the world, as last measured in support
-        self.touchdown_pose: dict[int, np.ndarray] = {}  # step -> (x, y, yaw) in the world, measured at touch-down
-        self.landed_time: dict[int, float] = {}  # step -> time of an early touch-down [s]
         self.feet_commanded: dict[str, np.ndarray] = {}  # side -> (4,) last target sent to the IK
         self.blend_from: dict[int, tuple[float, np.ndarray]] = {}  # step -> (touch-down time [s], (4,) target then)
+        self._tick = 0
+        for m in (0, 1):
+            self.land(m, measurement.sole_pose_in_world[self.footholds.side(m)], 0.0)
 
     # -- estimation -------------------------------------------------------------------------
-    def measure_com(self, qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Measured CoM position and velocity (3,) in the world [m, m/s]."""
-        q, v = self.robot.mujoco_to_pinocchio(qpos, qvel)
+    def measure_com(self, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        """Measured CoM position and velocity (3,) in the world [m, m/s], from the kinematics of
+        the measured state."""
+        q, v = self.robot.pinocchio_state(m.base_position_in_world, m.base_quaternion_in_world,
+                                          m.base_linear_velocity_in_world, m.base_angular_velocity_in_base,
+                                          m.joint_positions, m.joint_velocities)
         pin.centerOfMass(self.robot.pin_model, self.data, q, v)
         return self.data.com[0].copy(), self.data.vcom[0].copy()
 
@@ -114,37 +112,32 @@ class WalkingController:
         ``early``: before the timeline's touch-down (the sole is then held there, and the MPC fixes
         the step from that sample on). The sole's IK target moves from what it was commanded at
         touch-down to the landed pose in ``sim.touchdown_blend`` seconds."""
-        self.touchdown_pose[step] = sole_pose_in_world.copy()
-        k = None
-        if early:
-            self.landed_time[step] = t
-            k = self._sample(t)
-        self._hold(step, sole_pose_in_world, t, k)
+        self._blend_to(step, t)
+        self.footholds.touch_down(step, sole_pose_in_world, t, early)
 
-    def _hold(self, step: int, sole_pose_in_world: np.ndarray, t: float, k: int | None = None) -> None:
-        """Hold a landed step's sole at this pose (x, y, yaw in the world) from time t [s]: the MPC
-        fixes the step there (from sample k on, if given), the IK target blends to it."""
-        self.landed_pose[step] = sole_pose_in_world.copy()
-        side = self.pg.steps[step].side
+    def _blend_to(self, step: int, t: float) -> None:
+        """The sole of a step held at a new pose from time t [s]: its IK target blends there from
+        what it was commanded."""
+        side = self.footholds.side(step)
         if side in self.feet_commanded:
             self.blend_from[step] = (t, self.feet_commanded[side].copy())
-        self.pg.land(step, sole_pose_in_world[:2] - self.origin[:2], k)
 
     def support_steps(self, t: float) -> list[int]:
         """The landed steps that support the robot at time t by the timeline: the support step
         and, in double support or after an early touch-down, the step after it."""
         k = self._sample(t)
         _, i, _ = self.pg.timeline.phase(k)
-        return [m for m in (i, i + 1) if m in self.landed_pose]
+        return [m for m in (i, i + 1) if m in self.footholds.landed_pose]
 
     def relocalise(self, step: int, sole_pose_in_world: np.ndarray, t: float) -> bool:
         """A landed step's sole, carrying weight, is measured at ``sole_pose_in_world`` (x, y, yaw
         in the world) at time t [s]: if it is farther than ``sim.support_relocalise`` from where
         the controller has it (it slid, or re-landed after a bounce), the MPC fixes the step there
         and the sole's IK target moves there in ``sim.touchdown_blend``. Returns whether it moved."""
-        if np.hypot(*(sole_pose_in_world[:2] - self.landed_pose[step][:2])) <= self.support_relocalise:
+        if np.hypot(*(sole_pose_in_world[:2] - self.footholds.landed_pose[step][:2])) <= self.sim.support_relocalise:
             return False
-        self._hold(step, sole_pose_in_world, t)
+        self._blend_to(step, t)
+        self.footholds.fix(step, sole_pose_in_world)
         return True
 
     def relocalise_supports(self, t: float, forces_by_side: dict[str, float],
@@ -154,26 +147,19 @@ class WalkingController:
         the world, from ``sole_poses_by_side``). Returns the steps that moved."""
         moved = []
         for m in self.support_steps(t):
-            side = self.pg.steps[m].side
+            side = self.footholds.steps[m].side
             if forces_by_side.get(side, 0.0) >= self.touchdown_force and self.relocalise(m, sole_poses_by_side[side], t):
                 moved.append(m)
         return moved
 
-    def _step_pose(self, m: int) -> np.ndarray:
-        """(x, y, yaw) in the world of step m: where it landed, or its plan."""
-        if m in self.landed_pose:
-            return self.landed_pose[m]
-        p = self.pg.planned[m]
-        return np.array([p[0] + self.origin[0], p[1] + self.origin[1], self.pg.steps[m].yaw])
-
     def _landed_target(self, m: int, t: float) -> np.ndarray:
         """(x, y, z, yaw) IK target in the world of landed step m at time t: its landed pose on
         the floor, reached from the target at touch-down along a smoothstep."""
-        pose = self.landed_pose[m]
+        pose = self.footholds.landed_pose[m]
         target = np.array([pose[0], pose[1], 0.0, pose[2]])
-        if m in self.blend_from and self.touchdown_blend > 0.0:
+        if m in self.blend_from and self.sim.touchdown_blend > 0.0:
             t0, start = self.blend_from[m]
-            a = min(max((t - t0) / self.touchdown_blend, 0.0), 1.0)
+            a = min(max((t - t0) / self.sim.touchdown_blend, 0.0), 1.0)
             if a < 1.0:
                 a = a * a * (3.0 - 2.0 * a)
                 start = start.copy()
@@ -190,25 +176,25 @@ class WalkingController:
         targets = {}
         support = [i, i + 1] if kind == DS else [i]
         for m in support:
-            if m in self.landed_pose:
-                targets[self.pg.steps[m].side] = self._landed_target(m, t)
+            if m in self.footholds.landed_pose:
+                targets[self.footholds.steps[m].side] = self._landed_target(m, t)
             else:
-                pose = self._step_pose(m)
-                targets[self.pg.steps[m].side] = np.array([pose[0], pose[1], 0.0, pose[2]])
-        if kind == SS and (i + 1) in self.landed_pose:  # touched down early: held where it landed
-            targets[self.pg.steps[i + 1].side] = self._landed_target(i + 1, t)
+                pose = self.footholds.pose_in_world(m)
+                targets[self.footholds.steps[m].side] = np.array([pose[0], pose[1], 0.0, pose[2]])
+        if kind == SS and (i + 1) in self.footholds.landed_pose:  # touched down early: held where it landed
+            targets[self.footholds.steps[i + 1].side] = self._landed_target(i + 1, t)
         elif kind == SS:
             swing = i + 1
-            start = self._step_pose(i - 1)
+            start = self.footholds.pose_in_world(i - 1)
             t_lift = timeline.liftoff[i - 1] * T
             t_land = timeline.touchdown[swing] * T
             s = (t - t_lift) / (t_land - t_lift)
-            if s >= self.landing_freeze:
-                target = self.frozen_target.setdefault(swing, self._step_pose(swing))
+            if s >= self.sim.landing_freeze:
+                target = self.frozen_target.setdefault(swing, self.footholds.pose_in_world(swing))
             else:
-                target = self._step_pose(swing)
-            xyz, yaw = swing_pose(start[:2], start[2], target[:2], target[2], s, self.swing_height)
-            targets[self.pg.steps[swing].side] = np.array([xyz[0], xyz[1], xyz[2], yaw])
+                target = self.footholds.pose_in_world(swing)
+            xyz, yaw = swing_pose(start[:2], start[2], target[:2], target[2], s, self.sim.swing_height)
+            targets[self.footholds.steps[swing].side] = np.array([xyz[0], xyz[1], xyz[2], yaw])
         return targets
 
     def early_touchdown(self, t: float, forces_by_side: dict[str, float]) -> int | None:
@@ -218,10 +204,10 @@ class WalkingController:
         k = self._sample(t)
         kind, i, _ = self.pg.timeline.phase(k)
         swing = i + 1
-        if kind != SS or swing in self.landed_pose or swing >= len(self.pg.steps):
+        if kind != SS or swing in self.footholds.landed_pose or swing >= len(self.footholds.steps):
             return None
         t_lift, t_land = self.pg.timeline.liftoff[i - 1] * T, self.pg.timeline.touchdown[swing] * T
-        if (t - t_lift) / (t_land - t_lift) < 0.5 or forces_by_side.get(self.pg.steps[swing].side, 0.0) < self.touchdown_force:
+        if (t - t_lift) / (t_land - t_lift) < 0.5 or forces_by_side.get(self.footholds.steps[swing].side, 0.0) < self.touchdown_force:
             return None
         return swing
 
@@ -232,39 +218,63 @@ class WalkingController:
             return None
         return propagate(self.plan_state, self.plan.jerks, self.plan_first_period, self.lipm.T, t - self.plan_time)
 
-    def replan(self, t: float, com: np.ndarray, com_velocity: np.ndarray) -> Plan:
+    def step(self, measurement: Measurement) -> Command:
+        """One control tick at ``measurement.time``: touch-downs, re-localised supports, a re-plan
+        every ``replan_ticks`` ticks, then the swing feet and the IK."""
+        t = measurement.time
+        tick, self._tick = self._tick, self._tick + 1
+        if tick > 0 and self.sim.early_touchdown:  # the soles as measured at the end of the previous tick
+            early = self.early_touchdown(t, measurement.sole_force)
+            if early is not None:
+                self.land(early, measurement.sole_pose_in_world[self.footholds.side(early)], t, early=True)
+        if tick % self.ticks_per_sample == 0:
+            k = tick // self.ticks_per_sample
+            for m in np.flatnonzero(self.pg.timeline.touchdown == k):
+                if m >= 2 and m not in self.footholds.landed_pose:  # (an early touch-down already landed it)
+                    self.land(int(m), measurement.sole_pose_in_world[self.footholds.side(m)], t)
+        summary = PlanSummary(plan=self.plan, footholds=self.footholds)
+        if tick % self.replan_ticks == 0:
+            if tick > 0 and self.sim.relocalise_supports:
+                self.relocalise_supports(t, measurement.sole_force, measurement.sole_pose_in_world)
+            com, com_velocity = self.measure_com(measurement)
+            summary = self.replan(t, com, com_velocity)
+        out = self.control(t, measurement.com_in_world)
+        summary.com_in_world, summary.zmp_in_world = out.com_target_in_world, out.zmp_target_in_world
+        summary.ik_us, summary.ik_residual = out.ik_us, out.ik_residual
+        return Command(joint_targets=out.joint_targets, joint_velocities=out.joint_velocities, plan=summary)
+
+    def replan(self, t: float, com: np.ndarray, com_velocity: np.ndarray) -> PlanSummary:
         """Re-plan at time t from the measured CoM (between two samples: a shortened first period).
 
         Each state is the plan's prediction corrected by the measured error of CoM position and
         velocity with a weight per T (1: the measurement itself); the acceleration is the plan's
         own (not measured). With variable feet (l2, l1, linf) two QPs are solved: the
-        formulation's, from the state of weight ``footstep_feedback``, moves the steps; the
-        fixed-feet QP at those steps, from the state of weight ``state_feedback``, gives the CoM
-        plan. With ``fixed``, only the second. (README, design: why two states.)
+        formulation's, from the measured state (``sim.footstep_feedback``), moves the steps; the
+        fixed-feet QP at those steps, from the state of weight ``sim.state_feedback``, gives the
+        CoM plan. With ``fixed``, only the second. (README, design: why two states.) A failed
+        CoM plan keeps the previous one.
         """
         T = self.lipm.T
         k = self._sample(t)
         first_period = (k + 1) * T - t
-        measured = np.array([com[:2] - self.origin[:2], com_velocity[:2]])
+        measured = np.array([self.footholds.from_world(com[:2]), com_velocity[:2]])
         predicted = self.predicted_state(t)
         interval = T if self.plan is None else t - self.plan_time
-        us = 0.0
+        us, failures = 0.0, 0
         if self.pg.gains.formulation != "fixed":
             steps = self.pg.plan(k, self._blend(predicted, measured, self.footstep_feedback, interval), first_period,
                                  interval)
             us += steps.build_us + steps.solve_us
-            if not steps.found:  # the steps stay where the last plan put them
-                self.failures += 1
-        state = self._blend(predicted, measured, self.state_feedback, interval)
+            failures += not steps.found  # the steps stay where the last plan put them
+        state = self._blend(predicted, measured, self.sim.state_feedback, interval)
         plan = self.pg.plan(k, state, first_period, interval, feet_fixed=True)
-        self.mpc_us.append(us + plan.build_us + plan.solve_us)
         if plan.found:
             self.plan, self.plan_state, self.plan_time, self.plan_first_period = plan, state, t, first_period
-            self.consecutive_failures = 0
         else:
-            self.failures += 1
-            self.consecutive_failures += 1
-        return plan
+            failures += 1
+        return PlanSummary(replanned=True, found=plan.found, status=plan.solution.status,
+                           mpc_us=us + plan.build_us + plan.solve_us, failures=failures, plan=self.plan,
+                           footholds=self.footholds)
 
     def _blend(self, predicted: np.ndarray | None, measured: np.ndarray, weight_per_T: float, interval: float) -> np.ndarray:
         """(3, 2) state: ``predicted`` with its position and velocity moved towards ``measured``
@@ -275,21 +285,19 @@ class WalkingController:
         state[:2] += (1.0 - (1.0 - weight_per_T) ** (interval / self.lipm.T)) * (measured - predicted[:2])
         return state
 
-    def com_target(self, t: float) -> np.ndarray:
-        """Planned CoM (3,) in the world at time t [m], at the constant CoM height."""
-        xy = self.predicted_state(t)[0]
-        return np.array([xy[0] + self.origin[0], xy[1] + self.origin[1], self.com_height])
-
     def control(self, t: float, com_measured: np.ndarray | None = None) -> ControlOutput:
         """Joint targets at time t (after ``replan`` at the sample that t belongs to).
 
         ``com_measured`` (3,) [m], if given, adds a proportional correction of the CoM tracking
         error to the IK's CoM target (the position-controlled joints lag behind the plan).
         """
-        com = self.com_target(t)
+        planned = self.predicted_state(t)  # plan frame
+        origin = self.footholds.origin_in_world
+        com = np.array([planned[0][0] + origin[0], planned[0][1] + origin[1], self.com_height])
+        zmp = planned[0] - self.lipm.com_height / self.lipm.gravity * planned[2] + origin  # c - (h / g) c_ddot
         com_ik = com.copy()
         if com_measured is not None:
-            com_ik[:2] += self.com_feedback * (com[:2] - com_measured[:2])
+            com_ik[:2] += self.sim.com_feedback * (com[:2] - com_measured[:2])
         feet = self.feet_targets(t)
         self.feet_commanded = feet
         yaw = sum(float(f[3]) for f in feet.values()) / len(feet)
@@ -308,4 +316,4 @@ class WalkingController:
         velocities = (targets - self.q_history[0]) / (len(self.q_history) * self.control_period)
         self.q_history.append(targets)
         self.q_ik = result.q
-        return ControlOutput(targets, velocities, targets + self.damping_lead * velocities, com, feet, result.residual, ik_us)
+        return ControlOutput(targets, velocities, com, zmp, feet, result.residual, ik_us)

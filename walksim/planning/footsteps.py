@@ -145,6 +145,16 @@ class Timeline:
         j = min(j, len(self.kind) - 1)
         return int(self.kind[j]), int(self.step[j]), float(self.theta[j])
 
+    def horizon_steps(self, k: int, N: int) -> list[int]:
+        """The steps in contact at some sample of k..k+N (the support polygons a horizon offers)."""
+        steps = set()
+        for j in range(k, k + N + 1):
+            kind, i, _ = self.phase(j)
+            steps.add(i)
+            if kind == DS:
+                steps.add(i + 1)
+        return sorted(steps)
+
     @cached_property
     def duration_samples(self) -> int:
         """Number of samples in the timeline."""

@@ -16,7 +16,8 @@ from typing import Callable
 
 import numpy as np
 
-from .footsteps import DS, Footstep, Gait, Timeline, reference_footsteps
+from .footholds import Footholds
+from .footsteps import Footstep, Gait, Timeline, reference_footsteps
 from .lipm import Lipm
 from .mpc.objective import Objective
 from .mpc.params import Gains, MpcParams
@@ -74,9 +75,15 @@ class PatternGenerator:
         params: weights and constraints shared by the formulations.
         gains: the formulation and its footstep penalty.
         gait: the reference gait.
+        solver: the QP solver (default: walksim's own, proxsuite as backup).
+        origin_in_world: (2,) where the plan frame's origin is in the world [m] (default: zero).
+
+    The footsteps (reference, planned, landed) are kept by ``footholds``; ``planned`` and
+    ``touchdown`` are its arrays, which the QPs read.
     """
 
-    def __init__(self, lipm: Lipm, params: MpcParams, gains: Gains, gait: Gait, solver: Solver | None = None):
+    def __init__(self, lipm: Lipm, params: MpcParams, gains: Gains, gait: Gait, solver: Solver | None = None,
+                 origin_in_world: np.ndarray | None = None):
         self.lipm, self.params, self.gains, self.gait = lipm, params, gains, gait
         self.steps: list[Footstep] = reference_footsteps(gait)
         self.timeline = Timeline.build(gait, len(self.steps), tail_samples=lipm.N)
@@ -84,14 +91,20 @@ class PatternGenerator:
         self._objectives: dict[float, Objective] = {lipm.T: self.objective}  # by first period
         self.solver = solver or Solver()
         self.table = StepTable.build(self.steps, params)
-        # ``planned`` and ``touchdown`` are replaced, never written in place, when a step moves or
-        # lands (a plan inspects them later as they were when it was solved).
-        self.planned = self.table.reference.copy()  # (n_steps, 2) where each step is [m]
-        self.planned_at_touchdown: dict[int, np.ndarray] = {}
-        self.touchdown = self.timeline.touchdown.copy()  # sample of each landing (earlier if early)
+        self.footholds = Footholds(self.steps, self.table.reference, self.timeline, lipm.T, origin_in_world)
         self._last_x: np.ndarray | None = None
         self._last_k = 0
         self._fused_static: dict = {}  # by first period: see mpc.fused.fused_inputs
+
+    @property
+    def planned(self) -> np.ndarray:
+        """(n_steps, 2) where the plan has each step now, in the plan frame [m] (``footholds``)."""
+        return self.footholds.planned
+
+    @property
+    def touchdown(self) -> np.ndarray:
+        """(n_steps,) sample of each landing, earlier than the timeline's after an early touch-down."""
+        return self.footholds.touchdown
 
     @property
     def reference(self) -> np.ndarray:
@@ -134,25 +147,9 @@ class PatternGenerator:
         shifted, usable = shifted_start(self._last_x, k - self._last_k, self.lipm.N, qp.n)
         return shifted if usable else None
 
-    def land(self, step: int, position_in_world: np.ndarray, k: int | None = None) -> None:
-        """Record where a step really landed (the MuJoCo plant measures it) [m]; ``k``: the sample
-        of an early touchdown (from then on the step is fixed)."""
-        self.planned_at_touchdown.setdefault(step, self.planned[step].copy())
-        self.planned = self.planned.copy()  # replaced, not written in place: plans keep the old one
-        self.planned[step] = position_in_world
-        if k is not None:
-            self.touchdown = self.touchdown.copy()
-            self.touchdown[step] = min(self.touchdown[step], k)
-
     def horizon_steps(self, k: int) -> list[int]:
         """The steps in contact at some sample of k..k+N (support polygons the horizon offers)."""
-        steps = set()
-        for j in range(k, k + self.lipm.N + 1):
-            kind, i, _ = self.timeline.phase(j)
-            steps.add(i)
-            if kind == DS:
-                steps.add(i + 1)
-        return sorted(steps)
+        return self.timeline.horizon_steps(k, self.lipm.N)
 
     def plan(self, k: int, state: np.ndarray, first_period: float | None = None,
              swing_interval: float | None = None, feet_fixed: bool = False) -> Plan:
@@ -181,10 +178,8 @@ class PatternGenerator:
             zmp = (qp.Z_map @ solution.x + qp.Z_offset).reshape(-1, 2)
             jerks = objective.jerks_from_zmp(state, zmp)
             dF = (qp.dF_map @ solution.x).reshape(-1, 2)
-            if len(window.variable_steps):
-                self.planned = self.planned.copy()
-            for n, m in enumerate(window.variable_steps):
-                self.planned[m] = self.steps[m].position_in_world + dF[n]
+            self.footholds.move(window.variable_steps,
+                                [self.steps[m].position_in_world + dF[n] for n, m in enumerate(window.variable_steps)])
             self._last_x = solution.x
         else:
             zmp = jerks = np.full((self.lipm.N, 2), np.nan)

@@ -20,6 +20,7 @@ import pinocchio as pin
 from ..errors import WalksimError
 
 MODELS = Path(__file__).resolve().parents[2] / "models"
+SOLE_FRAMES = {"left": "l_sole", "right": "r_sole"}  # side -> the sole's site and geom
 
 
 def model_dir(name: str) -> Path:
@@ -102,15 +103,24 @@ class Robot:
         the world frame, angular velocity in the base frame. Pinocchio's: quaternion (x, y, z, w),
         both velocities in the base frame.
         """
+        return self.pinocchio_state(qpos[:3], qpos[3:7], qvel[:3], qvel[3:6], qpos[self.mj_qpos_index],
+                                    qvel[self.mj_qvel_index])
+
+    def pinocchio_state(self, base_position_in_world: np.ndarray, base_quaternion_in_world: np.ndarray,
+                        base_linear_velocity_in_world: np.ndarray, base_angular_velocity_in_base: np.ndarray,
+                        joint_positions: np.ndarray, joint_velocities: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pinocchio (q (nq,), v (nv,)) of a measured state: the base's position (3,) [m] and
+        quaternion (4,) w, x, y, z in the world, its linear velocity (3,) [m/s] in the world and
+        angular velocity (3,) [rad/s] in the base frame, the joints (nu,) in actuator order."""
         q = np.empty(self.pin_model.nq)
         v = np.empty(self.pin_model.nv)
-        q[:3] = qpos[:3]
-        q[3:6] = qpos[4:7]
-        q[6] = qpos[3]
-        w, x, y, z = qpos[3:7]
+        q[:3] = base_position_in_world
+        q[3:6] = base_quaternion_in_world[1:4]
+        q[6] = base_quaternion_in_world[0]
+        w, x, y, z = base_quaternion_in_world
         rotation_base_to_world = pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
-        v[:3] = rotation_base_to_world.T @ qvel[:3]
-        v[3:6] = qvel[3:6]
-        q[self.pin_q_index] = qpos[self.mj_qpos_index]
-        v[self.pin_v_index] = qvel[self.mj_qvel_index]
+        v[:3] = rotation_base_to_world.T @ base_linear_velocity_in_world
+        v[3:6] = base_angular_velocity_in_base
+        q[self.pin_q_index] = joint_positions
+        v[self.pin_v_index] = joint_velocities
         return q, v

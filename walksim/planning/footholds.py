@@ -1,0 +1,123 @@
+"""The one owner of a run's footsteps: reference, planned, landed and touch-down poses and times.
+
+Positions are kept in the plan frame, the world translated by ``origin_in_world`` (the midpoint
+of the feet at the start; zero on the ideal plant); ``to_world`` and ``from_world`` are the one
+conversion. The pattern generator reads ``planned`` and ``touchdown`` as the QP's data and moves
+the variable steps; the controller records touch-downs and re-localisations; ``records`` gives
+the footsteps of the result.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..result import FootstepRecord
+from .footsteps import Footstep, Timeline
+
+
+class Footholds:
+    """Every step of the contact sequence (step 0 and 1 stand at the start).
+
+    Attributes:
+        steps: the reference footsteps (plan frame).
+        timeline: the scheduled support phases (sample of each touch-down and lift-off).
+        T: the sampling period [s].
+        origin_in_world: (2,) the plan frame's origin in the world [m].
+        planned: (n_steps, 2) where the plan has each step now, in the plan frame [m]; replaced,
+            never written in place, so that a plan can keep the array it was solved with.
+        planned_at_touchdown: step -> (2,) where the plan had it when it landed (plan frame).
+        touchdown: (n_steps,) sample of each landing (earlier than the timeline's after an early
+            touch-down); replaced, never written in place.
+        landed_pose: step -> (x, y, yaw) in the world where its sole is held, as last measured
+            while it supported the robot.
+        touchdown_pose: step -> (x, y, yaw) in the world, measured at touch-down.
+        touchdown_time: step -> time [s] of an early touch-down.
+        measured: whether steps land where a plant measures them (the robot) rather than where
+            they are planned (the ideal plant).
+    """
+
+    def __init__(self, steps: list[Footstep], reference: np.ndarray, timeline: Timeline, T: float,
+                 origin_in_world: np.ndarray | None = None):
+        self.steps = steps
+        self.timeline = timeline
+        self.T = T
+        self.origin_in_world = np.zeros(2) if origin_in_world is None else np.asarray(origin_in_world, dtype=float)
+        self.reference = reference
+        self.planned = reference.copy()
+        self.planned_at_touchdown: dict[int, np.ndarray] = {}
+        self.touchdown = timeline.touchdown.copy()
+        self.landed_pose: dict[int, np.ndarray] = {}
+        self.touchdown_pose: dict[int, np.ndarray] = {}
+        self.touchdown_time: dict[int, float] = {}
+        self.measured = False
+
+    def side(self, step: int) -> str:
+        """"left" or "right"."""
+        return self.steps[step].side
+
+    def pose_in_world(self, step: int) -> np.ndarray:
+        """(x, y, yaw) in the world of a step: where it landed, or where the plan has it."""
+        if step in self.landed_pose:
+            return self.landed_pose[step]
+        p = self.planned[step]
+        return np.array([p[0] + self.origin_in_world[0], p[1] + self.origin_in_world[1], self.steps[step].yaw])
+
+    def to_world(self, xy: np.ndarray) -> np.ndarray:
+        """Plan-frame positions (..., 2) into the world [m]."""
+        return xy + self.origin_in_world
+
+    def from_world(self, xy: np.ndarray) -> np.ndarray:
+        """World positions (..., 2) into the plan frame [m]."""
+        return xy - self.origin_in_world
+
+    def move(self, steps: list[int], positions: np.ndarray) -> None:
+        """The plan puts these steps at ``positions`` (k, 2) in the plan frame."""
+        if len(steps):
+            self.planned = self.planned.copy()
+        for n, m in enumerate(steps):
+            self.planned[m] = positions[n]
+
+    def fix(self, step: int, pose_in_world: np.ndarray, sample: int | None = None) -> None:
+        """A landed step's sole is held at this pose (x, y, yaw in the world): the MPC fixes the
+        step there (from ``sample`` on, if given: an early touch-down)."""
+        self.landed_pose[step] = pose_in_world.copy()
+        self.planned_at_touchdown.setdefault(step, self.planned[step].copy())
+        self.planned = self.planned.copy()
+        self.planned[step] = self.from_world(pose_in_world[:2])
+        if sample is not None:
+            self.touchdown = self.touchdown.copy()
+            self.touchdown[step] = min(self.touchdown[step], sample)
+
+    def touch_down(self, step: int, pose_in_world: np.ndarray, t: float, early: bool = False) -> None:
+        """A step touched down at time t [s], its sole measured at ``pose_in_world`` (x, y, yaw);
+        ``early``: before the timeline's touch-down (the MPC fixes it from that sample on)."""
+        self.measured = True
+        self.touchdown_pose[step] = pose_in_world.copy()
+        sample = None
+        if early:
+            self.touchdown_time[step] = t
+            sample = int(np.floor(t / self.T + 1e-9))
+        self.fix(step, pose_in_world, sample)
+
+    def deviation(self) -> float:
+        """Largest planar distance [m] of a planned step from its reference now."""
+        return float(np.linalg.norm(self.planned - self.reference, axis=1).max())
+
+    def records(self, landed_upto: int) -> list[FootstepRecord]:
+        """Records of the steps (index >= 2) whose scheduled touch-down is at or before sample
+        ``landed_upto`` (and, on the robot, that were measured), in the world."""
+        origin = self.origin_in_world
+        records = []
+        for m, step in enumerate(self.steps):
+            if m < 2 or self.timeline.touchdown[m] > landed_upto or (self.measured and m not in self.touchdown_pose):
+                continue
+            ref = [*map(float, step.position_in_world + origin), float(step.yaw)]
+            planned = [*map(float, self.planned_at_touchdown.get(m, self.planned[m]) + origin), float(step.yaw)]
+            act = [float(v) for v in self.touchdown_pose[m][:3]] if self.measured else planned
+            scheduled = float(self.timeline.touchdown[m] * self.T)
+            touched = self.touchdown_time.get(m, scheduled)
+            slid = 0.0
+            if self.measured and m in self.landed_pose:
+                slid = float(np.hypot(*(self.landed_pose[m][:2] - np.asarray(act[:2]))))
+            records.append(FootstepRecord(m, step.side, ref, planned, act, touched, scheduled, slid))
+        return records

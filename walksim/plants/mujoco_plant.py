@@ -1,0 +1,162 @@
+"""The robot in headless MuJoCo: position servos, scripted pushes, sole sensing, fall criteria.
+
+``step`` runs the physics from the current time to the next tick's, physics step by physics
+step while a push acts or the commands ramp. The servos take the command's joint targets led by
+(damping / kp) times its joint velocities (``sim.velocity_feedforward``: a position servo on a
+joint with damping b lags a moving target by (b / kp) qdot), and between two ticks the targets
+move on at those velocities (``sim.command_ramp``). Pushes are external forces on their bodies;
+no controller sees them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numba
+import numpy as np
+
+from .base import Command, FallCriteria, Measurement
+from .pushes import Push
+from .robot import SOLE_FRAMES, Robot
+from .sensing import SoleSensing, sense_soles
+
+
+@numba.njit(cache=True)
+def _floor_touch(pairs, floor, soles):
+    """The first geom other than a sole in contact with the floor, or -1."""
+    for i in range(pairs.shape[0]):
+        a, b = pairs[i, 0], pairs[i, 1]
+        other = b if a == floor else (a if b == floor else -1)
+        if other >= 0 and not soles[other]:
+            return other
+    return -1
+
+
+class MujocoPlant:
+    """A robot on a flat floor, from its ``home`` keyframe.
+
+    Args:
+        robot: the loaded model (MuJoCo scene and Pinocchio robot).
+        pushes: the push schedule (forces in the world on named bodies).
+        fall: the fall criteria.
+        velocity_feedforward: the servos lead the targets by (damping / kp) times the command's
+            joint velocities (``sim.velocity_feedforward``).
+        command_ramp: between two ticks the targets move on at those velocities, physics step by
+            physics step (``sim.command_ramp``; else held).
+    """
+
+    def __init__(self, robot: Robot, pushes: list[Push], fall: FallCriteria = FallCriteria(),
+                 velocity_feedforward: bool = True, command_ramp: bool = True):
+        self.robot = robot
+        self.model = self.robot.mj_model
+        self.data = mujoco.MjData(self.model)
+        self.timestep = float(self.model.opt.timestep)
+        self.fall = fall
+        self.pushes = list(pushes)
+        self.push_bodies = [self.model.body(p.body).id for p in self.pushes]
+        self.command_ramp = command_ramp
+        mj = self.model
+        dofs = mj.jnt_dofadr[mj.actuator_trnid[:, 0]]
+        self.servo_lead = (mj.dof_damping[dofs] / mj.actuator_gainprm[:, 0] if velocity_feedforward
+                           else np.zeros(mj.nu))  # (nu,) [s]
+        self.floor = mj.geom("floor").id
+        self.sole_geoms = {side: mj.geom(SOLE_FRAMES[side]).id for side in SOLE_FRAMES}
+        self.is_sole = np.zeros(mj.ngeom, dtype=bool)  # mask over the geoms: True for a sole
+        self.is_sole[list(self.sole_geoms.values())] = True
+        self.torso = mj.body("torso").id
+        self.time = 0.0
+        self.sensed: SoleSensing | None = None
+        self.nominal_com_height = 0.0
+
+    # -- the Plant interface ----------------------------------------------------------------
+    def reset(self) -> Measurement:
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
+        mujoco.mj_forward(self.model, self.data)
+        self.time = 0.0
+        self.sensed = sense_soles(self.model, self.data, self.sole_geoms)
+        self.nominal_com_height = float(self.data.subtree_com[1][2])
+        return self._measure()
+
+    def step(self, command: Command, until: float) -> Measurement:
+        model, data = self.model, self.data
+        t, h = self.time, self.timestep
+        substeps = max(1, int(round((until - t) / h)))
+        actuator_targets = command.joint_targets + self.servo_lead * command.joint_velocities
+        data.ctrl[:] = actuator_targets
+        ramp = self.command_ramp and substeps > 1
+        pushed = any(p.start < until and p.end > t for p in self.pushes)
+        if pushed or ramp:
+            for sub in range(substeps):  # the commands (and the forces of a push) physics step by physics step
+                if ramp:
+                    data.ctrl[:] = actuator_targets + (sub * h) * command.joint_velocities
+                if pushed:
+                    ts = t + sub * h
+                    data.xfrc_applied[:] = 0.0
+                    for p, body in zip(self.pushes, self.push_bodies):
+                        if p.active(ts):
+                            data.xfrc_applied[body, :3] += p.force_in_world
+                mujoco.mj_step(model, data)
+            data.xfrc_applied[:] = 0.0
+        else:
+            mujoco.mj_step(model, data, substeps)
+        self.time = until
+        self.sensed = sense_soles(model, data, self.sole_geoms)
+        return self._measure()
+
+    def fallen(self) -> str | None:
+        """The first fall criterion met now (``scenario.fall``), or None."""
+        model, data = self.model, self.data
+        if not np.isfinite(data.qpos).all():
+            return "non-finite state"
+        g = _floor_touch(data.contact.geom, self.floor, self.is_sole)
+        if g >= 0:
+            geom_name = model.geom(g).name or f"#{g}"
+            return f"geom {geom_name} of body '{model.body(model.geom_bodyid[g]).name}' touched the floor"
+        tilt = self.torso_tilt()
+        if tilt > self.fall.tilt_max:
+            return f"torso tilt {tilt:.0f} deg over {self.fall.tilt_max:.0f} deg"
+        com_z = float(data.subtree_com[1][2])
+        if com_z < self.fall.com_height_ratio * self.nominal_com_height:
+            return (f"CoM height {com_z:.3f} m under {self.fall.com_height_ratio:.2f} of its nominal "
+                    f"{self.nominal_com_height:.3f} m")
+        return None
+
+    def contact(self) -> SoleSensing | None:
+        """The soles' contacts after the last step: ZMP, normal forces, support polygon, margin."""
+        return self.sensed
+
+    def com_in_world(self) -> np.ndarray:
+        """(3,) [m] MuJoCo's CoM of the robot."""
+        return self.data.subtree_com[1].copy()
+
+    # -- for observers ----------------------------------------------------------------------
+    def torso_tilt(self) -> float:
+        """Angle [deg] between the torso's z axis and the world's."""
+        return math.degrees(math.acos(min(max(float(self.data.xmat[self.torso, 8]), -1.0), 1.0)))
+
+    def active_pushes(self, t: float) -> list[tuple[Push, np.ndarray]]:
+        """The pushes acting at time t [s], each with its body's position (3,) in the world [m]."""
+        return [(p, self.data.xipos[body].copy()) for p, body in zip(self.pushes, self.push_bodies) if p.active(t)]
+
+    def _measure(self) -> Measurement:
+        data, robot = self.data, self.robot
+        return Measurement(
+            time=self.time,
+            base_position_in_world=data.qpos[:3].copy(),
+            base_quaternion_in_world=data.qpos[3:7].copy(),
+            base_linear_velocity_in_world=data.qvel[:3].copy(),
+            base_angular_velocity_in_base=data.qvel[3:6].copy(),
+            joint_positions=data.qpos[robot.mj_qpos_index],
+            joint_velocities=data.qvel[robot.mj_qvel_index],
+            sole_force=dict(self.sensed.force_by_side),
+            sole_pose_in_world={side: sole_pose_in_world(data, site) for side, site in SOLE_FRAMES.items()},
+            com_in_world=data.subtree_com[1].copy(),
+        )
+
+
+def sole_pose_in_world(data: mujoco.MjData, site: str) -> np.ndarray:
+    """(x, y, yaw) [m, m, rad] of a sole site in the world, as MuJoCo has it now."""
+    s = data.site(site)
+    R = s.xmat.reshape(3, 3)
+    return np.array([s.xpos[0], s.xpos[1], np.arctan2(R[1, 0], R[0, 0])])
