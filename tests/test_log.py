@@ -29,7 +29,7 @@ def test_recording_has_the_tree_and_agrees_with_the_result(tmp_path):
     footsteps are where the result says the feet landed."""
     rrd, out = tmp_path / "run.rrd", tmp_path / "run.json"
     proc = subprocess.run([sys.executable, "-m", "walksim", "run", str(SCENARIOS / "push_lateral.toml"),
-                           "--formulation", "fixed", "--set", "pushes.0.force=[0.0, 30.0, 0.0]",
+                           "--formulation", "fixed", "--set", "pushes.0.force=[0.0, 45.0, 0.0]",
                            "--rerun", str(rrd), "--json", str(out)], capture_output=True, text=True)
     assert proc.returncode in (0, 1), proc.stderr  # 1: the outcome differs from the scenario's expectation
     result = json.loads(out.read_text())
@@ -43,7 +43,7 @@ def test_recording_has_the_tree_and_agrees_with_the_result(tmp_path):
     times = [b.column("sim_time").cast(pa.int64()).to_numpy() for b in chunks["/plots/com_height"]]
     last = np.concatenate(times).max() * 1e-9  # durations are stored in nanoseconds
     assert abs(last - result["sim_time"]) < 1e-6
-    assert result["fell"]  # a 3 N s push makes `fixed` fall: the recording stops at the fall
+    assert result["fell"]  # 4.5 N s, beyond every formulation's limit (2.9-3.6 N s, docs/push_recovery.md), makes `fixed` fall: the recording stops at the fall
     # The last logged actual footsteps are those of the result.
     centres = _column(chunks["/world/footsteps/actual"], "Boxes3D:centers")[-1]
     assert len(centres) == len(result["footsteps"])

@@ -58,6 +58,7 @@ class WalkingController:
         self.period = period
         model = robot.pin_model
         self.data = model.createData()
+        self.sole_frame_ids = {side: model.getFrameId(f) for side, f in SOLE_FRAMES.items()}
         nu = len(robot.joint_names)
         q0, _ = robot.pinocchio_state(measurement.base_position_in_world, measurement.base_quaternion_in_world,
                                       np.zeros(3), np.zeros(3), measurement.joint_positions, np.zeros(nu))
@@ -89,18 +90,32 @@ class WalkingController:
         self.feet_commanded: dict[str, np.ndarray] = {}  # side -> (4,) last target sent to the IK
         self.blend_from: dict[int, tuple[float, np.ndarray]] = {}  # step -> (touch-down time [s], (4,) target then)
         self._tick = 0
+        _, _, soles = self.estimate(measurement)
         for m in (0, 1):
-            self.land(m, measurement.sole_pose_in_world[self.footholds.side(m)], 0.0)
+            self.land(m, soles[self.footholds.side(m)], 0.0)
 
     # -- estimation -------------------------------------------------------------------------
     def measure_com(self, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
         """Measured CoM position and velocity (3,) in the world [m, m/s], from the kinematics of
         the measured state."""
+        com, com_velocity, _ = self.estimate(m)
+        return com, com_velocity
+
+    def estimate(self, m: Measurement) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        """From the kinematics of the measured state (the one source of both): the CoM position and
+        velocity (3,) in the world [m, m/s], and each sole's pose (x, y, yaw) in the world."""
+        model = self.robot.pin_model
         q, v = self.robot.pinocchio_state(m.base_position_in_world, m.base_quaternion_in_world,
                                           m.base_linear_velocity_in_world, m.base_angular_velocity_in_base,
                                           m.joint_positions, m.joint_velocities)
-        pin.centerOfMass(self.robot.pin_model, self.data, q, v)
-        return self.data.com[0].copy(), self.data.vcom[0].copy()
+        pin.centerOfMass(model, self.data, q, v)
+        pin.updateFramePlacements(model, self.data)
+        soles = {}
+        for side, frame in self.sole_frame_ids.items():
+            placement = self.data.oMf[frame]
+            R = placement.rotation
+            soles[side] = np.array([placement.translation[0], placement.translation[1], np.arctan2(R[1, 0], R[0, 0])])
+        return self.data.com[0].copy(), self.data.vcom[0].copy(), soles
 
     def _sample(self, t: float) -> int:
         """The MPC sample that time t [s] belongs to."""
@@ -223,22 +238,22 @@ class WalkingController:
         every ``replan_ticks`` ticks, then the swing feet and the IK."""
         t = measurement.time
         tick, self._tick = self._tick, self._tick + 1
-        if tick > 0 and self.sim.early_touchdown:  # the soles as measured at the end of the previous tick
+        com, com_velocity, soles = self.estimate(measurement)
+        if tick > 0 and self.sim.early_touchdown:  # the sole forces as measured at the end of the previous tick
             early = self.early_touchdown(t, measurement.sole_force)
             if early is not None:
-                self.land(early, measurement.sole_pose_in_world[self.footholds.side(early)], t, early=True)
+                self.land(early, soles[self.footholds.side(early)], t, early=True)
         if tick % self.ticks_per_sample == 0:
             k = tick // self.ticks_per_sample
             for m in np.flatnonzero(self.pg.timeline.touchdown == k):
                 if m >= 2 and m not in self.footholds.landed_pose:  # (an early touch-down already landed it)
-                    self.land(int(m), measurement.sole_pose_in_world[self.footholds.side(m)], t)
+                    self.land(int(m), soles[self.footholds.side(m)], t)
         summary = PlanSummary(plan=self.plan, footholds=self.footholds)
         if tick % self.replan_ticks == 0:
             if tick > 0 and self.sim.relocalise_supports:
-                self.relocalise_supports(t, measurement.sole_force, measurement.sole_pose_in_world)
-            com, com_velocity = self.measure_com(measurement)
+                self.relocalise_supports(t, measurement.sole_force, soles)
             summary = self.replan(t, com, com_velocity)
-        out = self.control(t, measurement.com_in_world)
+        out = self.control(t, com)
         summary.com_in_world, summary.zmp_in_world = out.com_target_in_world, out.zmp_target_in_world
         summary.ik_us, summary.ik_residual = out.ik_us, out.ik_residual
         return Command(joint_targets=out.joint_targets, joint_velocities=out.joint_velocities, plan=summary)

@@ -43,9 +43,6 @@ class Measurement:
         joint_positions, joint_velocities: (nu,) [rad, rad/s] of the actuated joints, in actuator
             order.
         sole_force: side -> normal force carried by that sole [N] (force sensors in the soles).
-        sole_pose_in_world: side -> (x, y, yaw) [m, m, rad] of each sole, from the kinematics of
-            the measured state.
-        com_in_world: (3,) [m] the CoM from the kinematics of the measured state.
         com_state_in_world: (3, 2) position, velocity, acceleration of the CoM in x and y
             [m, m/s, m/s^2]: the ideal LIPM plant's whole state.
     """
@@ -58,8 +55,6 @@ class Measurement:
     joint_positions: np.ndarray | None = None
     joint_velocities: np.ndarray | None = None
     sole_force: dict[str, float] = field(default_factory=dict)
-    sole_pose_in_world: dict[str, np.ndarray] = field(default_factory=dict)
-    com_in_world: np.ndarray | None = None
     com_state_in_world: np.ndarray | None = None
 
 

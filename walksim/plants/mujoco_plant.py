@@ -150,13 +150,12 @@ class MujocoPlant:
             joint_positions=data.qpos[robot.mj_qpos_index],
             joint_velocities=data.qvel[robot.mj_qvel_index],
             sole_force=dict(self.sensed.force_by_side),
-            sole_pose_in_world={side: sole_pose_in_world(data, site) for side, site in SOLE_FRAMES.items()},
-            com_in_world=data.subtree_com[1].copy(),
         )
 
 
 def sole_pose_in_world(data: mujoco.MjData, site: str) -> np.ndarray:
-    """(x, y, yaw) [m, m, rad] of a sole site in the world, as MuJoCo has it now."""
+    """(x, y, yaw) [m, m, rad] of a sole site in the world, as MuJoCo has it now (for observers:
+    the controller has its own kinematics)."""
     s = data.site(site)
     R = s.xmat.reshape(3, 3)
     return np.array([s.xpos[0], s.xpos[1], np.arctan2(R[1, 0], R[0, 0])])

@@ -1,0 +1,60 @@
+"""Real-time factor of two checkouts of walksim, measured alternately in one run.
+
+    python scripts/bench_ab.py BEFORE_DIR AFTER_DIR [--rounds 5] [--scenario walk_forward] [--formulation l1]
+
+A refactor or a speed-up is judged against the code before it on the same machine at the same
+time: each round runs the scenario (10 s, no push, after a warm-up that loads the kernels) once
+with each checkout's sources (``PYTHONPATH``), in turn, in fresh processes, and prints the median
+real-time factor of the loop of each and their ratio. Works with checkouts from before
+``walksim.simulate`` existed (they have ``walksim.run.run_scenario``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from statistics import median
+
+PROBE = """
+import json, sys, time
+import walksim
+from walksim.scenario import load_scenario
+run = getattr(walksim, "simulate", None) or __import__("walksim.run", fromlist=["run_scenario"]).run_scenario
+path, formulation, seconds = sys.argv[1], sys.argv[2], float(sys.argv[3])
+run(load_scenario(path, ["duration=0.5"]), formulation, push=False)
+r = run(load_scenario(path, [f"duration={seconds}"]), formulation, push=False)
+print(json.dumps({"rtf": r.sim_time / r.wall_time, "cpu": time.process_time()}))
+"""
+
+
+def measure(checkout: str, scenario: str, formulation: str, seconds: float) -> float:
+    env = dict(os.environ, PYTHONPATH=checkout)
+    path = os.path.join(checkout, "scenarios", f"{scenario}.toml")
+    out = subprocess.run([sys.executable, "-c", PROBE, path, formulation, str(seconds)], env=env, check=True,
+                         capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])["rtf"]
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("before")
+    p.add_argument("after")
+    p.add_argument("--rounds", type=int, default=5)
+    p.add_argument("--scenario", default="walk_forward")
+    p.add_argument("--formulation", default="l1")
+    p.add_argument("--seconds", type=float, default=10.0)
+    args = p.parse_args()
+    a, b = [], []
+    for i in range(args.rounds):
+        a.append(measure(args.before, args.scenario, args.formulation, args.seconds))
+        b.append(measure(args.after, args.scenario, args.formulation, args.seconds))
+        print(f"round {i + 1}: before {a[-1]:.1f}, after {b[-1]:.1f}", flush=True)
+    print(f"real-time factor, median of {args.rounds}: before {median(a):.1f}, after {median(b):.1f} "
+          f"(after / before x{median(b) / median(a):.2f})")
+
+
+if __name__ == "__main__":
+    main()
