@@ -178,3 +178,147 @@ def test_l2_moves_feet_inwards_without_push():
     dev = pg.planned - pg.reference
     lateral_in = [-np.sign(pg.reference[m, 1]) * dev[m, 1] for m in range(2, len(dev))]
     assert min(lateral_in) > 1e-5  # every later step moved inwards by more than 10 um
+
+
+def _ff_windows(double_support, yaw_per_step):
+    """The windows of a plan that start in an F-F double support (the timeline's double supports,
+    both feet landed), with ``double_support``."""
+    pg = PatternGenerator(Lipm(), MpcParams(double_support=double_support), Gains("fixed"),
+                          Gait(step_length=0.04, yaw_per_step=yaw_per_step, n_steps=6))
+    return [w for w in (pg.window(k) for k in range(pg.timeline.duration_samples)) if len(w.ff_rows) or w.ff.any()]
+
+
+@pytest.mark.parametrize("yaw_per_step", [0.0, 0.2, -0.35])
+def test_ff_hull_is_the_convex_hull_of_both_boxes_and_contains_the_swept_box(yaw_per_step):
+    """double_support = "hull": every corner of both feet's ZMP boxes satisfies each row of the
+    polygon, each row passes through two corners (so the polygon is their convex hull), and every
+    vertex of the swept box (the first box, tightened, swept by theta in [0, theta_max]) of the
+    same window lies in it (1e-12 m), straight and turning by 0.2 and 0.35 rad per step."""
+    params = MpcParams()
+    pg = PatternGenerator(Lipm(), params, Gains("fixed"), Gait(step_length=0.04, yaw_per_step=yaw_per_step, n_steps=6))
+    hull_windows = _ff_windows("hull", yaw_per_step)
+    assert hull_windows
+    for w in hull_windows:
+        swept = pg.window(w.k)  # side by side feet: ff False, the box itself swept
+        for n in np.unique(w.ff_rows[:, 0]).astype(int):
+            rows = w.ff_rows[w.ff_rows[:, 0] == n]
+            _, i, _ = pg.timeline.phase(w.k + 1 + n)
+            corners = np.vstack([_corners(pg.planned[m], pg.table.yaw[m], pg.table.box[m]) for m in (i, i + 1)])
+            gap = rows[:, 1:3] @ corners.T - rows[:, 3:]  # (rows, corners), <= 0 inside
+            assert gap.max() < 1e-12
+            assert np.all(np.sum(np.abs(gap) < 1e-12, axis=1) >= 2)
+            lo, hi = swept.lo[n], swept.hi[n]
+            box = np.array([lo[0], hi[0], lo[1], hi[1]])
+            vertices = np.vstack([_corners(swept.centre[n] + t * swept.ff_dir[n], swept.yaw[n], box)
+                                  for t in (0.0, swept.theta_max)])
+            assert (rows[:, 1:3] @ vertices.T - rows[:, 3:]).max() < 1e-12, (w.k, n)
+
+
+def _corners(position, yaw, box):
+    x0, x1, y0, y1 = box
+    c, s = np.cos(yaw), np.sin(yaw)
+    return position + np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]]) @ np.array([[c, s], [-s, c]])
+
+
+def test_ff_two_theta_rows_are_the_intersection_of_the_two_moving_boxes():
+    """double_support = "two_theta": a point satisfies the rows of an F-F sample exactly when some
+    theta_1, theta_2 in [0, 1] put it in box i moved by theta_1 (F_{i+1} - F_i) and in box i + 1
+    moved by -theta_2 (F_{i+1} - F_i) (III-B.1), checked on 4000 random points per sample against
+    the intervals of theta each box allows (the points within 1e-12 m of the border skipped)."""
+    rng = np.random.default_rng(0)
+    pg = PatternGenerator(Lipm(), MpcParams(double_support="two_theta"), Gains("fixed"),
+                          Gait(step_length=0.04, yaw_per_step=0.3, n_steps=6))
+    checked = 0
+    for w in _ff_windows("two_theta", 0.3):
+        for n in np.unique(w.ff_rows[:, 0]).astype(int):
+            rows = w.ff_rows[w.ff_rows[:, 0] == n]
+            _, i, _ = pg.timeline.phase(w.k + 1 + n)
+            d = pg.planned[i + 1] - pg.planned[i]
+            points = pg.planned[i] + rng.uniform(-0.08, 0.08, (4000, 2)) + rng.uniform(0, 1, (4000, 1)) * d
+            slack = (rows[:, 1:3] @ points.T - rows[:, 3:]).max(axis=0)
+            inside_rows = slack <= 0
+            inside = np.ones(len(points), dtype=bool)
+            for m, sign in ((i, 1.0), (i + 1, -1.0)):  # z - F_m - sign theta d in box m, theta in [0, 1]
+                c, s = np.cos(pg.table.yaw[m]), np.sin(pg.table.yaw[m])
+                R_T = np.array([[c, s], [-s, c]])
+                q = (points - pg.planned[m]) @ R_T.T
+                dq = sign * (R_T @ d)
+                lo_t, hi_t = np.zeros(len(points)), np.ones(len(points))
+                box = pg.table.box[m]
+                for a, (b0, b1) in enumerate(((box[0], box[1]), (box[2], box[3]))):
+                    if abs(dq[a]) < 1e-15:
+                        ok = (q[:, a] >= b0) & (q[:, a] <= b1)
+                        hi_t = np.where(ok, hi_t, -1.0)
+                        continue
+                    t0, t1 = (q[:, a] - b1) / dq[a], (q[:, a] - b0) / dq[a]
+                    lo_t, hi_t = np.maximum(lo_t, np.minimum(t0, t1)), np.minimum(hi_t, np.maximum(t0, t1))
+                inside &= lo_t <= hi_t
+            clear = np.abs(slack) > 1e-12
+            assert np.array_equal(inside_rows[clear], inside[clear])
+            assert inside[clear].any() and not inside[clear].all()
+            checked += 1
+    assert checked > 0
+
+
+@pytest.mark.parametrize("double_support", ["hull", "two_theta"])
+@pytest.mark.parametrize("formulation", ["fixed", "l2", "l1", "linf"])
+def test_ff_polygons_give_kkt_exact_feasible_plans(double_support, formulation):
+    """double_support "hull" and "two_theta": every solve of a pushed, turning walk satisfies the
+    KKT conditions of its QP (1e-6, scaled) and its ZMP stays in its regions (F-F polygons
+    included) at every sample of the window (1e-9 m); ``fixed`` is then solved with general
+    constraints wherever a window has an F-F polygon."""
+    lipm = Lipm()
+    pg = PatternGenerator(lipm, MpcParams(double_support=double_support), Gains.paper(formulation),
+                          Gait(n_steps=8, yaw_per_step=0.2))
+    impulse = PAPER_PUSH if formulation != "fixed" else 0.1
+    plant = LipmPlant(lipm, 5.3, [Push(np.array([0.0, impulse / 0.1, 0.0]), 0.5, 0.1)])
+    polygons = 0
+    for k in range(pg.timeline.duration_samples + 10):
+        plan = pg.plan(k, plant.state)
+        assert plan.found and not plan.solution.retried, (k, plan.solution.status)
+        res = kkt_residual(plan.qp, plan.solution)
+        assert res["stationarity"] < 1e-6 and res["primal"] < 1e-9 and res["complementarity"] < 1e-6, (k, res)
+        dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
+        assert zmp_violation(plan.window, plan.zmp, dF) < 1e-9, k
+        if len(plan.window.ff_rows):
+            polygons += 1
+            assert len(plan.qp.C) > 0 and plan.solution.status == "SOLVED"
+        plant.step(k * lipm.T, plan.jerks[0])
+    assert polygons > 0
+
+
+def test_linf_with_more_directions_is_kkt_exact_and_moves_feet_along_them():
+    """(21) with eight directions in S: every solve of the paper's pushed walk satisfies the KKT
+    conditions (1e-6, scaled), dF_j = S dV_j, the ZMP stays in its boxes (1e-9 m), and the push
+    moves steps. (They need not return to their reference at the paper's xi = 4000: the penalty
+    min max |dV| over S dV = dF is weaker with more directions, its dual norm larger, and so is
+    the xi that makes it exact; see ``xi_bound``.)"""
+    lipm = Lipm()
+    angles = np.arange(8) * np.pi / 4
+    gains = Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, directions=np.vstack([np.cos(angles), np.sin(angles)]))
+    pg = PatternGenerator(lipm, MpcParams(), gains, Gait(n_steps=8))
+    plant = LipmPlant(lipm, 5.3, [Push(np.array([0.0, PAPER_PUSH / 0.1, 0.0]), 0.5, 0.1)])
+    for k in range(pg.timeline.duration_samples + 10):
+        plan = pg.plan(k, plant.state)
+        assert plan.found, k
+        res = kkt_residual(plan.qp, plan.solution)
+        assert res["stationarity"] < 1e-6 and res["primal"] < 1e-9 and res["complementarity"] < 1e-6, (k, res)
+        m_v = len(plan.window.variable_steps)
+        dV = plan.solution.x[2 * lipm.N : 2 * lipm.N + 8 * m_v].reshape(-1, 8)
+        dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
+        np.testing.assert_allclose(dF, dV @ gains.directions.T, atol=1e-15)
+        assert zmp_violation(plan.window, plan.zmp, dF) < 1e-9, k
+        plant.step(k * lipm.T, plan.jerks[0])
+    dev = np.linalg.norm(pg.planned - pg.reference, axis=1)
+    assert dev.max() > 0.01
+
+
+def test_linf_directions_must_span_the_plane():
+    """Gains("linf") takes S = I by default and refuses fewer than two directions, non-unit ones,
+    or directions that do not span the plane."""
+    from walksim.errors import ConfigError
+
+    np.testing.assert_array_equal(Gains("linf").directions, np.eye(2))
+    for bad in (np.array([[1.0], [0.0]]), np.array([[1.0, -1.0], [0.0, 0.0]]), np.array([[2.0, 0.0], [0.0, 1.0]])):
+        with pytest.raises(ConfigError, match="linf"):
+            Gains("linf", directions=bad)

@@ -166,7 +166,9 @@ class PatternGenerator:
         start = time.perf_counter()
         objective = self.objective_for(first_period)
         fused_failed = False
-        if (feet_fixed or self.gains.formulation == "fixed") and self.solver.box_solver:
+        # The fused iteration knows only the swept F-F box; the F-F polygons have general constraints.
+        if (feet_fixed or self.gains.formulation == "fixed") and self.solver.box_solver \
+                and self.params.double_support == "swept":
             plan = self._plan_fixed(k, state, objective, start)
             if plan is not None:
                 return plan

@@ -19,7 +19,7 @@ import numpy as np
 from .errors import ConfigError, ScenarioError
 from .footsteps import Gait, Timeline, reference_footsteps
 from .lipm import Lipm
-from .mpc.params import FORMULATIONS, Gains, MpcParams
+from .mpc.params import DOUBLE_SUPPORTS, FORMULATIONS, Gains, MpcParams
 from .pushes import Push
 
 INF = math.inf
@@ -48,7 +48,8 @@ class Key:
         if self.kind == "bool":
             return "true or false"
         if self.kind == "directions":
-            return "a list of at least 3 unit [x, y] directions spanning the plane"
+            how = "positively " if self.size >= 3 else ""
+            return f"a list of at least {self.size} unit [x, y] directions spanning the plane {how}".rstrip()
         rng = f"[{_fmt(self.lo)}, {_fmt(self.hi)}]"
         what = "an integer" if self.kind == "int" else "a number"
         if self.kind == "floats":
@@ -98,18 +99,20 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "safety_zone": Key("floats", [-0.08, 0.08, -0.02, 0.06], "Safety zone (13): next foot relative to its nominal offset (x_min, x_max, inward_min, outward_max).", "m", -0.5, 0.5, size=4, optional=True),
         "max_swing_speed": Key("float", 0.5, "Largest change of the swing foot's landing point per axis, per second.", "m/s", 1e-3, 100.0),
         "com_velocity_ref": Key("floats", [0.0, 0.0], "CoM velocity reference (Herdt et al. 2010).", "m/s", -2.0, 2.0, size=2),
+        "double_support": Key("choice", "swept", "ZMP region of the F-F double support a window starts in (III-B.1): the first foot's box swept by a free theta in [0, theta_max], the convex hull of both feet's boxes, or the two-theta intersection.", choices=DOUBLE_SUPPORTS),
     },
     "formulations": {
         "l2": {"mu": Key("float", 2e6, "Weight of |dF|^2 in (18).", "", 1e-9, 1e15)},
         "l1": {
             "mu": Key("float", 1000.0, "Weight of |dV|^2 in (20).", "", 0.0, 1e15),
             "xi": Key("float", 4000.0, "Weight of 1^T dV in (20).", "", 0.0, 1e15),
-            "directions": Key("directions", [[1, 0], [0, 1], [-1, 0], [0, -1]], "Columns of S in (20)."),
+            "directions": Key("directions", [[1, 0], [0, 1], [-1, 0], [0, -1]], "Columns of S in (20).", size=3),
         },
         "linf": {
             "mu": Key("float", 1000.0, "Weight of |dV|^2 in (21).", "", 0.0, 1e15),
             "xi": Key("float", 4000.0, "Weight of w in (21).", "", 0.0, 1e15),
             "nu": Key("float", 0.001, "Weight of w^2 in (21).", "", 0.0, 1e15),
+            "directions": Key("directions", [[1, 0], [0, 1]], "Columns of S in (21) (the paper: S = I; more directions shape other norms).", size=2),
         },
     },
     "sim": {
@@ -223,7 +226,7 @@ def _check_value(path: str, name: str, key: Key, value: Any) -> Any:
             S = np.array(value, dtype=float)
         except (TypeError, ValueError):
             raise bad(f"got {value!r}") from None
-        if S.ndim != 2 or S.shape[1] != 2 or S.shape[0] < 3:
+        if S.ndim != 2 or S.shape[1] != 2 or S.shape[0] < key.size:
             raise bad(f"got {value!r}")
         return S.tolist()
     raise AssertionError(key.kind)
@@ -338,6 +341,7 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
             ds_margin=m["ds_margin"], theta_max=m["theta_max"],
             safety_zone=None if m["safety_zone"] is None else tuple(m["safety_zone"]),
             max_swing_speed=m["max_swing_speed"], com_velocity_ref=tuple(m["com_velocity_ref"]),
+            double_support=m["double_support"],
         )
     except ConfigError as exc:
         raise ScenarioError(f"{path}: {exc}") from None
@@ -347,7 +351,8 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
     try:
         gains["l2"] = Gains("l2", mu=f["l2"]["mu"])
         gains["l1"] = Gains("l1", mu=f["l1"]["mu"], xi=f["l1"]["xi"], directions=np.array(f["l1"]["directions"]).T)
-        gains["linf"] = Gains("linf", mu=f["linf"]["mu"], xi=f["linf"]["xi"], nu=f["linf"]["nu"])
+        gains["linf"] = Gains("linf", mu=f["linf"]["mu"], xi=f["linf"]["xi"], nu=f["linf"]["nu"],
+                              directions=np.array(f["linf"]["directions"]).T)
     except ConfigError as exc:
         raise ScenarioError(f"{path}: formulations: {exc}") from None
     timeline = Timeline.build(gait, len(reference_footsteps(gait)), tail_samples=1)

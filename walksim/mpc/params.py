@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ConfigError
 
 FORMULATIONS = ("fixed", "l2", "l1", "linf")
+DOUBLE_SUPPORTS = ("swept", "hull", "two_theta")
 
 
 @dataclass(frozen=True)
@@ -29,6 +30,13 @@ class MpcParams:
         max_swing_speed: largest change of the landing point of the foot in swing, per axis,
             divided by T [m/s]; the landing point is frozen at touch-down.
         com_velocity_ref: (2,) CoM velocity reference in the world frame [m/s] (Herdt et al. 2010).
+        double_support: the ZMP region of an F-F double support (III-B.1, the window starting in
+            double support on two landed feet): "swept", the box of the first foot (tightened by
+            ds_margin) swept towards the second by a free theta in [0, theta_max]; "hull", the
+            convex hull of the two feet's boxes (the real double support constraint, drawn in
+            Fig. 6); "two_theta", the intersection of the first box moved by theta_1 and the
+            second moved by theta_2 towards each other along F_{i+1} - F_i, both in [0, 1],
+            without the margin.
     """
 
     alpha: float = 150.0
@@ -40,6 +48,7 @@ class MpcParams:
     safety_zone: tuple[float, float, float, float] | None = (-0.08, 0.08, -0.02, 0.06)
     max_swing_speed: float = 0.5
     com_velocity_ref: tuple[float, float] = (0.0, 0.0)
+    double_support: str = "swept"
 
     def __post_init__(self) -> None:
         if min(self.alpha, self.beta, self.gamma) < 0 or self.gamma <= 0:
@@ -53,6 +62,8 @@ class MpcParams:
             raise ConfigError(f"theta_max must be in (0, 1], got {self.theta_max}")
         if not self.max_swing_speed > 0:
             raise ConfigError(f"max_swing_speed must be > 0 m/s, got {self.max_swing_speed}")
+        if self.double_support not in DOUBLE_SUPPORTS:
+            raise ConfigError(f"double_support must be one of {DOUBLE_SUPPORTS}, got {self.double_support!r}")
 
     def zmp_box(self, side: str) -> np.ndarray:
         """(x_min, x_max, y_min, y_max) ZMP box of a foot, in its frame [m]."""
@@ -74,14 +85,15 @@ class Gains:
         mu: weight of the quadratic penalty on the displacement [1/m^2 in cost units].
         xi: weight of the l1 (20) or linf (21) term.
         nu: weight of w^2 in (21).
-        directions: (2, s) unit directions of S for (20); s >= 3.
+        directions: (2, s) unit directions of S: for (20) s >= 3 spanning the plane positively
+            (default {x, y, -x, -y}); for (21) s >= 2 spanning it (default S = I, the paper's).
     """
 
     formulation: str = "fixed"
     mu: float = 0.0
     xi: float = 0.0
     nu: float = 0.0
-    directions: np.ndarray = field(default_factory=default_directions)
+    directions: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.formulation not in FORMULATIONS:
@@ -90,7 +102,17 @@ class Gains:
             raise ConfigError("mu, xi and nu must be >= 0")
         if self.formulation == "l2" and self.mu <= 0:
             raise ConfigError("l2 needs mu > 0")
-        S = np.asarray(self.directions, dtype=float)
+        if self.directions is None:
+            S = np.eye(2) if self.formulation == "linf" else default_directions()
+        else:
+            S = np.ascontiguousarray(self.directions, dtype=float)
+        if self.formulation == "linf":
+            if S.ndim != 2 or S.shape[0] != 2 or S.shape[1] < 2:
+                raise ConfigError(f"linf needs at least two directions (2, s >= 2), got shape {S.shape}")
+            if not np.allclose(np.linalg.norm(S, axis=0), 1.0, atol=1e-9):
+                raise ConfigError("linf directions must be unit vectors")
+            if np.linalg.matrix_rank(S, tol=1e-9) < 2:
+                raise ConfigError("linf directions must span the plane")
         if self.formulation == "l1":
             if S.ndim != 2 or S.shape[0] != 2 or S.shape[1] < 3:
                 raise ConfigError(f"l1 needs at least three directions (2, s >= 3), got shape {S.shape}")

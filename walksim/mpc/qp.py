@@ -12,11 +12,14 @@ with maps back to the quantities of the paper: ``Z = Z_map x + Z_offset`` (inter
 - ``jerk``: x = U, Herdt et al. 2010: constraints on P_zs c + P_zu U.
 - ``l2`` (18): x = (Z, dF), penalty mu/2 |dF|^2.
 - ``l1`` (20): x = (Z, dV >= 0), dF_j = S dV_j, penalty mu/2 |dV|^2 + xi 1^T dV.
-- ``linf`` (21): x = (Z, dV, w), -w <= dV <= w, penalty mu/2 |dV|^2 + nu/2 w^2 + xi w.
+- ``linf`` (21): x = (Z, dV, w), dF_j = S dV_j (S = I unless more directions are given),
+  -w <= dV <= w, penalty mu/2 |dV|^2 + nu/2 w^2 + xi w.
 
 In the formulations with general constraints an F-F sample is constrained to its exact swept box
 (``Window.hull_*`` and ``slab_*``: bounds plus one slab row) instead of a free theta, so that every
-Hessian but that of ``fixed`` is positive definite. The Z-space cost is scaled by
+Hessian but that of ``fixed`` is positive definite; with ``MpcParams.double_support`` "hull" or
+"two_theta" it is constrained to its polygon (``Window.ff_rows``, appended after the other rows),
+and ``fixed`` is then posed as ``fixed_general``. The Z-space cost is scaled by
 ``Objective.cost_scale``, the jerk one by ``Objective.jerk_scale``. The matrices are filled by
 compiled kernels (``_fixed_qp``, ``_general_qp``); the QP is rebuilt every sample.
 """
@@ -168,21 +171,37 @@ def build_general(
         g_block = objective.g(state, window.zmp_ref)
         Z_block, Z_offset = objective.Z_map_identity, np.zeros(2 * window.N)
     feet = form != "fixed"  # fixed_general and jerk: no foot variables
-    S = gains.directions if form == "l1" else np.eye(2)
+    S = gains.directions if form in ("l1", "linf") else np.eye(2)
+    # The swing step's box on dF = S dV: rows unless S = I (then bounds on dV itself).
+    swing_rows = form == "l1" or (form == "linf" and not np.array_equal(S, np.eye(2)))
     coef = window.coef if feet else window.coef[:, :0]
     H, g, C, l, u, lb, ub, Z_map, dF_map, factor, ok = _general_qp(
         scale * H_block, scale * g_block, factor_block, Z_block, Z_offset, window.samples, coef, window.ff,
         window.swing if feet else -1, window.swing_box, window.zone_table, S, scale * gains.mu, scale * gains.xi,
-        scale * gains.nu, form == "l1", form == "linf",
+        scale * gains.nu, form == "l1", form == "linf", swing_rows,
     )
+    if len(window.ff_rows):
+        C, l, u = _with_polygon_rows(window.ff_rows, C, l, u, Z_block, Z_offset)
     name = ("jerk" if jerk else "fixed_general") if form == "fixed" else form
     return QP(name, H, g, C, l, u, lb, ub, Z_map, Z_offset, dF_map, scale, 1e-9 if jerk else 1e-12, jerk,
               factor if ok else None)
 
 
+def _with_polygon_rows(ff_rows, C, l, u, Z_block, Z_offset):
+    """(C, l, u) with the rows a^T z_k <= b of an F-F polygon (``Window.ff_rows``) appended;
+    z_k = Z_block[2k:2k+2] x[:2N] + Z_offset[2k:2k+2] (its feet are landed: no dF term)."""
+    k = ff_rows[:, 0].astype(int)
+    a = ff_rows[:, 1:3]
+    rows = np.zeros((len(ff_rows), C.shape[1]))
+    n2 = Z_block.shape[1]
+    rows[:, :n2] = a[:, :1] * Z_block[2 * k] + a[:, 1:] * Z_block[2 * k + 1]
+    upper = ff_rows[:, 3] - a[:, 0] * Z_offset[2 * k] - a[:, 1] * Z_offset[2 * k + 1]
+    return np.vstack([C, rows]), np.r_[l, np.full(len(rows), -np.inf)], np.r_[u, upper]
+
+
 @numba.njit(cache=True)
 def _general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef, ff, swing, swing_box, zones,
-                S, mu, xi, nu, is_l1, is_linf):
+                S, mu, xi, nu, is_l1, is_linf, swing_rows):
     """(H, g, C, l, u, lb, ub, Z_map, dF_map, factor, factor_ok) of a formulation in Z or U.
 
     x = (block (2N,), dV (s m_v,), w (0 or 1,)); Z = Z_block x[:2N] + Z_offset; dF_j = S dV_j.
@@ -200,7 +219,7 @@ def _general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef
     i_w = 2 * N + n_foot
     ffs = np.flatnonzero(ff)
     n_z = zones.shape[0] if m_v > 0 else 0
-    has_swing_rows = is_l1 and swing >= 0 and m_v > 0
+    has_swing_rows = swing_rows and swing >= 0 and m_v > 0
     m = 2 * N + ffs.shape[0] + (2 if has_swing_rows else 0) + 2 * n_foot * n_w + 2 * n_z
     inf = np.inf
 
@@ -306,7 +325,12 @@ def _general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef
 
 
 def build_qp(window: Window, objective: Objective, state: np.ndarray, gains: Gains) -> QP:
-    """The QP of ``gains.formulation`` for this window: (16) for ``fixed``, else (18), (20), (21)."""
+    """The QP of ``gains.formulation`` for this window: (16) for ``fixed``, else (18), (20), (21).
+
+    ``fixed`` with an F-F polygon (``Window.ff_rows``: double support "hull" or "two_theta") has
+    general constraints: it is posed in Z with them (``fixed_general``)."""
     if gains.formulation == "fixed":
+        if len(window.ff_rows):
+            return build_general(window, objective, state, gains)
         return build_fixed(window, objective, state)
     return build_general(window, objective, state, gains)

@@ -16,7 +16,7 @@ a window every sample, and as numpy code this took longer than solving the QP.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -68,6 +68,10 @@ class Window:
         swing_box: (2, 2) rows lo, hi: bounds on the swing step's displacement dF from its
             reference (infinite if there is none).
         zone_table: (n_z, 11) the safety zones (see ``zones``).
+        ff_rows: (n_r, 4) rows (k, a_x, a_y, b): a^T z_k <= b in the world [m], the F-F region of
+            sample k as half-planes when ``MpcParams.double_support`` is "hull" or "two_theta"
+            (empty for "swept"); those samples then have no free theta (``ff`` False) and their
+            box columns hold the region's bounding box.
     """
 
     k: int
@@ -80,6 +84,7 @@ class Window:
     swing: int
     swing_box: np.ndarray
     zone_table: np.ndarray
+    ff_rows: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
 
     @property
     def N(self) -> int:
@@ -223,8 +228,103 @@ def build_window(
         zone is not None, np.zeros(4) if zone is None else np.asarray(zone, dtype=np.float64),
     )
     samples, coef, ff, variable, swing, swing_box, zone_table = out
+    ff_rows = np.zeros((0, 4))
+    if params.double_support != "swept":
+        ff_rows = _ff_polygons(k, N, timeline, table, planned, params.double_support,
+                               timeline.touchdown if touchdown is None else touchdown, samples, ff)
     return Window(k, samples, coef, ff, params.theta_max, variable, table.reference[variable], swing, swing_box,
-                  zone_table)
+                  zone_table, ff_rows)
+
+
+def _ff_polygons(k, N, timeline, table, planned, mode, touchdown, samples, ff) -> np.ndarray:
+    """The ``ff_rows`` of a window (see ``Window``); rewrites the F-F samples' columns in place.
+
+    "hull": the convex hull of the two feet's ZMP boxes (4 to 8 edges). "two_theta": z in
+    (B_i + theta_1 d) and in (B_{i+1} - theta_2 d), d = F_{i+1} - F_i, theta_1, theta_2 in [0, 1]
+    (III-B.1); the two thetas act on separate constraints, so they are eliminated exactly: z in
+    the hull of B_i and B_i + d and in the hull of B_{i+1} and B_{i+1} - d.
+    """
+    last = len(timeline.kind) - 1
+    rows = []
+    for n in range(N):
+        j = min(k + 1 + n, last)
+        i = int(timeline.step[j])
+        if timeline.kind[j] != DS or i + 1 >= len(planned) or touchdown[i] > k or touchdown[i + 1] > k:
+            continue
+        first = _box_corners(planned[i], table.yaw[i], table.box[i])
+        second = _box_corners(planned[i + 1], table.yaw[i + 1], table.box[i + 1])
+        if mode == "hull":
+            polygons = [np.vstack([first, second])]
+        else:
+            d = planned[i + 1] - planned[i]
+            polygons = [np.vstack([first, first + d]), np.vstack([second, second - d])]
+        vertices = []
+        for points in polygons:
+            normals, offsets, hull = _half_planes(points)
+            rows.extend([n, a[0], a[1], b] for a, b in zip(normals, offsets))
+            vertices.append(hull)
+        # The sample's box columns: the region's bounding box in the first foot's frame, centred on it.
+        region = _intersection_vertices(vertices) if len(vertices) > 1 else vertices[0]
+        local = (region - planned[i]) @ rotation(table.yaw[i])
+        lo, hi = local.min(axis=0), local.max(axis=0)
+        row = samples[n]
+        row[YAW] = table.yaw[i]
+        row[CENTRE : CENTRE + 2] = planned[i]
+        row[LO : LO + 2], row[HI : HI + 2] = lo, hi
+        row[HULL_LO : HULL_LO + 2], row[HULL_HI : HULL_HI + 2] = lo, hi
+        row[FF_DIR : FF_DIR + 2] = 0.0
+        row[SLAB_NORMAL : SLAB_NORMAL + 2] = 0.0
+        row[SLAB_LO] = row[SLAB_HI] = 0.0
+        ff[n] = False
+    return np.array(rows, dtype=np.float64).reshape(-1, 4)
+
+
+def _box_corners(position: np.ndarray, yaw: float, box: np.ndarray) -> np.ndarray:
+    """(4, 2) corners in the world [m] of a ZMP box (x_min, x_max, y_min, y_max) of a foot."""
+    x0, x1, y0, y1 = box
+    return position + np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]]) @ rotation(yaw).T
+
+
+def _half_planes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(normals (e, 2), offsets (e,), vertices (e, 2)) of the convex hull of points (p, 2):
+    the hull is {z: normals @ z <= offsets}, unit outward normals, vertices counter-clockwise."""
+    pts = sorted(map(tuple, np.round(points, 15)))
+    if len(pts) < 3:
+        raise ValueError("a hull needs three points")
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for p in pts:  # Andrew's monotone chain; collinear points are dropped
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
+            lower.pop()
+        lower.append(p)
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
+            upper.pop()
+        upper.append(p)
+    hull = np.array(lower[:-1] + upper[:-1])
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
+    return normals, np.einsum("ij,ij->i", normals, hull), hull
+
+
+def _intersection_vertices(polygons: list[np.ndarray]) -> np.ndarray:
+    """Vertices (v, 2) of the intersection of convex polygons given by their vertices (CCW)."""
+    region = polygons[0]
+    for clip in polygons[1:]:
+        normals, offsets, _ = _half_planes(clip)
+        for a, b in zip(normals, offsets):  # Sutherland-Hodgman against each half-plane
+            out = []
+            for p, q in zip(region, np.roll(region, -1, axis=0)):
+                fp, fq = a @ p - b, a @ q - b
+                if fp <= 0:
+                    out.append(p)
+                if fp * fq < 0:
+                    out.append(p + (q - p) * fp / (fp - fq))
+            region = np.array(out)
+    return region
 
 
 @numba.njit(cache=True)
@@ -368,7 +468,8 @@ def _window_arrays(k, N, kinds, steps, thetas, touchdown, liftoff, reference, st
 
 
 def zmp_violation(window: Window, zmp: np.ndarray, dF: np.ndarray) -> float:
-    """Largest violation [m] of the ZMP regions of the window by a plan (F-F: the swept box).
+    """Largest violation [m] of the ZMP regions of the window by a plan (F-F: the swept box, or
+    the polygon of ``ff_rows``).
 
     Args:
         zmp: (N, 2) ZMP samples in the world; dF: (m_v, 2) step displacements.
@@ -379,4 +480,6 @@ def zmp_violation(window: Window, zmp: np.ndarray, dF: np.ndarray) -> float:
     local = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
     across = np.sum(local * window.slab_normal, axis=1)
     slab = np.where(window.ff, np.maximum(window.slab_lo - across, across - window.slab_hi), 0.0)
-    return float(max(np.max(window.hull_lo - local), np.max(local - window.hull_hi), slab.max(), 0.0))
+    rows = window.ff_rows
+    polygon = np.max(np.einsum("ij,ij->i", rows[:, 1:3], zmp[rows[:, 0].astype(int)]) - rows[:, 3], initial=0.0)
+    return float(max(np.max(window.hull_lo - local), np.max(local - window.hull_hi), slab.max(), polygon, 0.0))
