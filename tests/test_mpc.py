@@ -322,3 +322,40 @@ def test_linf_directions_must_span_the_plane():
     for bad in (np.array([[1.0], [0.0]]), np.array([[1.0, -1.0], [0.0, 0.0]]), np.array([[2.0, 0.0], [0.0, 1.0]])):
         with pytest.raises(ConfigError, match="linf"):
             Gains("linf", directions=bad)
+
+
+def _eight():
+    angles = np.arange(8) * np.pi / 4
+    return np.vstack([np.cos(angles), np.sin(angles)])
+
+
+@pytest.mark.parametrize("gains", [Gains.paper("l1"), Gains.paper("linf"), Gains("l1", mu=1000.0, xi=4000.0, directions=_eight()),
+                                   Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, directions=_eight())],
+                         ids=["l1", "linf", "l1_eight", "linf_eight"])
+def test_xi_bound_is_where_the_penalty_becomes_exact(gains):
+    """Sec. V-E: at windows of a pushed walk, (20) or (21) with xi 1 % above the bound computed
+    from the fixed-feet QP's multipliers keeps every step on its reference (1e-8 m: with eight
+    directions (21) is degenerate at dV = 0, every row -w <= dV_e <= w active, and the active-set
+    solver stops with w ~ 1e-9, its row tolerance, and dF a few times that), and 1 % below it
+    moves some step by more than 1e-6 m (the bound is exact, not only sufficient)."""
+    from dataclasses import replace
+
+    from walksim.mpc.qp import build_qp
+
+    lipm = Lipm()
+    pg = PatternGenerator(lipm, MpcParams(), gains, Gait(n_steps=8), xi_bound=True)
+    plant = LipmPlant(lipm, 5.3, [Push(np.array([0.0, 0.3 / 0.1, 0.0]), 0.5, 0.1)])
+    solver, checked = Solver(), 0
+    for k in range(pg.timeline.duration_samples):
+        plan = pg.plan(k, plant.state)
+        bound = plan.xi_bound
+        if k % 3 == 0 and 0 < bound < np.inf:
+            for factor, moves in ((1.01, False), (0.99, True)):
+                qp = build_qp(plan.window, pg.objective, plant.state, replace(gains, xi=factor * bound))
+                sol = solver.solve(qp)
+                assert sol.found
+                moved = np.abs(qp.dF_map @ sol.x).max()
+                assert (moved > 1e-6) if moves else (moved < 1e-8), (k, factor, moved)
+            checked += 1
+        plant.step(k * lipm.T, plan.jerks[0])
+    assert checked > 10

@@ -91,3 +91,20 @@ def test_bad_input_gives_one_line_and_status_2(tmp_path, content, needle):
 def test_missing_file_gives_status_2(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "walksim.cli", "run", str(tmp_path / "nope.toml")], capture_output=True, text=True)
     assert proc.returncode == 2 and "no such file" in proc.stderr
+
+
+@pytest.mark.parametrize("formulation", ["l1", "linf"])
+def test_steps_move_without_a_push_exactly_when_xi_is_below_its_bound(formulation):
+    """The paper's gait without its push: the run reports the largest xi bound of Sec. V-E over
+    its re-plans; with xi 5 % above it no step leaves its reference (1e-9 m) and the run never
+    has xi below the bound, with xi 5 % below it the steps move (by more than 10 um; 0.8 mm for
+    l1) and the run says xi was below the bound."""
+    scenario = load_scenario(PAPER)
+    bound = run_scenario(scenario, formulation, push=False).xi_bound["max"]
+    assert bound > 0
+    for factor, moves in ((1.05, False), (0.95, True)):
+        sc = load_scenario(PAPER, [f"formulations.{formulation}.xi={factor * bound}"])
+        result = run_scenario(sc, formulation, push=False)
+        assert not result.fell
+        assert (result.max_foot_deviation > 1e-5) if moves else (result.max_foot_deviation < 1e-9), (factor, result.max_foot_deviation)
+        assert (result.xi_bound["below"] > 0) == moves

@@ -24,6 +24,7 @@ from .mpc.fused import fused_inputs, shifted_start, solve_fixed
 from .mpc.qp import QP, build_fixed, build_qp
 from .mpc.solve import Solution, Solver
 from .mpc.window import StepTable, Window, build_window
+from .mpc.xibound import xi_bound
 
 FIXED = Gains("fixed")
 
@@ -42,6 +43,10 @@ class Plan:
             iteration does all in one compiled call, counted in ``solve_us``).
         window, qp: the problem, for inspection (a ``fixed`` iteration builds them only when they
             are asked for, from the inputs it was solved with).
+        xi_bound: for ``l1`` and ``linf``, the least xi that keeps every step of this window on its
+            reference (Sec. V-E, ``mpc.xibound``; inf if no xi can, NaN if not computed); None for
+            the other formulations.
+        xi_bound_us: time to compute it [us] (not in ``build_us`` or ``solve_us``).
     """
 
     k: int
@@ -52,6 +57,8 @@ class Plan:
     build_us: float
     solve_us: float
     problem: Callable[[], tuple[Window, QP]] = field(repr=False, compare=False)
+    xi_bound: float | None = None
+    xi_bound_us: float = 0.0
 
     @cached_property
     def _problem(self) -> tuple[Window, QP]:
@@ -74,10 +81,15 @@ class PatternGenerator:
         params: weights and constraints shared by the formulations.
         gains: the formulation and its footstep penalty.
         gait: the reference gait.
+        xi_bound: for ``l1`` and ``linf``, compute the bound of Sec. V-E at every plan
+            (``Plan.xi_bound``): one more fixed-feet QP per plan, about as long as the plan's own
+            (scripts/bench_xi_bound.py), so off unless asked for.
     """
 
-    def __init__(self, lipm: Lipm, params: MpcParams, gains: Gains, gait: Gait, solver: Solver | None = None):
+    def __init__(self, lipm: Lipm, params: MpcParams, gains: Gains, gait: Gait, solver: Solver | None = None,
+                 xi_bound: bool = False):
         self.lipm, self.params, self.gains, self.gait = lipm, params, gains, gait
+        self.computes_xi_bound = xi_bound and gains.formulation in ("l1", "linf")
         self.steps: list[Footstep] = reference_footsteps(gait)
         self.timeline = Timeline.build(gait, len(self.steps), tail_samples=lipm.N)
         self.objective = Objective(lipm, params)
@@ -191,7 +203,13 @@ class PatternGenerator:
         else:
             zmp = jerks = np.full((self.lipm.N, 2), np.nan)
             self._last_x = None
-        return Plan(k, solution.found, zmp, jerks, solution, build_us, solution.solve_us, lambda: (window, qp))
+        bound, bound_us = None, 0.0
+        if self.computes_xi_bound and not feet_fixed:
+            bound_start = time.perf_counter()
+            bound = xi_bound(window, objective, state, self.gains, self.solver)
+            bound_us = (time.perf_counter() - bound_start) * 1e6
+        return Plan(k, solution.found, zmp, jerks, solution, build_us, solution.solve_us, lambda: (window, qp),
+                    bound, bound_us)
 
     def _plan_fixed(self, k: int, state: np.ndarray, objective: Objective, start: float) -> Plan | None:
         """``plan`` of the fixed-feet QP (16) in one compiled call (``mpc.fused``); None if the box

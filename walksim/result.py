@@ -58,6 +58,42 @@ class TimingStats:
 
 
 @dataclass
+class XiBoundStats:
+    """The bound of Sec. V-E on xi over a run (``Plan.xi_bound``), in cost units.
+
+    Attributes:
+        xi: the formulation's xi.
+        max: largest finite bound over the re-plans (None if none was finite).
+        replans: re-plans at which it was computed.
+        below: re-plans at which xi was below the bound (the steps then move), infinite bounds
+            (no xi keeps the steps in place) included.
+        infinite: re-plans at which dF = 0 was infeasible (the swing foot too far from its
+            reference to return, or a safety zone).
+        failed: re-plans at which the fixed-feet QP was not solved (no bound).
+        compute_us_median: time to compute it per re-plan [us] (not in ``RunResult.mpc``).
+    """
+
+    xi: float
+    max: float | None
+    replans: int
+    below: int
+    infinite: int
+    failed: int
+    compute_us_median: float
+
+    @classmethod
+    def from_samples(cls, xi: float, bounds: list[float], times_us: list[float]) -> "XiBoundStats":
+        import numpy as np
+
+        b = np.asarray(bounds, dtype=float)
+        finite = b[np.isfinite(b)]
+        known = b[~np.isnan(b)]
+        return cls(float(xi), float(finite.max()) if len(finite) else None, len(b), int(np.sum(known > xi)),
+                   int(np.sum(np.isinf(b))), int(np.sum(np.isnan(b))),
+                   float(np.median(times_us[1:] if len(times_us) > 1 else times_us)) if times_us else 0.0)
+
+
+@dataclass
 class RunResult:
     """Everything a run reports; see README "Result format"."""
 
@@ -80,6 +116,7 @@ class RunResult:
     pushes: list[dict[str, Any]] = field(default_factory=list)
     expected: str | None = None
     timing: dict[str, float] = field(default_factory=dict)  # wall seconds: physics, control, mpc, ik, setup; loop_realtime_factor
+    xi_bound: dict[str, Any] = field(default_factory=dict)  # l1, linf on the LIPM plant: see XiBoundStats
 
     @property
     def outcome(self) -> str:
@@ -124,6 +161,11 @@ class RunResult:
         lines.append(
             f"MPC: {self.mpc.solves} re-plans, {self.mpc.failures} QP failures, per re-plan median {self.mpc.solve_us_median:.0f} us, p99 {self.mpc.solve_us_p99:.0f} us"
         )
+        if self.xi_bound:
+            b = self.xi_bound
+            top = "none finite" if b["max"] is None else f"max {b['max']:.4g}"
+            lines.append(f"xi bound (Sec. V-E): {top}; xi = {b['xi']:g} below it at {b['below']} of {b['replans']} re-plans "
+                         f"({b['infinite']} infinite), {b['compute_us_median']:.0f} us per re-plan")
         if self.ik:
             lines.append(f"IK: median {self.ik.get('solve_us_median', 0):.0f} us, max residual {self.ik.get('residual_max', 0) * 1e3:.2f} mm")
         rtf = f", real-time factor {self.realtime_factor:.1f}" if self.realtime_factor else ""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import asdict
 
 import numpy as np
 
@@ -10,7 +11,7 @@ from .footsteps import rotation
 from .lipm_plant import LipmPlant
 from .mpc.params import FORMULATIONS
 from .pattern_generator import PatternGenerator
-from .result import FootstepRecord, RunResult, TimingStats
+from .result import FootstepRecord, RunResult, TimingStats, XiBoundStats
 from .scenario import Scenario
 
 MAX_CONSECUTIVE_FAILURES = 3
@@ -78,7 +79,9 @@ def run_lipm(scenario: Scenario, formulation: str, push: bool = True, on_sample=
     start_wall = time.perf_counter()
     lipm = scenario.lipm
     pushes = scenario.pushes if push else []
-    pg = PatternGenerator(lipm, scenario.mpc, scenario.gains[formulation], scenario.gait)
+    gains = scenario.gains[formulation]
+    pg = PatternGenerator(lipm, scenario.mpc, gains, scenario.gait, xi_bound=True)  # l1, linf only
+    bounds, bound_us = [], []
     plant = LipmPlant(lipm, scenario.mass, pushes)
     n_samples = int(round(scenario.duration / lipm.T))
     times, failures, consecutive = [], 0, 0
@@ -91,6 +94,9 @@ def run_lipm(scenario: Scenario, formulation: str, push: bool = True, on_sample=
         if on_sample is not None:
             on_sample(pg, plan, plant.state.copy())
         times.append(plan.build_us + plan.solve_us)
+        if plan.xi_bound is not None:
+            bounds.append(plan.xi_bound)
+            bound_us.append(plan.xi_bound_us)
         if plan.found:
             last_plan, consecutive = plan, 0
             jerk = plan.jerks[0]
@@ -139,4 +145,5 @@ def run_lipm(scenario: Scenario, formulation: str, push: bool = True, on_sample=
         distance=float(np.linalg.norm(plant.state[0] - start_com)),
         pushes=[p.to_dict() for p in pushes],
         expected=scenario.expect.get(formulation),
+        xi_bound=asdict(XiBoundStats.from_samples(gains.xi, bounds, bound_us)) if pg.computes_xi_bound else {},
     )
