@@ -3,10 +3,14 @@
     python scripts/paper_figures.py OUTDIR
 
 fig3_l2.png, fig4_l1.png, fig5_linf.png: top view of the paper's push scenario (reference feet in
-black, the feet where the controller put them in red, ZMP as blue squares, CoM as a blue line).
-fig6_window.png: the constraints of one preview window of l1 just after the push: fixed single
-support, variable feet, F-V and V-V double support, the F-F double support that starts a window,
-and the safety zones.
+black, the feet where the controller put them in red, bold with a red square where the push
+adapted them by more than 5 mm, ZMP as blue squares, CoM as a blue line), and below it each
+step's deviation towards the other foot at touch-down, with and without the push (the inward
+creep of l2, Sec. V-A: a fraction of a millimetre, invisible at the top view's scale).
+fig6_window.png: the constraints of the first l1 preview window after the push that starts in a
+double support, with the colours of the paper's Fig. 6: fixed single support and F-V double
+support in blue, variable feet and V-V double support in red, the F-F double support as the
+convex hull of the two feet in black (``mpc.double_support = "hull"``), safety zones in green.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
 from walksim.footsteps import SS, rotation  # noqa: E402
+from walksim.mpc.window import polygon_vertices  # noqa: E402
 from walksim.run import run_lipm  # noqa: E402
 from walksim.scenario import load_scenario  # noqa: E402
 
@@ -44,7 +49,23 @@ def draw_box(ax, corners, **kw) -> None:
     ax.add_patch(Polygon(corners, closed=True, fill=False, **kw))
 
 
+ADAPTED = 0.005  # [m]: a step moved farther than this from its reference is drawn as adapted
+
+
+def inward_mm(pg) -> np.ndarray:
+    """(n_steps - 2,) how far each step after the first two sits towards the other foot from its
+    reference, at touch-down [mm] (lateral, in the step's frame)."""
+    out = []
+    for m in range(2, len(pg.steps)):
+        dev = pg.planned_at_touchdown.get(m, pg.planned[m]) - pg.reference[m]
+        lateral = rotation(pg.steps[m].yaw).T @ dev
+        out.append(-np.sign(1.0 if pg.steps[m].side == "left" else -1.0) * lateral[1] * 1e3)
+    return np.array(out)
+
+
 def top_view(scenario, formulation: str, path: Path) -> None:
+    """Top view as in the paper (reference feet black, adapted ones red, ZMP blue squares, CoM
+    blue line) above a panel of each step's inward deviation, with and without the push."""
     com, zmp = [], []
     final = {}
 
@@ -56,12 +77,20 @@ def top_view(scenario, formulation: str, path: Path) -> None:
 
     result = run_lipm(scenario, formulation, True, record)
     pg = final["pg"]
-    fig, ax = plt.subplots(figsize=(9, 4))
+    quiet = {}
+    run_lipm(scenario, formulation, False, lambda pg_, plan, state: quiet.setdefault("pg", pg_))
+    fig, (ax, creep) = plt.subplots(2, 1, figsize=(9, 6.5), gridspec_kw={"height_ratios": [2.2, 1]})
+    adapted = []
     for m, step in enumerate(pg.steps):
         box = scenario.mpc.zmp_box(step.side)
         draw_box(ax, box_corners(step.position_in_world, step.yaw, box), color="k", lw=1.0)
-        if np.linalg.norm(pg.planned[m] - step.position_in_world) > 1e-6:
-            draw_box(ax, box_corners(pg.planned[m], step.yaw, box), color="r", lw=1.4)
+        moved = np.linalg.norm(pg.planned[m] - step.position_in_world)
+        if moved > 1e-6:
+            big = moved > ADAPTED
+            draw_box(ax, box_corners(pg.planned[m], step.yaw, box), color="r", lw=1.8 if big else 0.8)
+            if big:
+                adapted.append(m)
+                ax.plot(*pg.planned[m], "s", color="r", ms=5)
     zmp, com = np.array(zmp), np.array(com)
     ax.plot(zmp[:, 0], zmp[:, 1], "s", ms=3, color="tab:blue", label="ZMP")
     ax.plot(com[:, 0], com[:, 1], "-", color="tab:blue", lw=1.2, label="CoM")
@@ -72,8 +101,33 @@ def top_view(scenario, formulation: str, path: Path) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
+    pushed, unpushed = inward_mm(pg), inward_mm(quiet["pg"])
+    steps = np.arange(2, len(pg.steps))
+    creep.axhline(0.0, color="k", lw=0.6)
+    # Zoom on the small deviations; the adapted steps' large ones are clipped and labelled.
+    small = np.abs(np.r_[pushed, unpushed]) < ADAPTED * 1e3
+    span = max(1.0, 1.3 * np.abs(np.r_[pushed, unpushed][small]).max()) if small.any() else 1.0
+    creep.plot(steps, np.clip(pushed, -span, span), "o-", color="r", ms=4, label="with the push")
+    creep.plot(steps, np.clip(unpushed, -span, span), "s--", color="0.4", ms=4, label="without a push")
+    creep.set_xlabel("step")
+    creep.set_ylabel("inward [mm]")
+    creep.set_title("each step's deviation towards the other foot at touch-down", fontsize=8)
+    creep.legend(fontsize=7, loc="best")
+    creep.set_ylim(-1.05 * span, 1.05 * span)
+    for m, v in zip(steps, pushed):
+        if abs(v) >= span:
+            creep.annotate(f"{v:.0f} mm", xy=(m, np.clip(v, -span, span)), xytext=(8, 0), textcoords="offset points",
+                           fontsize=7, va="center", color="r")
     outcome = "fell" if result.fell else "walked"
-    ax.set_title(f"{TITLES[formulation]} ({outcome}; final foot deviation {result.final_foot_deviation * 1e3:.3f} mm)", fontsize=9)
+    rest = [v for m, v in zip(steps, pushed) if m not in adapted]
+    if not rest:
+        late = ""
+    elif max(np.abs(rest)) < 1e-3:
+        late = "the other steps on their reference (within 1 um)"
+    else:
+        late = f"the other steps {min(rest):.2f} to {max(rest):.2f} mm inward (median {np.median(rest):.2f})"
+    ax.set_title(f"{TITLES[formulation]}: {outcome}\n{len(adapted)} step{'s' if len(adapted) != 1 else ''} "
+                 f"adapted by up to {result.max_foot_deviation * 1e3:.0f} mm (bold red), {late}", fontsize=9)
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
@@ -81,23 +135,29 @@ def top_view(scenario, formulation: str, path: Path) -> None:
 
 
 def window_figure(scenario, path: Path) -> None:
-    """The constraints of one l1 window during the first right single support, after the push."""
+    """The constraints of the first l1 window after the push that starts in a double support (as
+    the paper's Fig. 6: F-F as the convex hull of the two feet, ``mpc.double_support = "hull"``)."""
+    from dataclasses import replace
+
+    scenario = replace(scenario, mpc=replace(scenario.mpc, double_support="hull"))
+    push_k = int(scenario.pushes[0].start / scenario.lipm.T) if scenario.pushes else 0
     snapshots = {}
 
     def record(pg, plan, state):
-        if plan.k == 6:
-            snapshots["ss"] = (pg, plan)
-        if "ff" not in snapshots and plan.window.ff.any():
-            snapshots["ff"] = (plan.window, pg.planned.copy())
+        if "ff" not in snapshots and plan.k > push_k and len(plan.window.ff_rows):
+            snapshots["ff"] = (pg, plan, pg.planned.copy())
 
     run_lipm(scenario, "l1", True, record)
-    pg, plan = snapshots["ss"]
+    pg, plan, _ = snapshots["ff"]
     w = plan.window
     dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
     fig, ax = plt.subplots(figsize=(9, 5))
-    colours = {"SS fixed": "k", "SS variable": "r", "DS F-V": "tab:orange", "DS V-V": "tab:purple"}
+    colours = {"SS fixed": "tab:blue", "SS variable": "r", "DS F-V": "tab:blue", "DS V-V": "r"}
     drawn = set()
+    ff_samples = set(w.ff_rows[:, 0].astype(int))
     for n in range(w.N):
+        if n in ff_samples:
+            continue
         p = w.centre[n] + w.coef[n] @ dF
         corners = box_corners(p, w.yaw[n], [w.lo[n, 0], w.hi[n, 0], w.lo[n, 1], w.hi[n, 1]])
         nonzero = np.count_nonzero(w.coef[n])
@@ -108,24 +168,22 @@ def window_figure(scenario, path: Path) -> None:
         draw_box(ax, corners, color=colours[label], lw=1.0, ls="-" if "SS" in label else "--",
                  label=None if label in drawn else label)
         drawn.add(label)
+    for n in sorted(ff_samples):
+        hull = polygon_vertices(w.ff_rows[w.ff_rows[:, 0] == n][:, 1:])
+        draw_box(ax, hull, color="k", lw=1.2, ls="--", label=None if "ff" in drawn else "DS F-F: convex hull of both feet")
+        drawn.add("ff")
     for zone in w.zones:
         prev = zone.prev_fixed + (dF[zone.prev_var] if zone.prev_var >= 0 else 0)
         corners = box_corners(prev, zone.yaw, [zone.lo[0], zone.hi[0], zone.lo[1], zone.hi[1]])
-        draw_box(ax, corners, color="tab:green", lw=1.0, ls=":", label=None if "zone" in drawn else "safety zone (13)")
+        draw_box(ax, corners, color="tab:green", lw=1.0, ls="--", label=None if "zone" in drawn else "safety zone (13)")
         drawn.add("zone")
-    ff_window, planned = snapshots["ff"]
-    for n in np.flatnonzero(ff_window.ff):
-        for theta in (0.0, ff_window.theta_max):
-            p = ff_window.centre[n] + theta * ff_window.ff_dir[n]
-            corners = box_corners(p, ff_window.yaw[n], [ff_window.lo[n, 0], ff_window.hi[n, 0], ff_window.lo[n, 1], ff_window.hi[n, 1]])
-            draw_box(ax, corners, color="tab:cyan", lw=1.0, label=None if "ff" in drawn else f"F-F at theta = 0 and {ff_window.theta_max} (window at k = {ff_window.k})")
-            drawn.add("ff")
     ax.plot(plan.zmp[:, 0], plan.zmp[:, 1], "s", ms=3, color="tab:blue", label="planned ZMP")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"Fig. 6: constraints of the l1 preview window at k = {plan.k} (t = {plan.k * scenario.lipm.T:.1f} s)", fontsize=9)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title(f"Fig. 6: constraints of the l1 preview window at k = {plan.k} (t = {plan.k * scenario.lipm.T:.1f} s), "
+                 "F-F as the convex hull", fontsize=9)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)

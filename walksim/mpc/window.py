@@ -279,6 +279,23 @@ def _ff_polygons(k, N, timeline, table, planned, mode, touchdown, samples, ff) -
     return np.array(rows, dtype=np.float64).reshape(-1, 4)
 
 
+def polygon_vertices(rows: np.ndarray, reach: float = 10.0) -> np.ndarray:
+    """Vertices (v, 2) [m] of the polygon {z: a^T z <= b} of rows (r, 3) (a_x, a_y, b), for
+    instance ``Window.ff_rows[:, 1:]`` of one sample (bounded within ``reach`` of the origin)."""
+    region = np.array([[-reach, -reach], [reach, -reach], [reach, reach], [-reach, reach]])
+    for a0, a1, b in rows:
+        a = np.array([a0, a1])
+        out = []
+        for p, q in zip(region, np.roll(region, -1, axis=0)):
+            fp, fq = a @ p - b, a @ q - b
+            if fp <= 0:
+                out.append(p)
+            if fp * fq < 0:
+                out.append(p + (q - p) * fp / (fp - fq))
+        region = np.array(out).reshape(-1, 2)
+    return region
+
+
 def _box_corners(position: np.ndarray, yaw: float, box: np.ndarray) -> np.ndarray:
     """(4, 2) corners in the world [m] of a ZMP box (x_min, x_max, y_min, y_max) of a foot."""
     x0, x1, y0, y1 = box
