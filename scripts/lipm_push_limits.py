@@ -1,6 +1,6 @@
 """Push limits of each formulation on the ideal LIPM plant, on the paper's gait.
 
-    python scripts/lipm_push_limits.py [--phases 0.25,0.5] [--step 0.05] [--max 2.0]
+    python scripts/lipm_push_limits.py [--phases 0.25,0.5] [--step 0.05] [--max 2.0] [--set KEY=VALUE ...]
 
 ``scenarios/paper.toml`` (the gait, gains and plant of the paper's Sec. VI): its push, +y for
 0.1 s in the first right single support, at each phase of that single support, with every
@@ -28,8 +28,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper.toml"
 
 
-def survives(formulation: str, phase: float, impulse: float, duration: float) -> bool:
-    scenario = load_scenario(PAPER, [f"pushes.0.force=[0.0, {impulse / duration!r}, 0.0]",
+def survives(formulation: str, phase: float, impulse: float, duration: float, overrides: list[str]) -> bool:
+    scenario = load_scenario(PAPER, [*overrides, f"pushes.0.force=[0.0, {impulse / duration!r}, 0.0]",
                                      f"pushes.0.duration={duration!r}", f"pushes.0.phase={phase!r}"])
     return not run_scenario(scenario, formulation).fell
 
@@ -40,15 +40,17 @@ def main() -> None:
     parser.add_argument("--step", type=float, default=0.05, help="impulse grid step [N s] (default 0.05)")
     parser.add_argument("--max", type=float, default=2.0, help="largest impulse of the grid [N s] (default 2.0)")
     parser.add_argument("--duration", type=float, default=0.1, help="push duration [s] (default 0.1, the paper's scenario)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a scenario key (repeatable), e.g. mpc.double_support='hull'")
     args = parser.parse_args()
     phases = [float(p) for p in args.phases.split(",")]
     grid = np.round(np.arange(1, int(round(args.max / args.step)) + 1) * args.step, 10)
     print(f"{PAPER.name}: +y push of {args.duration:g} s in the first right single support; impulse grid "
-          f"{args.step:g} to {args.max:g} N s")
+          f"{args.step:g} to {args.max:g} N s" + (f"; {', '.join(args.set)}" if args.set else ""))
     print(f"{'formulation':12s} {'phase':>5s}  {'survives':>9s}  {'falls at':>9s}  survived above the first fall")
     for phase in phases:
         for formulation in FORMULATIONS:
-            ok = [survives(formulation, phase, float(x), args.duration) for x in grid]
+            ok = [survives(formulation, phase, float(x), args.duration, args.set) for x in grid]
             first_fall = next((i for i, o in enumerate(ok) if not o), None)
             last_ok = grid[first_fall - 1] if first_fall else (0.0 if first_fall == 0 else grid[-1])
             falls = f"{grid[first_fall]:9.2f}" if first_fall is not None else f"{'> max':>9s}"

@@ -43,9 +43,9 @@ class Plan:
             iteration does all in one compiled call, counted in ``solve_us``).
         window, qp: the problem, for inspection (a ``fixed`` iteration builds them only when they
             are asked for, from the inputs it was solved with).
-        xi_bound: for ``l1`` and ``linf``, the least xi that keeps every step of this window on its
-            reference (Sec. V-E, ``mpc.xibound``; inf if no xi can, NaN if not computed); None for
-            the other formulations.
+        xi_bound: for ``l1`` and ``linf`` with ``PatternGenerator(xi_bound=True)``, the least xi
+            that keeps every step of this window on its reference (Sec. V-E, ``mpc.xibound``; inf
+            if no xi can, NaN if the fixed-feet QP was not solved) [cost units]; else None.
         xi_bound_us: time to compute it [us] (not in ``build_us`` or ``solve_us``).
     """
 
