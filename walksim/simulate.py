@@ -10,7 +10,7 @@ built from the same records.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any, Protocol
 
 import numpy as np
@@ -18,7 +18,7 @@ import numpy as np
 from .errors import ScenarioError
 from .plants.base import Command, Measurement, Plant, PlanSummary
 from .planning.mpc.params import FORMULATIONS
-from .result import RunResult, TimingStats, foot_deviations
+from .result import RunResult, TimingStats, XiBoundStats, foot_deviations
 from .scenario import Scenario
 
 MAX_CONSECUTIVE_FAILURES = 3
@@ -134,7 +134,7 @@ def simulate(scenario: Scenario, formulation: str = "l1", controller: Controller
     start_com = plant.com_in_world()
     fell, fall_time, fall_reason = False, None, None
     consecutive = failures = 0
-    mpc_us, ik_us, ik_res, margins = [], [], [], []
+    mpc_us, ik_us, ik_res, margins, bounds, bound_us = [], [], [], [], [], []
     physics_s = control_s = 0.0
     setup_s = None  # wall time until the end of the first tick (model, controller, first kernel calls)
     tick = 0
@@ -148,6 +148,9 @@ def simulate(scenario: Scenario, formulation: str = "l1", controller: Controller
         if plan is not None and plan.replanned:
             mpc_us.append(plan.mpc_us)
             failures += plan.failures
+            if plan.xi_bound is not None:
+                bounds.append(plan.xi_bound)
+                bound_us.append(plan.xi_bound_us)
             consecutive = 0 if plan.found else consecutive + 1
             if consecutive >= MAX_CONSECUTIVE_FAILURES:
                 fell, fall_time = True, t
@@ -204,6 +207,7 @@ def simulate(scenario: Scenario, formulation: str = "l1", controller: Controller
         realtime_factor=sim_time / wall if wall > 0 else None,
         pushes=[p.to_dict() for p in plant.pushes],
         expected=scenario.expect.get(formulation) if own else None,
+        xi_bound=asdict(XiBoundStats.from_samples(scenario.gains[formulation].xi, bounds, bound_us)) if bounds else {},
         timing={"physics_s": physics_s, "control_s": control_s, "mpc_s": sum(mpc_us) * 1e-6,
                 "ik_s": sum(ik_us) * 1e-6, "setup_s": wall if setup_s is None else setup_s,
                 "loop_realtime_factor": loop_rtf},

@@ -37,6 +37,7 @@ def blueprint() -> rrb.Blueprint:
         rrb.TimeSeriesView(origin="plots/foot_deviation", name="foot deviation [m]"),
         rrb.TimeSeriesView(contents=["plots/com_height", "plots/torso_tilt"], name="CoM height [m], torso tilt [deg]"),
         rrb.TimeSeriesView(contents=["plots/mpc_us", "plots/ik_us"], name="solve time [us]"),
+        rrb.TimeSeriesView(origin="plots/xi_bound", name="xi bound of Sec. V-E (sim.xi_bound)"),
     ]
     return rrb.Blueprint(
         rrb.Horizontal(
@@ -77,6 +78,7 @@ class Recorder(Observer):
             "zmp_margin", "foot_deviation", "com_height", "torso_tilt", "ik_us")}
         self.mpc_times: list[float] = []
         self.mpc_us: list[float] = []
+        self.xi_bounds: list[float] = []  # the xi bound of Sec. V-E at each sample (NaN: not computed)
         self.pushing = False
         self.last_k = -1
         self.landed_logged: set[int] = set()
@@ -204,6 +206,7 @@ class Recorder(Observer):
         self.foot_deviation = footholds.deviation()
         self.mpc_times.append(t)
         self.mpc_us.append(summary.mpc_us)
+        self.xi_bounds.append(np.nan if summary.xi_bound is None else summary.xi_bound)
         future = [m for m in footholds.timeline.horizon_steps(plan.k, self.N) if footholds.timeline.touchdown[m] > plan.k]
         if future:
             self._buffer_boxes("world/footsteps/planned", t, *self._feet(
@@ -263,6 +266,9 @@ class Recorder(Observer):
         if self.mpc_times:
             rec.send_columns("plots/mpc_us", indexes=[rr.TimeColumn(TIMELINE, duration=np.array(self.mpc_times))],
                              columns=rr.Scalars.columns(scalars=np.array(self.mpc_us)))
+            if np.isfinite(self.xi_bounds).any():
+                rec.send_columns("plots/xi_bound", indexes=[rr.TimeColumn(TIMELINE, duration=np.array(self.mpc_times))],
+                                 columns=rr.Scalars.columns(scalars=np.array(self.xi_bounds, dtype=float)))
         rec.log("meta/result", rr.TextDocument(json.dumps(result.to_dict(), indent=2), media_type="text/plain"), static=True)
         rec.flush()
         rec.disconnect()

@@ -66,7 +66,7 @@ class WalkingController:
         feet = {side: self.data.oMf[model.getFrameId(f)].translation.copy() for side, f in SOLE_FRAMES.items()}
         origin = (feet["left"][:2] + feet["right"][:2]) / 2
         self.pg = PatternGenerator(self.lipm, scenario.mpc, scenario.gains[formulation], scenario.gait,
-                                   origin_in_world=origin)
+                                   origin_in_world=origin, xi_bound=scenario.sim.xi_bound)
         self.footholds = self.pg.footholds
         self.com_height = float(pin.centerOfMass(model, self.data, q0)[2])
         self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0)
@@ -275,12 +275,13 @@ class WalkingController:
         measured = np.array([self.footholds.from_world(com[:2]), com_velocity[:2]])
         predicted = self.predicted_state(t)
         interval = T if self.plan is None else t - self.plan_time
-        us, failures = 0.0, 0
+        us, failures, bound, bound_us = 0.0, 0, None, 0.0
         if self.pg.gains.formulation != "fixed":
             steps = self.pg.plan(k, self._blend(predicted, measured, self.footstep_feedback, interval), first_period,
                                  interval)
             us += steps.build_us + steps.solve_us
             failures += not steps.found  # the steps stay where the last plan put them
+            bound, bound_us = steps.xi_bound, steps.xi_bound_us
         state = self._blend(predicted, measured, self.sim.state_feedback, interval)
         plan = self.pg.plan(k, state, first_period, interval, feet_fixed=True)
         if plan.found:
@@ -289,7 +290,7 @@ class WalkingController:
             failures += 1
         return PlanSummary(replanned=True, found=plan.found, status=plan.solution.status,
                            mpc_us=us + plan.build_us + plan.solve_us, failures=failures, plan=self.plan,
-                           footholds=self.footholds)
+                           footholds=self.footholds, xi_bound=bound, xi_bound_us=bound_us)
 
     def _blend(self, predicted: np.ndarray | None, measured: np.ndarray, weight_per_T: float, interval: float) -> np.ndarray:
         """(3, 2) state: ``predicted`` with its position and velocity moved towards ``measured``

@@ -25,7 +25,7 @@ class IdealPlantController:
         self.lipm = scenario.lipm
         self.mpc = scenario.mpc
         self.period = self.lipm.T
-        self.pg = PatternGenerator(self.lipm, scenario.mpc, scenario.gains[formulation], scenario.gait)
+        self.pg = PatternGenerator(self.lipm, scenario.mpc, scenario.gains[formulation], scenario.gait, xi_bound=True)
         self.footholds = self.pg.footholds
         self.last_plan: Plan | None = None
         self._k = 0
@@ -46,5 +46,6 @@ class IdealPlantController:
                 for m in pg.horizon_steps(k + 1)]
         summary = PlanSummary(replanned=True, found=plan.found, status=plan.solution.status,
                               mpc_us=plan.build_us + plan.solve_us, failures=int(not plan.found),
-                              plan=plan, footholds=self.footholds)
+                              plan=plan, footholds=self.footholds, xi_bound=plan.xi_bound,
+                              xi_bound_us=plan.xi_bound_us)
         return Command(com_jerk=jerk, footholds_in_world=feet, plan=summary)

@@ -25,6 +25,7 @@ from .mpc.fused import fused_inputs, shifted_start, solve_fixed
 from .mpc.qp import QP, build_fixed, build_qp
 from ..qp.solve import Solution, Solver
 from .mpc.window import StepTable, Window, build_window
+from .mpc.xibound import xi_bound
 
 FIXED = Gains("fixed")
 
@@ -43,6 +44,10 @@ class Plan:
             iteration does all in one compiled call, counted in ``solve_us``).
         window, qp: the problem, for inspection (a ``fixed`` iteration builds them only when they
             are asked for, from the inputs it was solved with).
+        xi_bound: for ``l1`` and ``linf`` with ``PatternGenerator(xi_bound=True)``, the least xi
+            that keeps every step of this window on its reference (Sec. V-E, ``mpc.xibound``; inf
+            if no xi can, NaN if the fixed-feet QP was not solved) [cost units]; else None.
+        xi_bound_us: time to compute it [us] (not in ``build_us`` or ``solve_us``).
     """
 
     k: int
@@ -53,6 +58,8 @@ class Plan:
     build_us: float
     solve_us: float
     problem: Callable[[], tuple[Window, QP]] = field(repr=False, compare=False)
+    xi_bound: float | None = None
+    xi_bound_us: float = 0.0
 
     @cached_property
     def _problem(self) -> tuple[Window, QP]:
@@ -77,14 +84,18 @@ class PatternGenerator:
         gait: the reference gait.
         solver: the QP solver (default: walksim's own, proxsuite as backup).
         origin_in_world: (2,) where the plan frame's origin is in the world [m] (default: zero).
+        xi_bound: for ``l1`` and ``linf``, compute the bound of Sec. V-E at every plan
+            (``Plan.xi_bound``): one more fixed-feet QP per plan, about as long as the plan's own
+            (scripts/bench_xi_bound.py), so off unless asked for.
 
     The footsteps (reference, planned, landed) are kept by ``footholds``; ``planned`` and
     ``touchdown`` are its arrays, which the QPs read.
     """
 
     def __init__(self, lipm: Lipm, params: MpcParams, gains: Gains, gait: Gait, solver: Solver | None = None,
-                 origin_in_world: np.ndarray | None = None):
+                 origin_in_world: np.ndarray | None = None, xi_bound: bool = False):
         self.lipm, self.params, self.gains, self.gait = lipm, params, gains, gait
+        self.computes_xi_bound = xi_bound and gains.formulation in ("l1", "linf")
         self.steps: list[Footstep] = reference_footsteps(gait)
         self.timeline = Timeline.build(gait, len(self.steps), tail_samples=lipm.N)
         self.objective = Objective(lipm, params)
@@ -163,7 +174,9 @@ class PatternGenerator:
         start = time.perf_counter()
         objective = self.objective_for(first_period)
         fused_failed = False
-        if (feet_fixed or self.gains.formulation == "fixed") and self.solver.box_solver:
+        # The fused iteration knows only the swept F-F box; the F-F polygons have general constraints.
+        if (feet_fixed or self.gains.formulation == "fixed") and self.solver.box_solver \
+                and self.params.double_support == "swept":
             plan = self._plan_fixed(k, state, objective, start)
             if plan is not None:
                 return plan
@@ -184,7 +197,13 @@ class PatternGenerator:
         else:
             zmp = jerks = np.full((self.lipm.N, 2), np.nan)
             self._last_x = None
-        return Plan(k, solution.found, zmp, jerks, solution, build_us, solution.solve_us, lambda: (window, qp))
+        bound, bound_us = None, 0.0
+        if self.computes_xi_bound and not feet_fixed:
+            bound_start = time.perf_counter()
+            bound = xi_bound(window, objective, state, self.gains, self.solver)
+            bound_us = (time.perf_counter() - bound_start) * 1e6
+        return Plan(k, solution.found, zmp, jerks, solution, build_us, solution.solve_us, lambda: (window, qp),
+                    bound, bound_us)
 
     def _plan_fixed(self, k: int, state: np.ndarray, objective: Objective, start: float) -> Plan | None:
         """``plan`` of the fixed-feet QP (16) in one compiled call (``mpc.fused``); None if the box

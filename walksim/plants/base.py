@@ -71,6 +71,9 @@ class PlanSummary:
         com_in_world: (3,) the planned CoM now [m].
         zmp_in_world: (2,) the planned ZMP now [m].
         ik_us, ik_residual: the IK's solve time [us] and residual [m] (robot only).
+        xi_bound, xi_bound_us: the least xi of l1 or linf that keeps every step of that re-plan's
+            window on its reference (Sec. V-E, ``planning.mpc.xibound``; None when not computed)
+            and the time it took [us].
         plan: the pattern generator's latest solved ``Plan`` (or None).
         footholds: the ``Footholds`` of the run (or None).
     """
@@ -84,6 +87,8 @@ class PlanSummary:
     zmp_in_world: np.ndarray | None = None
     ik_us: float | None = None
     ik_residual: float | None = None
+    xi_bound: float | None = None
+    xi_bound_us: float = 0.0
     plan: Any = None
     footholds: Any = None
 
