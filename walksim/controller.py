@@ -18,6 +18,7 @@ from .footsteps import DS, SS
 from .ik import IkTargets, WholeBodyIK
 from .lipm import propagate
 from .pattern_generator import Plan, PatternGenerator
+from .reach import LateralReach, lateral_reach
 from .robot import Robot
 from .scenario import Scenario
 from .swing import swing_pose
@@ -76,6 +77,8 @@ class WalkingController:
         self.touchdown_force = sim["touchdown_force"] * robot.mass * 9.81
         self.touchdown_blend = sim["touchdown_blend"]
         self.support_relocalise = sim["support_relocalise"]
+        self.reach: LateralReach | None = (lateral_reach(robot.name, model, q0, self.com_height)
+                                           if sim["swing_reach"] and self.pg.gains.formulation != "fixed" else None)
         # A position servo kp (ctrl - q) on a joint with damping b lags a moving target by
         # (b / kp) qdot: the lead (b / kp) qdot_target cancels it (sim.velocity_feedforward).
         mj = robot.mj_model
@@ -251,7 +254,7 @@ class WalkingController:
         us = 0.0
         if self.pg.gains.formulation != "fixed":
             steps = self.pg.plan(k, self._blend(predicted, measured, self.footstep_feedback, interval), first_period,
-                                 interval)
+                                 interval, swing_reach=self.swing_reach(k, com, predicted))
             us += steps.build_us + steps.solve_us
             if not steps.found:  # the steps stay where the last plan put them
                 self.failures += 1
@@ -265,6 +268,25 @@ class WalkingController:
             self.failures += 1
             self.consecutive_failures += 1
         return plan
+
+    def swing_reach(self, k: int, com: np.ndarray, predicted: np.ndarray | None) -> float | None:
+        """How far sideways [m] from the stance sole the swing leg can land now (``walksim.reach``),
+        at the offset from the stance ankle of the CoM target that the IK is given (the plan's CoM
+        ``predicted`` (3, 2) in the plan frame, corrected by ``sim.com_feedback`` times its error
+        to the measured ``com`` (3,) in the world); None outside a single support, before the first
+        plan, once the swing sole has landed, or without ``sim.swing_reach``."""
+        if self.reach is None or predicted is None:
+            return None
+        kind, i, _ = self.pg.timeline.phase(k)
+        swing = i + 1
+        if kind != SS or swing in self.landed_pose or swing >= len(self.pg.steps):
+            return None
+        stance = self._step_pose(i)
+        com_plan = predicted[0] + self.origin[:2]
+        com_ik = com_plan + self.com_feedback * (com_plan - com[:2])
+        towards_swing = 1.0 if self.pg.steps[swing].side == "left" else -1.0
+        lateral = towards_swing * np.array([-np.sin(stance[2]), np.cos(stance[2])])
+        return self.reach(float(lateral @ (com_ik - stance[:2])))
 
     def _blend(self, predicted: np.ndarray | None, measured: np.ndarray, weight_per_T: float, interval: float) -> np.ndarray:
         """(3, 2) state: ``predicted`` with its position and velocity moved towards ``measured``

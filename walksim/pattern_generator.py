@@ -111,20 +111,23 @@ class PatternGenerator:
             self._objectives[T1] = Objective(replace(self.lipm, first_period=T1), self.params)
         return self._objectives[T1]
 
-    def window(self, k: int, swing_interval: float | None = None, feet_fixed: bool = False) -> Window:
+    def window(self, k: int, swing_interval: float | None = None, feet_fixed: bool = False,
+               swing_reach: float | None = None) -> Window:
         """The preview window at sample k with the current footstep plan.
 
         ``swing_interval`` [s] is the time since the previous plan (None: T): the landing point of
         the foot in swing may move by ``max_swing_speed`` times it. ``feet_fixed``: every step is
         fixed where the plan has it now (the formulation's footstep variables are not used).
+        ``swing_reach`` [m]: how far sideways from the stance sole the swing leg can land (see
+        ``mpc.window.build_window``; None: only the safety zone bounds it).
         """
-        return self._window(k, swing_interval, feet_fixed, self.planned, self.touchdown)
+        return self._window(k, swing_interval, feet_fixed, self.planned, self.touchdown, swing_reach)
 
-    def _window(self, k, swing_interval, feet_fixed, planned, touchdown) -> Window:
+    def _window(self, k, swing_interval, feet_fixed, planned, touchdown, swing_reach=None) -> Window:
         return build_window(
             k, self.lipm.N, self.timeline, self.table, planned, self.params,
             self.gains.formulation != "fixed" and not feet_fixed, self.gait.step_width,
-            self.lipm.T if swing_interval is None else swing_interval, touchdown,
+            self.lipm.T if swing_interval is None else swing_interval, touchdown, swing_reach,
         )
 
     def _warm_start(self, qp: QP, k: int) -> np.ndarray | None:
@@ -155,13 +158,14 @@ class PatternGenerator:
         return sorted(steps)
 
     def plan(self, k: int, state: np.ndarray, first_period: float | None = None,
-             swing_interval: float | None = None, feet_fixed: bool = False) -> Plan:
+             swing_interval: float | None = None, feet_fixed: bool = False,
+             swing_reach: float | None = None) -> Plan:
         """Solve the window at sample k from the CoM state (3, 2) (columns x, y).
 
         ``first_period`` [s], in (0, T]: the state is that of time (k + 1) T - first_period, i.e.
         re-planning between two samples (None: at sample k). ``swing_interval``: see ``window``.
         ``feet_fixed``: the ZMP and CoM plan of the fixed-feet QP (16) with every step where the
-        plan has it now (it moves no step), whatever the formulation.
+        plan has it now (it moves no step), whatever the formulation. ``swing_reach``: see ``window``.
         """
         start = time.perf_counter()
         objective = self.objective_for(first_period)
@@ -171,7 +175,7 @@ class PatternGenerator:
             if plan is not None:
                 return plan
             fused_failed = True
-        window = self.window(k, swing_interval, feet_fixed)
+        window = self.window(k, swing_interval, feet_fixed, swing_reach)
         qp = build_qp(window, objective, state, FIXED if feet_fixed else self.gains)
         build_us = (time.perf_counter() - start) * 1e6
         solution = self.solver.solve(qp, self._warm_start(qp, k))

@@ -124,6 +124,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "touchdown_force": Key("float", 0.2, "A swing sole carrying this fraction of the robot's weight in the second half of its swing has landed early: it is held there and fixed in the MPC (above 1: never).", "", 0.01, 10.0),
         "touchdown_blend": Key("float", 0.1, "Time over which a landed sole's IK target moves from its target at touch-down to the pose it landed in (0: at once).", "s", 0.0, 1.0),
         "landing_freeze": Key("float", 0.8, "Fraction of the swing after which the landing point stops changing.", "", 0.0, 1.0),
+        "swing_reach": Key("bool", True, "Bound the sideways distance of the swing step's landing point from the stance sole by what the swing leg can reach with a flat sole, measured with the IK at the start (walksim.reach) as a function of the IK's CoM target's offset from the stance ankle (variable feet only)."),
         "support_relocalise": Key("float", 0.002, "A landed sole that carries at least sim.touchdown_force of the weight and is measured farther than this from where the controller has it is re-localised there (MPC and IK) at the next re-plan (above 1: never).", "m", 0.0, 10.0),
     },
     "fall": {

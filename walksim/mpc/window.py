@@ -201,6 +201,7 @@ def build_window(
     step_width: float,
     T: float,
     touchdown: np.ndarray | None = None,
+    swing_reach: float | None = None,
 ) -> Window:
     """The window at sample k.
 
@@ -213,6 +214,10 @@ def build_window(
             ``max_swing_speed * T``).
         touchdown: (n_steps,) sample at which each step landed or will land (default: the
             timeline's; earlier where a foot touched down early).
+        swing_reach: the largest sideways distance [m] from the stance sole (in its frame) at which
+            the swing leg can put its sole down (``walksim.reach``), or None: the safety zone of the
+            step in swing is tightened to it on the outward side, never by more than the landing
+            point may move in this plan (``max_swing_speed * T``), so the QP stays feasible.
     """
     zone = params.safety_zone
     out = _window_arrays(
@@ -223,8 +228,29 @@ def build_window(
         zone is not None, np.zeros(4) if zone is None else np.asarray(zone, dtype=np.float64),
     )
     samples, coef, ff, variable, swing, swing_box, zone_table = out
+    if swing_reach is not None and swing >= 0:
+        _bound_swing_zone(zone_table, swing, int(variable[swing]), planned, table.left, swing_reach,
+                          params.max_swing_speed * T)
     return Window(k, samples, coef, ff, params.theta_max, variable, table.reference[variable], swing, swing_box,
                   zone_table)
+
+
+def _bound_swing_zone(zone_table: np.ndarray, swing: int, step: int, planned: np.ndarray, left: np.ndarray,
+                      reach: float, swing_step: float) -> None:
+    """Tighten, in place, the outward sideways bound of the safety zone between the stance step
+    (step - 1) and the step in swing (``step``, variable ``swing``) to ``reach`` [m], but not
+    below the landing point's present distance less ``swing_step`` [m] (how far it may move now)."""
+    for row in zone_table:
+        if int(row[Z_NEXT_VAR]) != swing or int(row[Z_PREV_VAR]) >= 0:
+            continue
+        c, s = np.cos(row[Z_YAW]), np.sin(row[Z_YAW])
+        d = planned[step] - planned[step - 1]
+        now = abs(-s * d[0] + c * d[1])  # sideways distance of the current landing point, stance frame
+        bound = max(reach, now - swing_step)
+        if left[step - 1]:  # stance left, swing right: the outward side is -y
+            row[Z_LO + 1] = min(max(row[Z_LO + 1], -bound), row[Z_HI + 1])
+        else:
+            row[Z_HI + 1] = max(min(row[Z_HI + 1], bound), row[Z_LO + 1])
 
 
 @numba.njit(cache=True)
