@@ -132,6 +132,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "relocalise_supports": Key("bool", True, "A landed sole that carries sim.touchdown_force of the weight and is measured farther than sim.support_relocalise from where the controller has it is re-localised there (MPC and IK) at the next re-plan."),
         "support_relocalise": Key("float", 0.002, "Distance beyond which a supporting sole is re-localised (sim.relocalise_supports).", "m", 0.0, 0.1),
         "xi_bound": Key("bool", False, "l1, linf: compute the least xi that keeps the steps on their reference (Sec. V-E) at every re-plan on the robot, for the result and the recording (one more fixed-feet QP per re-plan; the ideal plant always computes it)."),
+        "swing_reach": Key("bool", True, "Bound the sideways distance of the swing step's landing point from the stance sole by what the swing leg can reach with a flat sole, measured with the IK at the start (control/reach.py) as a function of the IK's CoM target's offset from the stance ankle (variable feet only)."),
     },
     "fall": {
         "capture_point_margin": Key("float", 0.10, "LIPM plant: fall once the capture point is this far outside every foot box of the horizon.", "m", 0.001, 10.0),
@@ -174,6 +175,7 @@ class SimParams:
     relocalise_supports: bool = True
     support_relocalise: float = 0.002
     xi_bound: bool = False
+    swing_reach: bool = True
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ from ..plants.base import Command, Measurement, PlanSummary
 from ..plants.robot import SOLE_FRAMES, Robot
 from ..scenario import Scenario
 from .ik import IkTargets, WholeBodyIK
+from .reach import LateralReach, lateral_reach
 from .swing import swing_pose
 
 
@@ -81,6 +82,8 @@ class WalkingController:
         self.footstep_feedback = 1.0 if sim.footstep_feedback else 0.0
         self.touchdown_force = sim.touchdown_force * robot.mass * 9.81
         replans_per_sample = int(round(self.lipm.T * sim.replan_rate))  # whole: checked by the loader
+        self.reach: LateralReach | None = (lateral_reach(robot.name, model, q0, self.com_height)
+                                           if sim.swing_reach and self.pg.gains.formulation != "fixed" else None)
         self.pg.prepare([self.lipm.T * (1 - j / replans_per_sample) for j in range(replans_per_sample)])
         self.plan: Plan | None = None
         self.plan_state: np.ndarray | None = None  # (3, 2) state the plan started from
@@ -278,7 +281,7 @@ class WalkingController:
         us, failures, bound, bound_us = 0.0, 0, None, 0.0
         if self.pg.gains.formulation != "fixed":
             steps = self.pg.plan(k, self._blend(predicted, measured, self.footstep_feedback, interval), first_period,
-                                 interval)
+                                 interval, swing_reach=self.swing_reach(k, com, predicted))
             us += steps.build_us + steps.solve_us
             failures += not steps.found  # the steps stay where the last plan put them
             bound, bound_us = steps.xi_bound, steps.xi_bound_us
@@ -291,6 +294,25 @@ class WalkingController:
         return PlanSummary(replanned=True, found=plan.found, status=plan.solution.status,
                            mpc_us=us + plan.build_us + plan.solve_us, failures=failures, plan=self.plan,
                            footholds=self.footholds, xi_bound=bound, xi_bound_us=bound_us)
+
+    def swing_reach(self, k: int, com: np.ndarray, predicted: np.ndarray | None) -> float | None:
+        """How far sideways [m] from the stance sole the swing leg can land now (``control.reach``),
+        at the offset from the stance ankle of the CoM target that the IK is given (the plan's CoM
+        ``predicted`` (3, 2) in the plan frame, corrected by ``sim.com_feedback`` times its error
+        to the measured ``com`` (3,) in the world); None outside a single support, before the first
+        plan, once the swing sole has landed, or without ``sim.swing_reach``."""
+        if self.reach is None or predicted is None:
+            return None
+        kind, i, _ = self.pg.timeline.phase(k)
+        swing = i + 1
+        if kind != SS or swing in self.footholds.landed_pose or swing >= len(self.footholds.steps):
+            return None
+        stance = self.footholds.pose_in_world(i)
+        com_plan = self.footholds.to_world(predicted[0])
+        com_ik = com_plan + self.sim.com_feedback * (com_plan - com[:2])
+        towards_swing = 1.0 if self.footholds.side(swing) == "left" else -1.0
+        lateral = towards_swing * np.array([-np.sin(stance[2]), np.cos(stance[2])])
+        return self.reach(float(lateral @ (com_ik - stance[:2])))
 
     def _blend(self, predicted: np.ndarray | None, measured: np.ndarray, weight_per_T: float, interval: float) -> np.ndarray:
         """(3, 2) state: ``predicted`` with its position and velocity moved towards ``measured``
