@@ -1,4 +1,4 @@
-"""The command line: ``walksim run | check | list | sweep``."""
+"""The command line: ``walksim run | check | list | sweep | envelope``."""
 
 from __future__ import annotations
 
@@ -80,6 +80,23 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     sw.add_argument("--rerun-dir", metavar="DIR", help="keep, per cell, the recording of the smallest impulse that fell")
 
+    env = sub.add_parser(
+        "envelope",
+        help="walk a grid of gaits (step length, lateral step, turning, single support) with every formulation, unpushed",
+        epilog="examples:\n  walksim envelope --jobs 2 --out out/envelope\n"
+        "  walksim envelope --grid full --formulations l1,linf --steps 20\n"
+        "writes OUT.csv, OUT.json and OUT.png (fall / no-fall, touch-down timing and landing errors per gait and formulation)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    env.add_argument("scenario", nargs="?", help="scenario whose other keys the gaits override (default: the schema's defaults)")
+    env.add_argument("--grid", choices=("default", "full"), default="default",
+                     help="default: the envelope's limits and corners (15 gaits); full: forward x turning and forward x sideways at 3 single supports (108 gaits)")
+    env.add_argument("--formulations", default=",".join(FORMULATIONS), help=f"comma-separated (default: {','.join(FORMULATIONS)})")
+    env.add_argument("--steps", type=int, default=20, help="walking steps per run (default: 20)")
+    env.add_argument("--out", default="envelope", help="output stem (default: envelope)")
+    env.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
+    env.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key in every run")
+
     lst = sub.add_parser("list", help="list scenarios with their descriptions", epilog="example:\n  walksim list scenarios/", formatter_class=argparse.RawDescriptionHelpFormatter)
     lst.add_argument("directory", nargs="?", default="scenarios")
     return p
@@ -90,6 +107,8 @@ def _cmd_run(args) -> int:
     from .scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.set)
+    for note in scenario.notes:
+        print(f"walksim: note: {note}", file=sys.stderr)
     if args.plant:
         scenario = scenario.with_plant(args.plant)
     recorder = None
@@ -156,6 +175,19 @@ def _cmd_sweep(args) -> int:
     return 0
 
 
+def _cmd_envelope(args) -> int:
+    from .envelope import default_grid, format_table, full_grid, run_envelope, write_outputs
+
+    if not 1 <= args.steps <= 1000:
+        raise ScenarioError(f"--steps {args.steps} (valid: 1 to 1000)")
+    grid = default_grid() if args.grid == "default" else full_grid()
+    cells = run_envelope(grid, [f for f in args.formulations.split(",") if f], args.scenario, args.set, args.steps,
+                         args.jobs)
+    print(format_table(cells))
+    print("wrote " + ", ".join(write_outputs(cells, args.out)))
+    return 0
+
+
 def _cmd_list(args) -> int:
     from pathlib import Path
 
@@ -175,7 +207,8 @@ def _cmd_list(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"run": _cmd_run, "check": _cmd_check, "sweep": _cmd_sweep, "list": _cmd_list}[args.command](args)
+        return {"run": _cmd_run, "check": _cmd_check, "sweep": _cmd_sweep, "envelope": _cmd_envelope,
+                "list": _cmd_list}[args.command](args)
     except WalksimError as exc:
         print(f"walksim: error: {exc}", file=sys.stderr)
         return 2

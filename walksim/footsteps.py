@@ -48,9 +48,12 @@ class Gait:
 
     Attributes:
         step_length: forward advance per step, in the walking frame [m].
-        step_lateral: sideways advance per step, in the walking frame [m] (+ = left).
-        step_width: lateral distance between the two feet [m].
-        yaw_per_step: change of heading per step [rad] (turning).
+        step_lateral: how much the leading foot opens beyond ``step_width`` on a sideways step
+            [m] (+ = left); the trailing foot closes back: the centre line moves this much every
+            two steps.
+        step_width: lateral distance between the two feet standing side by side [m].
+        yaw_per_step: angle the turning-side foot opens between the feet [rad] (+ = left); the
+            other foot closes it: the heading turns this much every two steps.
         n_steps: number of walking steps; one closing step brings the feet side by side.
         ss_samples: samples of single support per step.
         ds_samples: samples of double support per step.
@@ -80,24 +83,52 @@ class Gait:
 
 
 def reference_footsteps(gait: Gait) -> list[Footstep]:
-    """The reference plan: 2 standing feet, ``n_steps`` steps and one closing step."""
+    """The reference plan: 2 standing feet, ``n_steps`` steps and one closing step.
+
+    Each step is placed from the support foot as a walk engine places it: in the frame halfway
+    between the support foot's yaw and the new one, ``step_length`` ahead and the feet's distance
+    to the side. Sideways, the foot on the side of ``step_lateral`` (the leading foot) opens to
+    ``step_width + |step_lateral|`` and the other (trailing) foot closes back to ``step_width``,
+    never narrower; turning, the foot on the side of ``yaw_per_step`` opens the angle between the
+    feet by ``yaw_per_step`` and the other closes it to parallel, so the feet never cross. The
+    centre line thus moves ``step_lateral`` and turns ``yaw_per_step`` every two steps. The
+    closing step brings the swing foot parallel to the support foot, ``step_width`` beside it.
+    """
     support_side = "right" if gait.first_swing == "left" else "left"
     sides = [gait.first_swing, support_side]
-    centre = np.zeros(2)
-    heading = 0.0
-    poses = [(centre.copy(), heading), (centre.copy(), heading)]
-    for _ in range(gait.n_steps):
-        centre = centre + rotation(heading) @ np.array([gait.step_length, gait.step_lateral])
-        heading += gait.yaw_per_step
-        poses.append((centre.copy(), heading))
-    poses.append(poses[-1])  # closing step: side by side with the last one
-    steps = []
-    for index, (c, yaw) in enumerate(poses):
+    half = np.array([0.0, gait.step_width / 2])
+    steps = [
+        Footstep(0, sides[0], (half if sides[0] == "left" else -half).copy(), 0.0),
+        Footstep(1, sides[1], (half if sides[1] == "left" else -half).copy(), 0.0),
+    ]
+    for index in range(2, gait.n_steps + 3):
+        support = steps[-1]
         side = sides[index % 2]
-        lateral = gait.step_width / 2 if side == "left" else -gait.step_width / 2
-        position = c + rotation(yaw) @ np.array([0.0, lateral])
-        steps.append(Footstep(index, side, position, yaw))
+        sign = 1.0 if side == "left" else -1.0
+        closing = index == gait.n_steps + 2
+        forward = 0.0 if closing else gait.step_length
+        opens_sideways = not closing and sign * gait.step_lateral > 0
+        opens_turn = not closing and sign * gait.yaw_per_step > 0
+        width = gait.step_width + (abs(gait.step_lateral) if opens_sideways else 0.0)
+        yaw = support.yaw + (gait.yaw_per_step if opens_turn else 0.0)
+        offset = rotation((support.yaw + yaw) / 2) @ np.array([forward, sign * width])
+        steps.append(Footstep(index, side, support.position_in_world + offset, yaw))
     return steps
+
+
+def gait_from_command(vx: float, vy: float, yaw_rate: float, step_period: float) -> dict[str, float]:
+    """The step keys of a walk command given as velocities in the walking frame.
+
+    Args:
+        vx: forward velocity [m/s]; vy: sideways velocity [m/s] (+ = left); yaw_rate: [rad/s].
+        step_period: single plus double support of one step [s].
+
+    Returns ``step_length`` (one step advances the centre line by it), ``step_lateral`` and
+    ``yaw_per_step`` (the centre line moves and turns by them every two steps, see
+    ``reference_footsteps``), in [m, m, rad].
+    """
+    return {"step_length": vx * step_period, "step_lateral": 2 * vy * step_period,
+            "yaw_per_step": 2 * yaw_rate * step_period}
 
 
 @dataclass(frozen=True)

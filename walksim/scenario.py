@@ -18,6 +18,7 @@ import numpy as np
 
 from .errors import ConfigError, ScenarioError
 from .footsteps import Gait, Timeline, reference_footsteps
+from .gait_limits import gait_problem, leg_geometry, walk_command
 from .lipm import Lipm
 from .mpc.params import FORMULATIONS, Gains, MpcParams
 from .pushes import Push
@@ -79,14 +80,17 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
     },
     "gait": {
         "step_length": Key("float", 0.04, "Forward advance per step.", "m", -0.3, 0.3),
-        "step_lateral": Key("float", 0.0, "Sideways advance per step (+ = left).", "m", -0.2, 0.2),
-        "step_width": Key("float", 0.10, "Lateral distance between the feet.", "m", 0.02, 0.5),
-        "yaw_per_step": Key("float", 0.0, "Change of heading per step (turning).", "rad", -0.5, 0.5),
+        "step_lateral": Key("float", 0.0, "Sideways: the leading foot opens this much beyond step_width, the trailing one closes back (+ = left); the centre line moves this much every two steps.", "m", -0.2, 0.2),
+        "step_width": Key("float", 0.10, "Lateral distance between the feet standing side by side.", "m", 0.02, 0.5),
+        "yaw_per_step": Key("float", 0.0, "Turning: the turning-side foot opens this angle between the feet, the other closes it (+ = left); the heading turns this much every two steps.", "rad", -0.5, 0.5),
         "n_steps": Key("int", 8, "Walking steps before the closing step.", "", 0, 1000),
         "ss_samples": Key("int", 4, "Single support per step, in periods T.", "", 1, 100),
         "ds_samples": Key("int", 2, "Double support per step, in periods T.", "", 1, 100),
         "initial_ds_samples": Key("int", 4, "Double support before the first step, in periods T.", "", 1, 1000),
         "first_swing": Key("choice", "left", "Side of the first swinging foot.", choices=("left", "right")),
+        "vx": Key("float", None, "Walk command, instead of step_length: forward velocity; clipped to the walk envelope (said on stderr).", "m/s", -2.0, 2.0),
+        "vy": Key("float", None, "Walk command, instead of step_lateral: sideways velocity (+ = left); clipped to the walk envelope.", "m/s", -2.0, 2.0),
+        "yaw_rate": Key("float", None, "Walk command, instead of yaw_per_step: turning rate (+ = left); clipped to the walk envelope.", "rad/s", -5.0, 5.0),
     },
     "mpc": {
         "alpha": Key("float", 150.0, "Weight of the CoM velocity term of (14).", "", 0.0, 1e9),
@@ -172,6 +176,7 @@ class Scenario:
     fall: FallCriteria
     expect: dict[str, str]
     raw: dict = field(repr=False)
+    notes: tuple[str, ...] = ()  # one line each: what the loader changed (a walk command clipped)
 
     def with_plant(self, plant: str) -> "Scenario":
         from dataclasses import replace
@@ -330,8 +335,11 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
     try:
         lipm_raw = raw["lipm"]
         lipm = Lipm(T=lipm_raw["T"], N=lipm_raw["N"], com_height=lipm_raw["com_height"], gravity=lipm_raw["gravity"])
-        g = raw["gait"]
-        gait = Gait(**g)
+        gait_kwargs, notes, problem = walk_command(raw["gait"], doc.get("gait", {}), lipm.T)
+        if problem:
+            raise _error(path, *problem)
+        gait = Gait(**gait_kwargs)
+        raw["gait"].update(gait_kwargs)  # the steps a walk command turned into
         m = raw["mpc"]
         mpc = MpcParams(
             alpha=m["alpha"], beta=m["beta"], gamma=m["gamma"], zmp_box_left=tuple(m["zmp_box_left"]),
@@ -342,6 +350,9 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
     except ConfigError as exc:
         raise ScenarioError(f"{path}: {exc}") from None
     _check_rates(path, raw["sim"], lipm.T)
+    problem = gait_problem(reference_footsteps(gait), gait, mpc.safety_zone, lipm.com_height, leg_geometry(raw["model"]))
+    if problem:
+        raise _error(path, *problem)
     f = raw["formulations"]
     gains = {"fixed": Gains("fixed")}
     try:
@@ -375,7 +386,7 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
     expect = {k: v for k, v in raw["expect"].items() if v is not None}
     return Scenario(
         path, raw["name"] or Path(path).stem, raw["description"], raw["plant"], raw["duration"], raw["model"],
-        lipm, lipm_raw["mass"], gait, mpc, gains, pushes, FallCriteria(**raw["fall"]), expect, raw,
+        lipm, lipm_raw["mass"], gait, mpc, gains, pushes, FallCriteria(**raw["fall"]), expect, raw, tuple(notes),
     )
 
 
