@@ -122,3 +122,42 @@ def test_damping_lead_cancels_the_servo_lag_on_a_ramp(robot):
             data.ctrl[0] = speed * data.time + lead * speed
             mujoco.mj_step(hinge, data)
         assert speed * data.time - data.qpos[0] == pytest.approx(lag, abs=1e-4)
+
+
+LEFT_LEG, RIGHT_LEG = ("l_thigh", "l_shin", "l_sole"), ("r_thigh", "r_shin", "r_sole")
+
+
+def _can_touch(m, a: str, b: str) -> bool:
+    ga, gb = m.geom(a), m.geom(b)
+    return bool((ga.contype[0] & gb.conaffinity[0]) or (gb.contype[0] & ga.conaffinity[0]))
+
+
+def test_each_leg_collides_with_the_other_and_with_the_floor_not_with_itself(robot):
+    """Foot-foot, shin-shin, thigh-thigh and foot-shin pairs across the legs collide; no pair within
+    one leg does; every leg geom still touches the floor."""
+    m = robot.mj_model
+    for a in LEFT_LEG:
+        assert _can_touch(m, a, "floor")
+        for b in RIGHT_LEG:
+            assert _can_touch(m, a, b), (a, b)
+    for leg in (LEFT_LEG, RIGHT_LEG):
+        for a in leg:
+            for b in leg:
+                assert not _can_touch(m, a, b), (a, b)
+
+
+def test_standing_at_step_width_the_legs_do_not_touch_and_a_crossing_leg_does(robot):
+    """At `home` (feet 0.10 m apart) the legs are apart (the soles 24 mm); a left hip rolled inward to
+    its limit carries the left foot into the right leg, and MuJoCo reports that contact."""
+    m = robot.mj_model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    mujoco.mj_forward(m, d)
+    leg_ids = {m.geom(n).id for n in LEFT_LEG + RIGHT_LEG}
+    assert not [c for c in d.contact[: d.ncon] if c.geom1 in leg_ids and c.geom2 in leg_ids]
+    gap = mujoco.mj_geomDistance(m, d, m.geom("l_sole").id, m.geom("r_sole").id, 0.1, None)
+    assert gap == pytest.approx(0.024, abs=1e-6)
+    d.qpos[m.jnt_qposadr[m.joint("l_hip_roll").id]] = m.jnt_range[m.joint("l_hip_roll").id][0]
+    mujoco.mj_forward(m, d)
+    pairs = {frozenset((m.geom(c.geom1).name, m.geom(c.geom2).name)) for c in d.contact[: d.ncon]}
+    assert any(p <= set(LEFT_LEG + RIGHT_LEG) and len(p & set(LEFT_LEG)) == 1 for p in pairs), pairs

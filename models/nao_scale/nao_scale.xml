@@ -20,12 +20,18 @@
       <joint damping="0.3" armature="0.002"/>
       <position kp="10" forcerange="-2.3 2.3"/>
     </default>
-    <!-- Collision bitmasks: soles (1) and body geoms (2) touch the floor only; no self-collision. -->
+    <!-- Collision bitmasks: soles (1) and body geoms (2) touch the floor (conaffinity 3); the
+         geoms of the left leg (bit 4) touch those of the right leg (bit 8) and not their own
+         leg, so a swing foot or shin hitting the other leg is a contact (README.md, Contacts). -->
     <default class="sole">
       <geom type="box" contype="1" conaffinity="0" friction="1.0 0.02 0.001" condim="3" rgba="0.2 0.2 0.2 1"/>
+      <default class="sole_left"><geom contype="5" conaffinity="8"/></default>
+      <default class="sole_right"><geom contype="9" conaffinity="4"/></default>
     </default>
     <default class="body">
       <geom contype="2" conaffinity="0" rgba="0.85 0.85 0.9 1"/>
+      <default class="limb_left"><geom contype="6" conaffinity="8"/></default>
+      <default class="limb_right"><geom contype="10" conaffinity="4"/></default>
     </default>
   </default>
 
@@ -76,18 +82,18 @@
           <body name="l_thigh">
             <inertial pos="0.0014 0 -0.0450" mass="0.39" diaginertia="4.0e-4 4.0e-4 1.5e-4"/>
             <joint name="l_hip_pitch" class="leg" axis="0 1 0" range="-1.535889 0.484090"/>
-            <geom class="body" type="capsule" fromto="0 0 -0.015 0 0 -0.085" size="0.028"/>
+            <geom name="l_thigh" class="limb_left" type="capsule" fromto="0 0 -0.015 0 0 -0.085" size="0.028"/>
             <body name="l_tibia" pos="0 0 -0.100">
               <inertial pos="0.0040 0 -0.0480" mass="0.29" diaginertia="3.0e-4 3.0e-4 1.0e-4"/>
               <joint name="l_knee" class="leg" axis="0 1 0" range="-0.092346 2.112528"/>
-              <geom class="body" type="capsule" fromto="0 0 -0.015 0 0 -0.088" size="0.025"/>
+              <geom name="l_shin" class="limb_left" type="capsule" fromto="0 0 -0.015 0 0 -0.088" size="0.025"/>
               <body name="l_ankle" pos="0 0 -0.1029">
                 <inertial pos="0 0 0" mass="0.13" diaginertia="3e-5 3e-5 3e-5"/>
                 <joint name="l_ankle_pitch" class="leg" axis="0 1 0" range="-1.189516 0.922747"/>
                 <body name="l_foot">
                   <inertial pos="0.0250 0.0040 -0.0320" mass="0.16" diaginertia="1.0e-4 3.0e-4 3.0e-4"/>
                   <joint name="l_ankle_roll" class="leg_201" axis="1 0 0" range="-0.397880 0.769001"/>
-                  <geom name="l_sole" class="sole" pos="0.0315 0.006 -0.04019" size="0.0785 0.044 0.005"/>
+                  <geom name="l_sole" class="sole_left" pos="0.0315 0.006 -0.04019" size="0.0785 0.044 0.005"/>
                   <site name="l_sole" pos="0 0 -0.04519" size="0.005"/>
                 </body>
               </body>
@@ -104,18 +110,18 @@
           <body name="r_thigh">
             <inertial pos="0.0014 0 -0.0450" mass="0.39" diaginertia="4.0e-4 4.0e-4 1.5e-4"/>
             <joint name="r_hip_pitch" class="leg" axis="0 1 0" range="-1.535889 0.484090"/>
-            <geom class="body" type="capsule" fromto="0 0 -0.015 0 0 -0.085" size="0.028"/>
+            <geom name="r_thigh" class="limb_right" type="capsule" fromto="0 0 -0.015 0 0 -0.085" size="0.028"/>
             <body name="r_tibia" pos="0 0 -0.100">
               <inertial pos="0.0040 0 -0.0480" mass="0.29" diaginertia="3.0e-4 3.0e-4 1.0e-4"/>
               <joint name="r_knee" class="leg" axis="0 1 0" range="-0.092346 2.112528"/>
-              <geom class="body" type="capsule" fromto="0 0 -0.015 0 0 -0.088" size="0.025"/>
+              <geom name="r_shin" class="limb_right" type="capsule" fromto="0 0 -0.015 0 0 -0.088" size="0.025"/>
               <body name="r_ankle" pos="0 0 -0.1029">
                 <inertial pos="0 0 0" mass="0.13" diaginertia="3e-5 3e-5 3e-5"/>
                 <joint name="r_ankle_pitch" class="leg" axis="0 1 0" range="-1.189516 0.922747"/>
                 <body name="r_foot">
                   <inertial pos="0.0250 -0.0040 -0.0320" mass="0.16" diaginertia="1.0e-4 3.0e-4 3.0e-4"/>
                   <joint name="r_ankle_roll" class="leg_201" axis="1 0 0" range="-0.769001 0.397880"/>
-                  <geom name="r_sole" class="sole" pos="0.0315 -0.006 -0.04019" size="0.0785 0.044 0.005"/>
+                  <geom name="r_sole" class="sole_right" pos="0.0315 -0.006 -0.04019" size="0.0785 0.044 0.005"/>
                   <site name="r_sole" pos="0 0 -0.04519" size="0.005"/>
                 </body>
               </body>
