@@ -1,0 +1,42 @@
+"""``walksim envelope``: the grid, its cells and its outputs (on the ideal LIPM plant, a few steps)."""
+
+import csv
+import json
+
+from walksim.cli import main
+from walksim.envelope import EnvelopeGait, default_grid, full_grid, run_envelope, write_outputs
+from walksim.gait_limits import ENVELOPE
+
+
+def test_grids_stay_inside_the_envelope_and_reach_its_limits():
+    """Every gait of both grids is inside ENVELOPE; the default grid reaches each limit of step
+    length, opening lateral step and turning (both directions) and both extreme single supports."""
+    for grid in (default_grid(), full_grid()):
+        for g in grid:
+            for name in ENVELOPE:
+                lo, hi = ENVELOPE[name]
+                assert lo <= getattr(g, name) <= hi
+    d = default_grid()
+    for name in ENVELOPE:
+        assert {min(getattr(g, name) for g in d), max(getattr(g, name) for g in d)} == set(ENVELOPE[name])
+    assert {g.ss_samples for g in d} == {3, 4, 5}
+
+
+def test_cells_report_outcome_timing_and_a_refused_gait(tmp_path):
+    """On the ideal plant a step lands on time where it was planned; a gait outside the safety zone
+    is a 'refused' cell carrying the loader's message; CSV and JSON hold every cell."""
+    grid = [EnvelopeGait(0.04, 0.0, 0.2, 4), EnvelopeGait(0.08, 0.0, 0.0, 4)]
+    cells = run_envelope(grid, ["fixed", "l1"], overrides=["plant='lipm'", "mpc.safety_zone=[-0.06, 0.06, -0.02, 0.06]"],
+                         n_steps=4, jobs=1, progress=None)
+    assert [c.outcome for c in cells] == ["no_fall", "no_fall", "refused", "refused"]
+    assert cells[0].touchdown_error_max == 0.0 and cells[0].landing_error_max == 0.0 and cells[0].steps_landed == 5
+    assert "gait.step_length: 0.08" in cells[2].detail
+    paths = write_outputs(cells, str(tmp_path / "env"))
+    with open(paths[0]) as f:
+        assert len(list(csv.DictReader(f))) == 4
+    assert len(json.load(open(paths[1]))) == 4
+
+
+def test_cli_refuses_bad_input_with_status_2(capsys):
+    assert main(["envelope", "--formulations", "l3"]) == 2
+    assert "--formulations" in capsys.readouterr().err
