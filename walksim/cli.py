@@ -90,7 +90,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     env.add_argument("scenario", nargs="?", help="scenario whose other keys the gaits override (default: the schema's defaults)")
     env.add_argument("--grid", choices=("default", "full"), default="default",
-                     help="default: the envelope's limits and corners (15 gaits); full: forward x turning and forward x sideways at 3 single supports (108 gaits)")
+                     help="default: the envelope's limits and corners (18 gaits); full: forward x turning and forward x sideways at 3 single supports (108 gaits)")
     env.add_argument("--formulations", default=",".join(FORMULATIONS), help=f"comma-separated (default: {','.join(FORMULATIONS)})")
     env.add_argument("--steps", type=int, default=20, help="walking steps per run (default: 20)")
     env.add_argument("--out", default="envelope", help="output stem (default: envelope)")
