@@ -173,6 +173,12 @@ def run_envelope(grid: list[EnvelopeGait], formulations: list[str], base: str | 
     return cells  # type: ignore[return-value]
 
 
+def read_cells(path: str) -> list[EnvelopeCell]:
+    """The cells of an OUT.json written by ``write_outputs``."""
+    with open(path) as f:
+        return [EnvelopeCell(**row) for row in json.load(f)]
+
+
 def write_outputs(cells: list[EnvelopeCell], out: str) -> list[str]:
     """OUT.csv, OUT.json and OUT.png (fall / no-fall, touch-down and landing errors per gait and
     formulation); each written to a temporary file and renamed into place."""
@@ -227,13 +233,14 @@ def _figure(cells: list[EnvelopeCell], path: str) -> None:
                 c = index[(*g, f)]
                 mark = {"fall": "FALL", "refused": "refused", "error": "error"}.get(c.outcome)
                 text = mark if mark else ("-" if np.isnan(values[i, j]) else f"{values[i, j]:.0f}")
-                ax.text(j, i, text, ha="center", va="center", fontsize=6,
-                        color="red" if c.outcome == "fall" else "black")
+                box = dict(facecolor="black", edgecolor="none", pad=1) if mark else None
+                ax.text(j, i, text, ha="center", va="center", fontsize=6, color="white" if mark else "black",
+                        fontweight="bold" if mark else "normal", bbox=box)
         ax.set_xticks(range(len(forms)), forms, fontsize=7)
         ax.set_title(title, fontsize=8)
         fig.colorbar(im, ax=ax, shrink=0.6)
     axes[0].set_yticks(range(len(gaits)), labels, fontsize=6)
-    fig.suptitle("walk envelope, unpushed: FALL in red, numbers per gait and formulation", fontsize=9)
+    fig.suptitle("walk envelope, unpushed: numbers per gait and formulation (FALL: the run fell)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
