@@ -2,23 +2,41 @@
 
 import os
 import time
+from pathlib import Path
 
-from walksim._kernel_cache import UNUSED_FOR, cache_directory, prune
+import walksim
+from walksim._kernel_cache import UNUSED_FOR, cache_directory, kernel_sources, prune
 
 
-def test_a_change_in_any_source_file_gives_another_cache_directory(tmp_path):
+def test_the_directory_follows_the_kernel_sources_and_nothing_else(tmp_path):
     """numba alone would reuse a caller's cache after a change in a kernel it calls from another
-    file; the directory follows the contents of every source file, so it does not."""
+    file; the directory follows the kernel modules and what they import (transitively), so it
+    does not, while an edit to a module outside that set keeps the compiled kernels."""
     package = tmp_path / "pkg"
     (package / "sub").mkdir(parents=True)
-    (package / "caller.py").write_text("x = 1\n")
-    (package / "sub" / "callee.py").write_text("y = 2\n")
+    (package / "caller.py").write_text("import numba\nfrom .sub.callee import f\n\n@numba.njit(cache=True)\ndef g():\n    return f()\n")
+    (package / "sub" / "callee.py").write_text("from ..constants import K\n\ndef f():\n    return K\n")
+    (package / "constants.py").write_text("K = 1\n")
+    (package / "cli.py").write_text("from .caller import g\n")
+    assert [p.relative_to(package).as_posix() for p in kernel_sources(package)] == ["caller.py", "constants.py", "sub/callee.py"]
     first = cache_directory(package, tmp_path / "cache")
-    (package / "sub" / "callee.py").write_text("y = 3\n")
-    second = cache_directory(package, tmp_path / "cache")
-    (package / "sub" / "callee.py").write_text("y = 2\n")
-    assert first != second and cache_directory(package, tmp_path / "cache") == first
+    (package / "cli.py").write_text("from .caller import g  # an edit\n")
+    assert cache_directory(package, tmp_path / "cache") == first
+    for name, text in (("sub/callee.py", "from ..constants import K\n\ndef f():\n    return -K\n"), ("constants.py", "K = 2\n")):
+        old = (package / name).read_text()
+        (package / name).write_text(text)
+        assert cache_directory(package, tmp_path / "cache") != first
+        (package / name).write_text(old)
+    assert cache_directory(package, tmp_path / "cache") == first
     assert first.parent == tmp_path / "cache" and first.name.startswith("numba-")
+
+
+def test_no_kernel_depends_on_the_command_line_the_scenario_loader_or_the_recorder():
+    """An edit to cli.py, scenario.py or log.py recompiles no kernel; fused.py's callees count."""
+    package = Path(walksim.__file__).resolve().parent
+    names = {p.relative_to(package).as_posix() for p in kernel_sources(package)}
+    assert not names & {"cli.py", "scenario.py", "log.py", "check.py", "sweep.py", "run.py", "resources.py"}
+    assert {"mpc/fused.py", "mpc/fixedqp.py", "mpc/qp.py", "mpc/window.py", "mpc/boxqp.py"} <= names
 
 
 def test_prune_removes_only_directories_unused_for_a_week(tmp_path):

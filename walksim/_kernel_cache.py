@@ -1,33 +1,89 @@
-"""Where numba keeps walksim's compiled kernels: one directory per version of the package's sources.
+"""Where numba keeps walksim's compiled kernels, and the one line a user sees while they compile.
 
 numba invalidates a cached kernel only when its own source file changes, not when a kernel it
 calls from another file does (``mpc/fused.py`` compiles in ``mpc/fixedqp.py``, ``mpc/qp.py`` and
 ``mpc/window.py``): after an edit or a ``git pull`` that touches only the callee, the caller would
-load stale machine code. The cache directory is therefore keyed on a hash of every source file of
-the package (about 1 ms to compute), under ``$XDG_CACHE_HOME/walksim`` (default
-``~/.cache/walksim``, about 5 MB a version); a version's directory that no process has used for
-a week is removed (two checkouts side by side keep theirs). ``NUMBA_CACHE_DIR``, if set, is left
-as the user set it.
+load stale machine code. The cache directory is therefore keyed on a hash of the kernel sources:
+every module that defines a kernel and every walksim module such a module imports, transitively
+(a kernel can call a kernel, or freeze a constant, only from a module its file imports). An edit
+to any other file (``cli.py``, ``scenario.py``, ``log.py``, ...) keeps the compiled kernels. The
+directory is under ``$XDG_CACHE_HOME/walksim`` (default ``~/.cache/walksim``, about 5 MB a
+version); a version's directory that no process has used for a week is removed (two checkouts
+side by side keep theirs). ``NUMBA_CACHE_DIR``, if set, is left as the user set it.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import os
+import re
 import shutil
+import sys
 import time
 from pathlib import Path
 
 import numba
 
 UNUSED_FOR = 7 * 24 * 3600.0  # [s]
+# Measured with scripts/bench_cold_start.py (push_lateral, l1, an idle core); said to the user only.
+COMPILE_SECONDS = 15
+_DEFINES_KERNEL = re.compile(rb"^\s*@(numba\.)?(njit|jit)\b", re.MULTILINE)
+
+
+def _imported(module: tuple[str, ...], tree: ast.AST, modules: dict[tuple[str, ...], Path]) -> set[tuple[str, ...]]:
+    """The modules of the package (keys of ``modules``, path parts without ``.py``) that the
+    module ``module`` imports; ``package`` itself is the top-level name ``walksim``."""
+    found: set[tuple[str, ...]] = set()
+
+    def add(parts: tuple[str, ...], names: list[str]) -> None:
+        for candidate in (parts, parts + ("__init__",), *(parts + (n,) for n in names)):
+            if candidate in modules:
+                found.add(candidate)
+
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            names = [a.name for a in node.names]
+            if node.level:
+                base = module[: len(module) - node.level]
+            elif node.module and node.module.split(".")[0] == "walksim":
+                base, node_module = (), ".".join(node.module.split(".")[1:])
+                add(tuple(node_module.split(".")) if node_module else (), names)
+                continue
+            else:
+                continue
+            add(base + tuple(node.module.split(".")) if node.module else base, names)
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                parts = a.name.split(".")
+                if parts[0] == "walksim":
+                    add(tuple(parts[1:]), [])
+    return found
+
+
+def kernel_sources(package: Path) -> list[Path]:
+    """The ``*.py`` files under ``package`` that compiled kernels can depend on: the modules that
+    define a kernel (``@numba.njit``) and, transitively, the package's modules they import. Sorted."""
+    modules = {p.relative_to(package).with_suffix("").parts: p for p in package.rglob("*.py")}
+    todo = [m for m, p in modules.items() if _DEFINES_KERNEL.search(p.read_bytes())]
+    seen = set(todo)
+    while todo:
+        module = todo.pop()
+        try:
+            tree = ast.parse(modules[module].read_bytes())
+        except SyntaxError:
+            continue  # its import fails anyway
+        for dep in _imported(module, tree, modules) - seen:
+            seen.add(dep)
+            todo.append(dep)
+    return sorted(modules[m] for m in seen)
 
 
 def cache_directory(package: Path, root: Path) -> Path:
-    """``root / numba-<hash>``, the hash of the relative path and contents of every ``*.py`` under
-    ``package``."""
+    """``root / numba-<hash>``, the hash of the relative path and contents of the kernel sources
+    (``kernel_sources``) under ``package``."""
     digest = hashlib.sha1()
-    for path in sorted(package.rglob("*.py")):
+    for path in kernel_sources(package):
         digest.update(str(path.relative_to(package)).encode())
         digest.update(path.read_bytes())
     return root / f"numba-{digest.hexdigest()[:16]}"
@@ -44,8 +100,54 @@ def prune(root: Path, current: Path, now: float) -> None:
             pass
 
 
+class _CompileNotice(numba.core.event.Listener):
+    """Says once per process, on stderr, that walksim's kernels are being compiled (numba fires
+    ``numba:compile`` only on a cache miss, never when it loads a kernel)."""
+
+    said = False
+    compiles = 0  # kernels compiled in this process (walksim's and the numba functions they call)
+
+    def on_start(self, event) -> None:
+        _CompileNotice.compiles += 1
+        if not _CompileNotice.said and getattr(event.data["dispatcher"].py_func, "__module__", "").startswith("walksim"):
+            _CompileNotice.said = True
+            print(f"walksim: compiling kernels, once (about {COMPILE_SECONDS} s)", file=sys.stderr, flush=True)
+
+    def on_end(self, event) -> None:
+        pass
+
+
+def _quiet_slice_errors() -> None:
+    """Give numba's array-slice assignment its plain error message instead of one that formats
+    the two shapes: that formatting compiles numba's string machinery into the first kernel with a
+    slice assignment (about 10 % of the cold compile time). A shape mismatch there is a walksim
+    bug either way; the message still says what happened, only without the shapes."""
+    try:
+        from numba.core.extending import overload
+        from numba.np import arrayobj
+    except ImportError:
+        return
+    if not hasattr(arrayobj, "raise_with_shape_context") or getattr(arrayobj, "_walksim_plain", False):
+        return
+
+    def raise_slice_mismatch(src_shapes, index_shape):
+        raise NotImplementedError
+
+    @overload(raise_slice_mismatch)
+    def _impl(src_shapes, index_shape):
+        def impl(src_shapes, index_shape):
+            raise ValueError("cannot assign slice from input of different size")
+        return impl
+
+    arrayobj.raise_with_shape_context = raise_slice_mismatch
+    arrayobj._walksim_plain = True
+
+
 def configure() -> None:
-    """Point numba's cache at this version's directory (call before any kernel is defined)."""
+    """Point numba's cache at this version's directory and install the compile notice (call
+    before any kernel is defined)."""
+    numba.core.event.register("numba:compile", _CompileNotice())
+    _quiet_slice_errors()
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
     root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "walksim"
@@ -57,3 +159,23 @@ def configure() -> None:
         return  # not writable: numba falls back to its own locations
     prune(root, current, time.time())
     numba.config.CACHE_DIR = str(current)
+
+
+def warm_up(jobs: list[tuple[str, str]]) -> None:
+    """Compile in this process the kernels that the (scenario file, formulation) runs ``jobs``
+    use, so that the workers of a process pool load them from the cache instead of each compiling
+    them again: a short run (1 s simulated) of the first scenario of each (plant, formulation).
+    When the first such run compiled nothing, the cache is warm and the others are skipped."""
+    from .run import run_scenario
+    from .scenario import load_scenario
+
+    done = set()
+    for path, formulation in jobs:
+        scenario = load_scenario(path, ["duration=1.0"])
+        if (scenario.plant, formulation) in done:
+            continue
+        before = _CompileNotice.compiles
+        run_scenario(scenario, formulation, push=False)
+        if not done and _CompileNotice.compiles == before:
+            return
+        done.add((scenario.plant, formulation))

@@ -12,7 +12,6 @@ import math
 import time
 
 import mujoco
-import numba
 import numpy as np
 
 from .errors import ScenarioError
@@ -51,15 +50,13 @@ def sole_pose_in_world(data: mujoco.MjData, site: str) -> np.ndarray:
     return np.array([s.xpos[0], s.xpos[1], np.arctan2(R[1, 0], R[0, 0])])
 
 
-@numba.njit(cache=True)
-def _floor_touch(pairs, floor, soles):
-    """The first geom other than a sole in contact with the floor, or -1."""
-    for i in range(pairs.shape[0]):
-        a, b = pairs[i, 0], pairs[i, 1]
-        other = b if a == floor else (a if b == floor else -1)
-        if other >= 0 and not soles[other]:
-            return other
-    return -1
+def _floor_touch(pairs: np.ndarray, floor: int, soles: np.ndarray) -> int:
+    """The first geom other than a sole in contact with the floor, or -1 (``pairs``: (ncon, 2)
+    geom ids of the contacts; ``soles``: (ngeom,) bool mask). numpy, not a kernel: a few
+    contacts a tick, and closed_loop.py then holds no compiled code to recompile on an edit."""
+    other = np.where(pairs[:, 0] == floor, pairs[:, 1], np.where(pairs[:, 1] == floor, pairs[:, 0], -1))
+    hits = np.flatnonzero((other >= 0) & ~soles[np.maximum(other, 0)])
+    return int(other[hits[0]]) if hits.size else -1
 
 
 def _fall(model, data, scenario: Scenario, floor: int, soles: np.ndarray, torso: int, com_z: float, nominal_z: float):

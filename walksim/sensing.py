@@ -41,8 +41,12 @@ def sense_soles(model: mujoco.MjModel, data: mujoco.MjData, sole_geoms: dict[str
     """
     sides = list(sole_geoms)
     c = data.contact
+    # The contact fields are strided views of MuJoCo's contact structs, contiguous only with
+    # 0 or 1 contact: passed as they are, numba compiled the kernel twice (one per layout).
+    contiguous = np.ascontiguousarray
     zmp, force, hull, margin = _sense(
-        c.geom, c.frame, c.efc_address, c.dim, c.friction, c.pos, data.efc_force,
+        contiguous(c.geom), contiguous(c.frame), contiguous(c.efc_address), contiguous(c.dim),
+        contiguous(c.friction), contiguous(c.pos), data.efc_force,
         model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL, np.array([sole_geoms[s] for s in sides]),
         data.geom_xpos, data.geom_xmat, model.geom_size,
     )
@@ -128,9 +132,16 @@ def _box_bottom_corners(geom_xpos, geom_xmat, geom_size, geoms):
 def convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (monotone chain) of planar points (k, 2); collinear points dropped."""
     n = points.shape[0]
-    order = np.argsort(points[:, 1], kind="mergesort")
-    order = order[np.argsort(points[order, 0], kind="mergesort")]  # by x, then y
-    pts = points[order]
+    # Sorted by x, then y, ties in input order: an insertion sort (at most 8 points here), since
+    # numba's stable argsort took a tenth of the cold compile time.
+    pts = points.copy()
+    for i in range(1, n):
+        x, y = pts[i, 0], pts[i, 1]
+        j = i - 1
+        while j >= 0 and (pts[j, 0] > x or (pts[j, 0] == x and pts[j, 1] > y)):
+            pts[j + 1, 0], pts[j + 1, 1] = pts[j, 0], pts[j, 1]
+            j -= 1
+        pts[j + 1, 0], pts[j + 1, 1] = x, y
     if n <= 2:
         return pts.copy()
     hull = np.empty((2 * n, 2))
