@@ -14,9 +14,10 @@ import mujoco
 
 from walksim.closed_loop import LoopProbe
 from walksim.robot import Robot
+from walksim.resources import scenarios_dir
 from walksim.sensing import convex_hull, polygon_margin, sense_soles
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = scenarios_dir()  # the shipped ones: the tests also run against the installed wheel
 
 
 @pytest.mark.parametrize("formulation", ["fixed", "l2", "l1", "linf"])

@@ -3,13 +3,14 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 from rerun.chunk import RrdReader
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+from walksim.resources import scenarios_dir
+
+SCENARIOS = scenarios_dir()  # the shipped ones: the tests also run against the installed wheel
 
 
 def _chunks(path):

@@ -1,6 +1,5 @@
 """The NAO-scale MJCF model in MuJoCo and Pinocchio."""
 
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -8,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 from walksim.robot import Robot
+from walksim.resources import scenarios_dir
 
 
 @pytest.fixture(scope="module")
@@ -107,7 +107,7 @@ def test_damping_lead_cancels_the_servo_lag_on_a_ramp(robot):
     a = robot.joint_names.index("l_hip_roll")
     dof = model.jnt_dofadr[model.actuator_trnid[a, 0]]
     b, kp, armature = model.dof_damping[dof], model.actuator_gainprm[a, 0], model.dof_armature[dof]
-    ctrl = WalkingController(robot, load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "walk_forward.toml"),
+    ctrl = WalkingController(robot, load_scenario(scenarios_dir() / "walk_forward.toml"),
                              "fixed", robot.home_qpos)
     assert ctrl.damping_lead[a] == pytest.approx(b / kp, rel=1e-12)
     hinge = mujoco.MjModel.from_xml_string(f"""

@@ -3,15 +3,15 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
 from walksim.cli import main
+from walksim.resources import scenarios_dir
 from walksim.run import run_scenario
 from walksim.scenario import load_scenario
 
-PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper.toml"
+PAPER = scenarios_dir() / "paper.toml"
 
 
 def test_fixed_does_not_survive_the_paper_push_and_says_why():

@@ -1,16 +1,16 @@
 """Scenario loading: defaults, overrides, every kind of bad input, and random documents."""
 
 import tomllib
-from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from walksim.errors import ScenarioError
+from walksim.resources import scenarios_dir
 from walksim.scenario import SCHEMA, load_scenario, scenario_from_dict, schema_markdown
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = scenarios_dir()  # the shipped ones: the tests also run against the installed wheel
 
 
 def test_every_shipped_scenario_loads_and_expects_all_four_formulations():

@@ -161,17 +161,17 @@ def configure() -> None:
     numba.config.CACHE_DIR = str(current)
 
 
-def warm_up(jobs: list[tuple[str, str]]) -> None:
+def warm_up(jobs: list[tuple[str, str]], overrides: list[str] = ()) -> None:
     """Compile in this process the kernels that the (scenario file, formulation) runs ``jobs``
     use, so that the workers of a process pool load them from the cache instead of each compiling
-    them again: a short run (1 s simulated) of the first scenario of each (plant, formulation).
+    them again: a short run (1 s simulated, ``overrides`` applied) of the first scenario of each (plant, formulation).
     When the first such run compiled nothing, the cache is warm and the others are skipped."""
     from .run import run_scenario
     from .scenario import load_scenario
 
     done = set()
     for path, formulation in jobs:
-        scenario = load_scenario(path, ["duration=1.0"])
+        scenario = load_scenario(path, [*overrides, "duration=1.0"])
         if (scenario.plant, formulation) in done:
             continue
         before = _CompileNotice.compiles

@@ -10,6 +10,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from ._kernel_cache import warm_up
 from .errors import ScenarioError
 from .scenario import load_scenario
 
@@ -90,6 +91,8 @@ def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = No
         for formulation in sc.expect:
             work.append((str(f), sc.name, formulation, list(overrides), rerun_dir))
     jobs = jobs or os.cpu_count() or 1
+    if jobs > 1 and len(work) > 1:
+        warm_up([(w[0], w[2]) for w in work], list(overrides))  # compile here once, not in every worker
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         return list(pool.map(_run_one, work))
 

@@ -11,10 +11,12 @@ from .errors import ScenarioError, WalksimError
 from .mpc.params import FORMULATIONS
 
 EXAMPLES = """examples:
+  walksim run push_lateral --formulation l1          (a shipped scenario, by name)
   walksim run scenarios/push_lateral.toml --formulation l1
   walksim run scenarios/paper.toml --plant lipm --formulation fixed --json out.json
   walksim run scenarios/walk_forward.toml --set gait.step_length=0.05 --no-push
   walksim check scenarios/
+  walksim list                                       (the shipped scenarios)
   walksim list scenarios/
 """
 
@@ -37,7 +39,7 @@ def _parser() -> argparse.ArgumentParser:
         "exit status: 0 when the outcome matches the scenario's expectation (or there is none), 1 when not, 2 on bad input",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    run.add_argument("scenario", help="scenario TOML file")
+    run.add_argument("scenario", help="scenario TOML file, or the name of a shipped one (walksim list)")
     run.add_argument("--plant", choices=("mujoco", "lipm"), help="override the scenario's plant")
     run.add_argument("--formulation", choices=FORMULATIONS, default="l1", help="footstep formulation (default: l1)")
     run.add_argument("--no-push", action="store_true", help="drop the scenario's pushes")
@@ -53,7 +55,7 @@ def _parser() -> argparse.ArgumentParser:
         "exit status: 0 when every outcome matches, 1 on any mismatch (a crashed run is one), 2 on bad input",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    chk.add_argument("paths", nargs="*", default=["scenarios"], help="scenario files or directories (default: scenarios)")
+    chk.add_argument("paths", nargs="*", help="scenario files or directories (default: the shipped scenarios)")
     chk.add_argument("--json", metavar="OUT", help="write the table as JSON")
     chk.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
     chk.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a key in every scenario")
@@ -67,7 +69,7 @@ def _parser() -> argparse.ArgumentParser:
         "writes OUT.csv, OUT.json and OUT.png (polar plot of the recovery frontier)",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    sw.add_argument("scenario", help="scenario TOML file with one [[pushes]] timed by step")
+    sw.add_argument("scenario", help="scenario TOML file (or a shipped one's name) with one [[pushes]] timed by step")
     sw.add_argument("--formulations", default="fixed,l1,linf", help="comma-separated (default: fixed,l1,linf)")
     sw.add_argument("--directions", type=int, default=8, help="push directions, evenly spaced over 360 deg (default: 8)")
     sw.add_argument("--phases", default="0.5", help="comma-separated fractions of the single support (default: 0.5)")
@@ -80,15 +82,18 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     sw.add_argument("--rerun-dir", metavar="DIR", help="keep, per cell, the recording of the smallest impulse that fell")
 
-    lst = sub.add_parser("list", help="list scenarios with their descriptions", epilog="example:\n  walksim list scenarios/", formatter_class=argparse.RawDescriptionHelpFormatter)
-    lst.add_argument("directory", nargs="?", default="scenarios")
+    lst = sub.add_parser("list", help="list scenarios with their descriptions (default: the shipped ones)",
+                         epilog="examples:\n  walksim list\n  walksim list my_scenarios/", formatter_class=argparse.RawDescriptionHelpFormatter)
+    lst.add_argument("directory", nargs="?", help="folder of scenario files (default: the shipped scenarios)")
     return p
 
 
 def _cmd_run(args) -> int:
+    from .resources import scenario_path
     from .run import run_scenario
     from .scenario import load_scenario
 
+    args.scenario = str(scenario_path(args.scenario))
     scenario = load_scenario(args.scenario, args.set)
     if args.plant:
         scenario = scenario.with_plant(args.plant)
@@ -117,8 +122,9 @@ def _cmd_run(args) -> int:
 
 def _cmd_check(args) -> int:
     from .check import format_table, run_check, write_json
+    from .resources import scenarios_dir
 
-    rows = run_check(args.paths, args.set, args.jobs, args.rerun_dir)
+    rows = run_check(args.paths or [str(scenarios_dir())], args.set, args.jobs, args.rerun_dir)
     print(format_table(rows))
     if args.json:
         write_json(rows, args.json)
@@ -126,7 +132,10 @@ def _cmd_check(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
+    from .resources import scenario_path
     from .sweep import run_sweep, write_outputs
+
+    args.scenario = str(scenario_path(args.scenario))
 
     formulations = [f for f in args.formulations.split(",") if f]
     bad = [f for f in formulations if f not in FORMULATIONS]
@@ -159,9 +168,10 @@ def _cmd_sweep(args) -> int:
 def _cmd_list(args) -> int:
     from pathlib import Path
 
+    from .resources import scenarios_dir
     from .scenario import load_scenario
 
-    directory = Path(args.directory)
+    directory = Path(args.directory) if args.directory else scenarios_dir()
     if not directory.is_dir():
         raise ScenarioError(f"{directory}: no such directory")
     files = sorted(directory.glob("*.toml"))

@@ -17,17 +17,11 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from .errors import WalksimError
-
-MODELS = Path(__file__).resolve().parents[1] / "models"
-
+from .resources import model_folder, robot_file
 
 def model_dir(name: str) -> Path:
-    """Folder of a model under ``models/``."""
-    path = MODELS / name
-    if not (path / "scene.xml").is_file():
-        raise WalksimError(f"model {name!r} not found under {MODELS} (valid: {sorted(p.name for p in MODELS.iterdir() if p.is_dir())})")
-    return path
+    """Folder of a model: a shipped model's name or a model folder's path (``resources``)."""
+    return model_folder(name)
 
 
 @dataclass
@@ -35,7 +29,7 @@ class Robot:
     """MuJoCo model of the scene and Pinocchio model of the robot, with name-to-index maps.
 
     Attributes:
-        name: model folder name.
+        name: model folder name (a shipped model's, or the last part of a model folder's path).
         mj_model: MuJoCo model of ``scene.xml`` (robot, floor, light).
         pin_model: Pinocchio model of the robot file (free-flyer root).
         joint_names: actuated joint names, in actuator order.
@@ -48,11 +42,12 @@ class Robot:
 
     @classmethod
     def load(cls, name: str = "nao_scale") -> "Robot":
+        """The shipped model ``name``, or the model folder at the path ``name``."""
         folder = model_dir(name)
         mj_model = mujoco.MjModel.from_xml_path(str(folder / "scene.xml"))
-        pin_model = pin.buildModelFromMJCF(str(folder / f"{name}.xml"))
+        pin_model = pin.buildModelFromMJCF(str(robot_file(folder)))
         joints = [mj_model.joint(mj_model.actuator_trnid[a, 0]).name for a in range(mj_model.nu)]
-        return cls(name, mj_model, pin_model, joints)
+        return cls(folder.name, mj_model, pin_model, joints)
 
     # Index maps: MuJoCo qpos / qvel addresses and Pinocchio q / v indices of each actuated joint.
     @cached_property

@@ -69,7 +69,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
     "description": Key("str", "", "One line: what the scenario shows."),
     "plant": Key("choice", "mujoco", "Plant the controller drives.", choices=("mujoco", "lipm")),
     "duration": Key("float", 10.0, "Simulated time.", "s", 0.1, 600.0),
-    "model": Key("choice", "nao_scale", "Robot model (folder under models/).", choices=("nao_scale",)),
+    "model": Key("str", "nao_scale", "Robot model: a shipped one (nao_scale) or the path of a model folder, relative to the scenario file (models/README.md)."),
     "lipm": {
         "T": Key("float", 0.1, "MPC sampling period.", "s", 0.005, 1.0),
         "N": Key("int", 15, "Preview horizon in periods.", "", 2, 200),
@@ -321,8 +321,9 @@ def _check_rates(path: str, sim: dict, T: float) -> None:
 def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str] | None = None) -> Scenario:
     """Validate a parsed document into a Scenario (see ``load_scenario``)."""
     raw = _merge(path, "", SCHEMA, doc)
+    model = _model(path, raw["model"])
     if body_names is None and raw["plant"] == "mujoco" and doc.get("pushes"):
-        body_names = _model_bodies(raw["model"])
+        body_names = _model_bodies(model)
     pushes_doc = doc.get("pushes", [])
     if not isinstance(pushes_doc, list):
         raise _error(path, "pushes", "expected an array of tables [[pushes]]")
@@ -374,18 +375,35 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
         pushes.append(Push(np.array(p["force"]), start, p["duration"], p["body"]))
     expect = {k: v for k, v in raw["expect"].items() if v is not None}
     return Scenario(
-        path, raw["name"] or Path(path).stem, raw["description"], raw["plant"], raw["duration"], raw["model"],
+        path, raw["name"] or Path(path).stem, raw["description"], raw["plant"], raw["duration"], model,
         lipm, lipm_raw["mass"], gait, mpc, gains, pushes, FallCriteria(**raw["fall"]), expect, raw,
     )
+
+
+def _model(path: str, model: str) -> str:
+    """A shipped model's name as it is; a model folder's path resolved (relative to the scenario
+    file) and checked against the contract of ``resources``: one line naming what it lacks."""
+    from .resources import check_model, model_folder, shipped_models
+
+    if model in shipped_models():
+        return model
+    try:
+        folder = model_folder(model, Path(path).parent)
+    except ScenarioError as exc:
+        raise _error(path, "model", str(exc)) from None
+    missing = check_model(folder)
+    if missing:
+        raise _error(path, "model", f"{folder} lacks {'; '.join(missing)} (valid: a model folder as in models/README.md)")
+    return str(folder.resolve())
 
 
 def _model_bodies(model: str) -> list[str]:
     """Body names of a model's MJCF (for checking where pushes act)."""
     import mujoco
 
-    from .robot import model_dir
+    from .resources import model_folder, robot_file
 
-    m = mujoco.MjModel.from_xml_path(str(model_dir(model) / f"{model}.xml"))
+    m = mujoco.MjModel.from_xml_path(str(robot_file(model_folder(model))))
     return [m.body(i).name for i in range(1, m.nbody)]
 
 

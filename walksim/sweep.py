@@ -18,6 +18,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from statistics import median
 
+from ._kernel_cache import warm_up
 from .errors import ScenarioError
 from .footsteps import reference_footsteps
 from .scenario import load_scenario
@@ -137,7 +138,10 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
         for f in formulations for i in range(directions) for p in phases
     ]
     cells = []
-    with ProcessPoolExecutor(max_workers=jobs or os.cpu_count() or 1) as pool:
+    jobs = jobs or os.cpu_count() or 1
+    if jobs > 1 and len(jobs_list) > 1:
+        warm_up([(path, f) for f in formulations], list(overrides))  # compile here once, not in every worker
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
         futures = [pool.submit(_cell, j) for j in jobs_list]
         for n, fut in enumerate(as_completed(futures), 1):
             cells.append(fut.result())
@@ -152,7 +156,8 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
 
 
 def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
-    """``stem``.csv, .json and .png (a polar plot of the recovery frontier per formulation)."""
+    """``stem``.csv, .json and .png (a polar plot of the recovery frontier per formulation; only with
+    matplotlib, the extra ``figures``). Returns the paths written."""
     paths = [f"{stem}.csv", f"{stem}.json", f"{stem}.png"]
     with open(paths[0] + ".tmp", "w", newline="") as f:
         w = csv.writer(f)
@@ -165,7 +170,12 @@ def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
         json.dump([asdict(c) for c in cells], f, indent=2)
     os.replace(paths[1] + ".tmp", paths[1])
 
-    import matplotlib
+    try:
+        import matplotlib
+    except ImportError:
+        print(f"walksim: {paths[2]} not written: the plot needs matplotlib (pip install 'walksim[figures]')",
+              file=sys.stderr)
+        return paths[:2]
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
