@@ -48,3 +48,33 @@ def test_prune_removes_only_directories_unused_for_a_week(tmp_path):
     os.utime(current, (now - 2 * UNUSED_FOR, now - 2 * UNUSED_FOR))  # the current one stays anyway
     prune(tmp_path, current, now)
     assert current.exists() and recent.exists() and not stale.exists()
+
+
+def test_a_compile_says_so_once_on_stderr(capsys):
+    """The first kernel of walksim that numba compiles (a cache miss) prints one line; later ones
+    and other packages' kernels print nothing."""
+    import numba
+
+    from walksim import _kernel_cache
+
+    def twice(x):
+        return 2 * x
+
+    def thrice(x):
+        return 3 * x
+
+    def other(x):
+        return x
+
+    twice.__module__ = thrice.__module__ = "walksim.test_notice"
+    said = _kernel_cache._CompileNotice.said
+    _kernel_cache._CompileNotice.said = False
+    try:
+        numba.njit(other)(1)
+        assert capsys.readouterr().err == ""
+        numba.njit(twice)(1)
+        numba.njit(thrice)(1)
+        err = capsys.readouterr().err
+    finally:
+        _kernel_cache._CompileNotice.said = said
+    assert err.splitlines() == [f"walksim: compiling kernels, once (about {_kernel_cache.COMPILE_SECONDS} s)"]

@@ -182,7 +182,7 @@ def inverse_factor(H):
     if H is not positive definite."""
     n = H.shape[0]
     L = np.zeros((n, n))
-    if not cholesky(H, L):
+    if not cholesky(H[:n, :n], L[:n, :n]):  # sliced: the layout the box solvers pass (one compile)
         return np.zeros((0, 0))
     Linv = np.zeros((n, n))
     for j in range(n):
@@ -233,7 +233,7 @@ def _solve(Jt, g, C, l, u, lb, ub, tol, max_iter):
     it = 0
     while True:
         # Step 1: the most violated constraint.
-        p = -1
+        p = np.int64(-1)  # not the literal -1: numba compiled the helpers called with p for it too
         worst = -tol
         for row in range(m):
             Cx[row] = _dot(C[row], x)

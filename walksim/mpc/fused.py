@@ -76,13 +76,17 @@ def solve_fixed(per_sample, thetas, per_step_int, per_step, matrices, scalars, t
     N = int(scalars[0])
     ds_margin, theta_max, step_width, has_zone = scalars[1], scalars[2], scalars[3], scalars[4] != 0.0
     zone, velocity_ref, beta, scale = scalars[5:9], scalars[9:11], scalars[11], scalars[12]
+    # The kernels shared with the Python builders get the argument types those pass (contiguous
+    # arrays, bool steps' sides, a bool that is not a compile-time constant): numba compiled each
+    # of them a second time, for this caller's types, otherwise. The copies are a few hundred bytes.
+    contiguous = np.ascontiguousarray
     M_axis = matrices[:, :N]
-    P_c, velocity_gradient = matrices[:, N : N + 3], matrices[:, N + 3]
-    P_zu_inv, P_zs = matrices[:, N + 4 : 2 * N + 4], matrices[:, 2 * N + 4 :]
+    P_c, velocity_gradient = contiguous(matrices[:, N : N + 3]), contiguous(matrices[:, N + 3])
+    P_zu_inv, P_zs = contiguous(matrices[:, N + 4 : 2 * N + 4]), contiguous(matrices[:, 2 * N + 4 :])
     samples, coef, ff, variable, swing, swing_box, zone_table = _window_arrays(
-        k, N, per_sample[0], per_sample[1], thetas, touchdown, per_step_int[0], per_step[:, 0:2], per_step[:, 2],
-        per_step_int[1], per_step[:, 3:7], per_step[:, 7:9], planned, ds_margin, theta_max, False, 0.0, step_width,
-        has_zone, zone,
+        k, N, per_sample[0], per_sample[1], thetas, touchdown, per_step_int[0], contiguous(per_step[:, 0:2]),
+        contiguous(per_step[:, 2]), per_step_int[1] != 0, contiguous(per_step[:, 3:7]), contiguous(per_step[:, 7:9]),
+        planned, ds_margin, theta_max, np.bool_(False), 0.0, step_width, has_zone, zone,
     )
     g_z = gradient_z(P_c, velocity_gradient, velocity_ref, beta, state, samples[:, ZMP_REF : ZMP_REF + 2])
     for e in range(2 * N):
