@@ -26,8 +26,9 @@ from pathlib import Path
 import numba
 
 UNUSED_FOR = 7 * 24 * 3600.0  # [s]
-# Measured with scripts/bench_cold_start.py (push_lateral, l1, an idle core); said to the user only.
-COMPILE_SECONDS = 15
+# push_lateral l1 on an idle core: 27.8 s before the cuts of the kernels times the CPU-time ratio
+# after/before that scripts/bench_cold_start.py measured (0.63); said to the user only.
+COMPILE_SECONDS = 20
 _DEFINES_KERNEL = re.compile(rb"^\s*@(numba\.)?(njit|jit)\b", re.MULTILINE)
 
 
