@@ -21,7 +21,7 @@ from .result import RunResult, TimingStats
 from .robot import Robot
 from .run import foot_deviations, footstep_records
 from .scenario import Scenario
-from .sensing import sense_soles
+from .sensing import floor_touch, sense_soles
 
 
 class LoopProbe:
@@ -50,20 +50,11 @@ def sole_pose_in_world(data: mujoco.MjData, site: str) -> np.ndarray:
     return np.array([s.xpos[0], s.xpos[1], np.arctan2(R[1, 0], R[0, 0])])
 
 
-def _floor_touch(pairs: np.ndarray, floor: int, soles: np.ndarray) -> int:
-    """The first geom other than a sole in contact with the floor, or -1 (``pairs``: (ncon, 2)
-    geom ids of the contacts; ``soles``: (ngeom,) bool mask). numpy, not a kernel: a few
-    contacts a tick, and closed_loop.py then holds no compiled code to recompile on an edit."""
-    other = np.where(pairs[:, 0] == floor, pairs[:, 1], np.where(pairs[:, 1] == floor, pairs[:, 0], -1))
-    hits = np.flatnonzero((other >= 0) & ~soles[np.maximum(other, 0)])
-    return int(other[hits[0]]) if hits.size else -1
-
-
 def _fall(model, data, scenario: Scenario, floor: int, soles: np.ndarray, torso: int, com_z: float, nominal_z: float):
     """The first fall criterion met now, or None (``soles``: (ngeom,) bool mask of the sole geoms)."""
     if not np.isfinite(data.qpos).all():
         return "non-finite state"
-    g = _floor_touch(data.contact.geom, floor, soles)
+    g = floor_touch(data.contact.geom, floor, soles)
     if g >= 0:
         geom_name = model.geom(g).name or f"#{g}"
         return f"geom {geom_name} of body '{model.body(model.geom_bodyid[g]).name}' touched the floor"

@@ -41,42 +41,14 @@ def sense_soles(model: mujoco.MjModel, data: mujoco.MjData, sole_geoms: dict[str
     """
     sides = list(sole_geoms)
     c = data.contact
-    # The contact fields are strided views of MuJoCo's contact structs, contiguous only with
-    # 0 or 1 contact: passed as they are, numba compiled the kernel twice (one per layout).
-    contiguous = np.ascontiguousarray
     zmp, force, hull, margin = _sense(
-        contiguous(c.geom), contiguous(c.frame), contiguous(c.efc_address), contiguous(c.dim),
-        contiguous(c.friction), contiguous(c.pos), data.efc_force,
+        c.geom, c.frame, c.efc_address, c.dim, c.friction, c.pos, data.efc_force,
         model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL, np.array([sole_geoms[s] for s in sides]),
         data.geom_xpos, data.geom_xmat, model.geom_size,
     )
     has_zmp = np.isfinite(zmp[0])
     return SoleSensing(zmp if has_zmp else None, dict(zip(sides, force.tolist())), hull,
                        float(margin) if has_zmp else None)
-
-
-@numba.njit(cache=True)
-def _sense(geom, frame, efc_address, dim, friction, pos, efc_force, pyramidal, sole_ids, geom_xpos, geom_xmat,
-           geom_size):
-    """(zmp (2,) or NaN, normal force per sole (n_soles,), hull (k, 2), margin) of ``sense_soles``."""
-    rows, forces, side = _sole_contact_forces(geom, frame, efc_address, dim, friction, efc_force, pyramidal, sole_ids)
-    n_soles = sole_ids.shape[0]
-    force = np.zeros(n_soles)
-    touching = np.zeros(n_soles, dtype=np.bool_)
-    zmp = np.zeros(2)
-    total = 0.0
-    for c in range(rows.shape[0]):
-        force[side[c]] += forces[c]
-        touching[side[c]] = True
-        zmp[0] += forces[c] * pos[rows[c], 0]
-        zmp[1] += forces[c] * pos[rows[c], 1]
-        total += forces[c]
-    hull = convex_hull(_box_bottom_corners(geom_xpos, geom_xmat, geom_size, sole_ids[touching]))
-    if total <= 1e-6:
-        zmp[:] = np.nan
-        return zmp, force, hull, np.nan
-    zmp /= total
-    return zmp, force, hull, polygon_margin(zmp, hull)
 
 
 @numba.njit(cache=True)
@@ -182,3 +154,45 @@ def polygon_margin(point: np.ndarray, hull: np.ndarray) -> float:
         t = min(max((px * ex + py * ey) / (length * length), 0.0), 1.0)
         outside = min(outside, np.hypot(px - t * ex, py - t * ey))
     return -outside if is_outside else inside
+
+
+# The contact fields are strided views of MuJoCo's contact structs, contiguous only with 0 or 1
+# contact: without a signature numba compiled the kernel twice (one per layout); copying them
+# contiguous cost 15 us a tick. The signature takes any layout (A) of MuJoCo's dtypes; it is
+# compiled (or loaded) when this module is imported, hence defined after the kernels it calls.
+@numba.njit("(int32[:, :], float64[:, :], int32[:], int32[:], float64[:, :], float64[:, :], float64[:], boolean, "
+            "int64[:], float64[:, :], float64[:, :], float64[:, :])", cache=True)
+def _sense(geom, frame, efc_address, dim, friction, pos, efc_force, pyramidal, sole_ids, geom_xpos, geom_xmat,
+           geom_size):
+    """(zmp (2,) or NaN, normal force per sole (n_soles,), hull (k, 2), margin) of ``sense_soles``."""
+    rows, forces, side = _sole_contact_forces(geom, frame, efc_address, dim, friction, efc_force, pyramidal, sole_ids)
+    n_soles = sole_ids.shape[0]
+    force = np.zeros(n_soles)
+    touching = np.zeros(n_soles, dtype=np.bool_)
+    zmp = np.zeros(2)
+    total = 0.0
+    for c in range(rows.shape[0]):
+        force[side[c]] += forces[c]
+        touching[side[c]] = True
+        zmp[0] += forces[c] * pos[rows[c], 0]
+        zmp[1] += forces[c] * pos[rows[c], 1]
+        total += forces[c]
+    hull = convex_hull(_box_bottom_corners(geom_xpos, geom_xmat, geom_size, sole_ids[touching]))
+    if total <= 1e-6:
+        zmp[:] = np.nan
+        return zmp, force, hull, np.nan
+    zmp /= total
+    return zmp, force, hull, polygon_margin(zmp, hull)
+
+
+@numba.njit(cache=True)
+def floor_touch(pairs, floor, soles):
+    """The first geom other than a sole in contact with the floor, or -1 (``pairs``: (ncon, 2)
+    geom ids of the contacts; ``soles``: (ngeom,) bool mask). Compiled: it runs every control
+    tick (1 us; 15 us as a Python loop)."""
+    for i in range(pairs.shape[0]):
+        a, b = pairs[i, 0], pairs[i, 1]
+        other = b if a == floor else (a if b == floor else -1)
+        if other >= 0 and not soles[other]:
+            return other
+    return -1
