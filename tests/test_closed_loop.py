@@ -14,8 +14,9 @@ from walksim import Observer, simulate
 from walksim.plants.robot import Robot
 from walksim.plants.sensing import convex_hull, polygon_margin, sense_soles
 from walksim.scenario import load_scenario
+from walksim.resources import scenarios_dir
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = scenarios_dir()  # the shipped ones: the tests also run against the installed wheel
 
 
 @pytest.mark.parametrize("formulation", ["fixed", "l2", "l1", "linf"])

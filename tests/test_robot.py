@@ -1,6 +1,5 @@
 """The NAO-scale MJCF model in MuJoCo and Pinocchio."""
 
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -8,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 from walksim.plants.robot import Robot
+from walksim.resources import scenarios_dir
 
 
 @pytest.fixture(scope="module")

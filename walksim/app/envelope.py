@@ -195,6 +195,12 @@ def write_outputs(cells: list[EnvelopeCell], out: str) -> list[str]:
     with open(paths[1] + ".tmp", "w") as f:
         json.dump(_finite(rows), f, indent=2)
     os.replace(paths[1] + ".tmp", paths[1])
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        print(f"walksim: {paths[2]} not written: the figure needs matplotlib (pip install 'walksim[figures]')",
+              file=sys.stderr)
+        return paths[:2]
     _figure(cells, paths[2])
     return paths
 

@@ -80,12 +80,12 @@ class LegGeometry:
 
 @lru_cache(maxsize=4)
 def leg_geometry(model: str = "nao_scale") -> LegGeometry:
-    """The :class:`LegGeometry` of a model under ``models/`` (MuJoCo reads the MJCF once)."""
+    """The :class:`LegGeometry` of a model (a shipped one's name or a model folder; MuJoCo reads its robot file once)."""
     import mujoco
 
-    from .robot import model_dir
+    from ..resources import model_folder, robot_file
 
-    m = mujoco.MjModel.from_xml_path(str(model_dir(model) / f"{model}.xml"))
+    m = mujoco.MjModel.from_xml_path(str(robot_file(model_folder(model))))
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
     mujoco.mj_forward(m, d)

@@ -13,24 +13,12 @@ from __future__ import annotations
 import math
 
 import mujoco
-import numba
 import numpy as np
 
 from .base import Command, FallCriteria, Measurement
 from .pushes import Push
 from .robot import SOLE_FRAMES, Robot
-from .sensing import SoleSensing, sense_soles
-
-
-@numba.njit(cache=True)
-def _floor_touch(pairs, floor, soles):
-    """The first geom other than a sole in contact with the floor, or -1."""
-    for i in range(pairs.shape[0]):
-        a, b = pairs[i, 0], pairs[i, 1]
-        other = b if a == floor else (a if b == floor else -1)
-        if other >= 0 and not soles[other]:
-            return other
-    return -1
+from .sensing import SoleSensing, floor_touch, sense_soles
 
 
 class MujocoPlant:
@@ -109,7 +97,7 @@ class MujocoPlant:
         model, data = self.model, self.data
         if not np.isfinite(data.qpos).all():
             return "non-finite state"
-        g = _floor_touch(data.contact.geom, self.floor, self.is_sole)
+        g = floor_touch(data.contact.geom, self.floor, self.is_sole)
         if g >= 0:
             geom_name = model.geom(g).name or f"#{g}"
             return f"geom {geom_name} of body '{model.body(model.geom_bodyid[g]).name}' touched the floor"
