@@ -102,14 +102,12 @@ class RunResult:
         d["outcome"] = self.outcome
         return _finite(d)
 
-    def write_json(self, path: str) -> None:
-        """Write atomically: a temporary file renamed into place."""
-        import os
+    def write_json(self, path: str, option: str = "--json") -> None:
+        """Write atomically (``walksim.outputs``): a temporary file in the same directory replaces
+        a regular file or nothing; anything else is a one-line ``ScenarioError``."""
+        from .outputs import write_text
 
-        tmp = f"{path}.tmp"
-        with open(tmp, "w") as f:
-            json.dump(self.to_dict(), f, indent=2)
-        os.replace(tmp, path)
+        write_text(path, json.dumps(self.to_dict(), indent=2), option)
 
     def summary(self) -> str:
         """The one-screen summary that ``walksim run`` prints."""

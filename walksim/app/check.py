@@ -11,7 +11,9 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from ..errors import ScenarioError
+from ..outputs import check_directory, write_text
 from ..scenario import load_scenario
+from .timeout import RunTimeout, default_limit, limit
 
 
 @dataclass
@@ -22,7 +24,7 @@ class CheckRow:
     file: str
     formulation: str
     expected: str
-    got: str  # "fall", "no_fall" or "error"
+    got: str  # "fall", "no_fall", "error" or "timeout"
     fall_time: float | None
     detail: str  # the fall reason, the minimum ZMP margin, or the error
     wall_time: float
@@ -45,21 +47,22 @@ def scenario_files(paths: list[str]) -> list[Path]:
     return files
 
 
-def _run_one(job: tuple[str, str, str, list[str], str | None]) -> CheckRow:
+def _run_one(job: tuple[str, str, str, list[str], str | None, float | None]) -> CheckRow:
     from ..simulate import simulate
 
-    file, name, formulation, overrides, rerun_dir = job
+    file, name, formulation, overrides, rerun_dir, seconds = job
     start = time.perf_counter()
     scenario = load_scenario(file, overrides)
     expected = scenario.expect[formulation]
     recorder = recording = None
-    if rerun_dir and scenario.plant == "mujoco":
-        from .recording import Recorder
-
-        recording = Path(rerun_dir) / f"{name}_{formulation}.rrd"
-        recorder = Recorder(str(recording), scenario_text=Path(file).read_text())
     try:
-        r = simulate(scenario, formulation, observers=[recorder] if recorder else [])
+        with limit(seconds):
+            if rerun_dir and scenario.plant == "mujoco":
+                from .recording import Recorder
+
+                recording = Path(rerun_dir) / f"{name}_{formulation}.rrd"
+                recorder = Recorder(str(recording), scenario_text=Path(file).read_text(errors="replace"))
+            r = simulate(scenario, formulation, observers=[recorder] if recorder else [])
         if recording is not None and r.outcome == expected:
             recording.unlink(missing_ok=True)  # keep the recordings of failed checks only
         if r.fell:
@@ -69,26 +72,33 @@ def _run_one(job: tuple[str, str, str, list[str], str | None]) -> CheckRow:
         else:
             detail = f"max foot deviation {r.max_foot_deviation * 1e3:.1f} mm"
         return CheckRow(name, file, formulation, expected, r.outcome, r.fall_time, detail, time.perf_counter() - start)
+    except RunTimeout as exc:  # a stuck run is a reported mismatch; the others go on
+        return CheckRow(name, file, formulation, expected, "timeout", None, str(exc), time.perf_counter() - start)
     except Exception as exc:  # a crashing run is a reported mismatch, not a crash of check
         last = traceback.format_exception_only(type(exc), exc)[-1].strip()
         return CheckRow(name, file, formulation, expected, "error", None, last, time.perf_counter() - start)
+    finally:
+        if recorder is not None:
+            recorder.discard()
 
 
 def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = None,
-              rerun_dir: str | None = None) -> list[CheckRow]:
+              rerun_dir: str | None = None, timeout: float | None = None) -> list[CheckRow]:
     """Validate every scenario first (bad input raises ScenarioError), then run them all.
 
     With ``rerun_dir``, the recording of every run whose outcome differs from its expectation is
-    kept there as SCENARIO_FORMULATION.rrd.
+    kept there as SCENARIO_FORMULATION.rrd. ``timeout``: the wall-clock limit of one run [s]
+    (None: ``timeout.default_limit`` of the scenario's duration); a run past it is a row
+    ``timeout``.
     """
     if rerun_dir is not None:
-        if not Path(rerun_dir).is_dir():
-            raise ScenarioError(f"--rerun-dir {rerun_dir}: no such directory")
+        check_directory(rerun_dir, "--rerun-dir")
     work = []
     for f in scenario_files(paths):
         sc = load_scenario(f, overrides)
+        seconds = default_limit(sc.duration) if timeout is None else timeout
         for formulation in sc.expect:
-            work.append((str(f), sc.name, formulation, list(overrides), rerun_dir))
+            work.append((str(f), sc.name, formulation, list(overrides), rerun_dir, seconds))
     jobs = jobs or os.cpu_count() or 1
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         return list(pool.map(_run_one, work))
@@ -107,7 +117,5 @@ def format_table(rows: list[CheckRow]) -> str:
 
 
 def write_json(rows: list[CheckRow], path: str) -> None:
-    tmp = f"{path}.tmp"
-    with open(tmp, "w") as f:
-        json.dump([asdict(r) | {"ok": r.ok} for r in rows], f, indent=2)
-    os.replace(tmp, path)
+    """The table as JSON, written atomically (``walksim.outputs``)."""
+    write_text(path, json.dumps([asdict(r) | {"ok": r.ok} for r in rows], indent=2), "--json")

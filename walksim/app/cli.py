@@ -58,6 +58,8 @@ def _parser() -> argparse.ArgumentParser:
     chk.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
     chk.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a key in every scenario")
     chk.add_argument("--rerun-dir", metavar="DIR", help="keep the rerun recordings of the runs that do not match")
+    chk.add_argument("--timeout", type=float, metavar="S", help="wall-clock limit of one run [s]; a run past it is "
+                     "a row 'timeout' (default: 60 s + 30 s per simulated second)")
 
     sw = sub.add_parser(
         "sweep",
@@ -79,6 +81,8 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
     sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     sw.add_argument("--rerun-dir", metavar="DIR", help="keep, per cell, the recording of the smallest impulse that fell")
+    sw.add_argument("--timeout", type=float, metavar="S", help="wall-clock limit of one run [s]; a cell with a run "
+                    "past it reports 'timeout' (default: 60 s + 30 s per simulated second)")
 
     lst = sub.add_parser("list", help="list scenarios with their descriptions", epilog="example:\n  walksim list scenarios/", formatter_class=argparse.RawDescriptionHelpFormatter)
     lst.add_argument("directory", nargs="?", default="scenarios")
@@ -86,39 +90,47 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _cmd_run(args) -> int:
+    from pathlib import Path
+
+    from ..outputs import check_output
     from ..simulate import simulate
     from ..scenario import load_scenario
 
-    scenario = load_scenario(args.scenario, args.set)
-    if args.plant:
-        scenario = scenario.with_plant(args.plant)
+    # --plant is validated like a key of the file (pushes on bodies of the model, the rates
+    # against the model's physics step), not swapped in after the checks.
+    scenario = load_scenario(args.scenario, args.set + ([f"plant='{args.plant}'"] if args.plant else []))
+    # Every output is checked before the simulation, so a bad path costs no run.
+    if args.json:
+        check_output(args.json, "--json")
     recorder = None
     if args.rerun or args.spawn:
         if scenario.plant != "mujoco":
             raise ScenarioError(f"{args.scenario}: plant: --rerun and --spawn record the MuJoCo plant (valid: plant = 'mujoco')")
-        from pathlib import Path
-
+        if args.rerun:
+            check_output(args.rerun, "--rerun")
         from .recording import Recorder
 
-        if args.rerun and not Path(args.rerun).resolve().parent.is_dir():
-            raise ScenarioError(f"{args.rerun}: no such directory for the recording")
-        recorder = Recorder(args.rerun, args.spawn, Path(args.scenario).read_text())
-    result = simulate(scenario, args.formulation, observers=[recorder] if recorder else [], push=not args.no_push)
+        recorder = Recorder(args.rerun, args.spawn, Path(args.scenario).read_text(errors="replace"))
+    try:
+        result = simulate(scenario, args.formulation, observers=[recorder] if recorder else [], push=not args.no_push)
+    finally:
+        if recorder is not None:
+            recorder.discard()  # a run that did not finish leaves no temporary file
     if args.no_push:
         result.expected = None  # the expectation is for the scenario with its pushes
     print(result.summary())
     if args.json:
-        try:
-            result.write_json(args.json)
-        except OSError as exc:
-            raise ScenarioError(f"{args.json}: cannot write the result: {exc.strerror}") from None
+        result.write_json(args.json, "--json")
     return 0 if result.matches_expectation else 1
 
 
 def _cmd_check(args) -> int:
+    from ..outputs import check_output
     from .check import format_table, run_check, write_json
 
-    rows = run_check(args.paths, args.set, args.jobs, args.rerun_dir)
+    if args.json:
+        check_output(args.json, "--json")
+    rows = run_check(args.paths, args.set, args.jobs, args.rerun_dir, timeout=args.timeout)
     print(format_table(rows))
     if args.json:
         write_json(rows, args.json)
@@ -144,13 +156,17 @@ def _cmd_sweep(args) -> int:
         steps = [int(m) for m in args.steps.split(",") if m.strip()]
     except ValueError:
         raise ScenarioError(f"--steps: {args.steps!r} is not a list of step numbers (valid: e.g. 3,5,7)") from None
+    from .sweep import check_outputs
+
+    check_outputs(args.out)
     cells = run_sweep(args.scenario, formulations, args.directions, phases, args.duration, args.resolution, args.set,
-                      args.jobs, rerun_dir=args.rerun_dir, steps=steps)
+                      args.jobs, rerun_dir=args.rerun_dir, steps=steps, timeout=args.timeout)
     several = len(cells[0].steps) > 1
     print(f"{'formulation':<12}{'direction':>10}{'phase':>7}{'impulse [N s]':>15}"
           + (f"   by step ({', '.join(map(str, cells[0].steps))})" if several else ""))
     for c in cells:
-        print(f"{c.formulation:<12}{c.direction_deg:>9.0f}\u00b0{c.phase:>7.2f}{c.impulse_max:>15.2f}"
+        value = f"{c.impulse_max:>15.2f}" if c.status == "ok" else f"{'timeout':>15}"
+        print(f"{c.formulation:<12}{c.direction_deg:>9.0f}\u00b0{c.phase:>7.2f}{value}"
               + ("   " + " ".join(f"{x:.2f}" for x in c.impulse_by_step) if several else ""))
     print("wrote " + ", ".join(write_outputs(cells, args.out)))
     return 0

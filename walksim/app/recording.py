@@ -25,6 +25,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from ..errors import WalksimError
+from ..outputs import commit, discard, temporary
 from ..simulate import Observer, TickRecord
 
 TIMELINE = "sim_time"
@@ -59,8 +60,10 @@ class Recorder(Observer):
 
     def __init__(self, path: str | None, spawn: bool = False, scenario_text: str = "", application_id: str = "walksim"):
         self.rec = rr.RecordingStream(application_id)
-        if path:
-            self.rec.save(path, default_blueprint=blueprint())
+        self.path, self._tmp = path, None
+        if path:  # written to a temporary file, moved into place by finish (walksim.outputs)
+            self._tmp = temporary(path, "--rerun")
+            self.rec.save(self._tmp, default_blueprint=blueprint())
         if spawn:
             try:
                 self.rec.spawn(default_blueprint=blueprint())
@@ -266,3 +269,13 @@ class Recorder(Observer):
         rec.log("meta/result", rr.TextDocument(json.dumps(result.to_dict(), indent=2), media_type="text/plain"), static=True)
         rec.flush()
         rec.disconnect()
+        if self._tmp is not None:
+            commit(self._tmp, self.path, "--rerun")
+            self._tmp = None
+
+    def discard(self) -> None:
+        """Drop the recording of a run that did not finish (its temporary file is removed)."""
+        if self._tmp is not None:
+            self.rec.disconnect()
+            discard(self._tmp)
+            self._tmp = None

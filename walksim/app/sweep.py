@@ -10,6 +10,7 @@ same support foot, and report the median. Cells run in parallel across the cores
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import os
@@ -19,8 +20,10 @@ from dataclasses import asdict, dataclass, field
 from statistics import median
 
 from ..errors import ScenarioError
+from ..outputs import atomic_write, check_directory, check_output, discard, write_text
 from ..planning.footsteps import reference_footsteps
 from ..scenario import load_scenario
+from .timeout import RunTimeout, default_limit, limit
 
 
 @dataclass
@@ -36,6 +39,7 @@ class SweepCell:
     runs: int
     steps: list[int] = field(default_factory=list)
     impulse_by_step: list[float] = field(default_factory=list)
+    status: str = "ok"  # or "timeout: ..." when a run passed its wall-clock limit (impulse_max is then NaN)
 
 
 def push_overrides(direction_deg: float, phase: float, duration: float, impulse: float) -> list[str]:
@@ -46,18 +50,25 @@ def push_overrides(direction_deg: float, phase: float, duration: float, impulse:
     return [f"pushes.0.force=[{fx:.9g}, {fy:.9g}, 0.0]", f"pushes.0.duration={duration}", f"pushes.0.phase={phase}"]
 
 
-def survives(path, base, formulation, direction, phase, duration, impulse, recording=None) -> bool:
+def survives(path, base, formulation, direction, phase, duration, impulse, recording=None, seconds=None) -> bool:
+    """Whether the formulation survives the push; ``seconds``: the run's wall-clock limit
+    (``RunTimeout`` past it)."""
     from ..simulate import simulate
 
     scenario = load_scenario(path, base + push_overrides(direction, phase, duration, impulse))
     recorder = None
-    if recording is not None and scenario.plant == "mujoco":
-        from pathlib import Path
+    try:
+        with limit(seconds):
+            if recording is not None and scenario.plant == "mujoco":
+                from pathlib import Path
 
-        from .recording import Recorder
+                from .recording import Recorder
 
-        recorder = Recorder(recording, scenario_text=Path(path).read_text())
-    return not simulate(scenario, formulation, observers=[recorder] if recorder else []).fell
+                recorder = Recorder(recording, scenario_text=Path(path).read_text(errors="replace"))
+            return not simulate(scenario, formulation, observers=[recorder] if recorder else []).fell
+    finally:
+        if recorder is not None:
+            recorder.discard()
 
 
 def largest_survived(ok, resolution: float, start: float = 1.0, ceiling: float = 1e3) -> float:
@@ -76,7 +87,7 @@ def largest_survived(ok, resolution: float, start: float = 1.0, ceiling: float =
 
 
 def _cell(job) -> SweepCell:
-    path, base, formulation, direction, phase, duration, resolution, start, rerun_dir, steps = job
+    path, base, formulation, direction, phase, duration, resolution, start, rerun_dir, steps, seconds = job
     runs = 0
     keep = None
     if rerun_dir is not None:
@@ -86,11 +97,17 @@ def _cell(job) -> SweepCell:
     def ok(impulse, overrides):
         nonlocal runs
         runs += 1
-        survived = survives(path, overrides, formulation, direction, phase, duration, impulse, probe if keep else None)
+        try:
+            survived = survives(path, overrides, formulation, direction, phase, duration, impulse, probe if keep else None,
+                                seconds)
+        except RunTimeout:
+            if keep:
+                discard(probe)
+            raise
         if keep:
             # Keep the recording of the smallest impulse that fell: the failing side of the frontier.
-            if survived:
-                os.remove(probe)
+            if survived or not os.path.exists(probe):
+                discard(probe)
             elif not os.path.exists(keep) or impulse <= smallest_fall[0]:
                 os.replace(probe, keep)
                 smallest_fall[0] = impulse
@@ -100,25 +117,31 @@ def _cell(job) -> SweepCell:
 
     smallest_fall = [math.inf]
     by_step = []
-    for step in steps:
-        at_step = [*base, f"pushes.0.step={step}"]
-        by_step.append(largest_survived(lambda impulse: ok(impulse, at_step), resolution, start))
+    try:
+        for step in steps:
+            at_step = [*base, f"pushes.0.step={step}"]
+            by_step.append(largest_survived(lambda impulse: ok(impulse, at_step), resolution, start))
+    except RunTimeout as exc:  # the cell has no answer; the other cells go on
+        return SweepCell(formulation, direction, phase, math.nan, runs, list(steps), by_step, f"timeout: {exc}")
     return SweepCell(formulation, direction, phase, median(by_step), runs, list(steps), by_step)
 
 
 def run_sweep(path: str, formulations: list[str], directions: int, phases: list[float], duration: float,
               resolution: float, overrides: list[str] = (), jobs: int | None = None, progress=sys.stderr,
-              rerun_dir: str | None = None, steps: list[int] | None = None) -> list[SweepCell]:
+              rerun_dir: str | None = None, steps: list[int] | None = None, timeout: float | None = None) -> list[SweepCell]:
     """Every cell of the grid; validates the scenario first (it must have a push to vary).
 
     ``steps``: the support steps to push in, each cell bisected at each of them and reporting
     the median (None: the scenario's push step); they must all have the support foot of the
     scenario's push step, so that a direction means the same towards the swing foot. With
     ``rerun_dir``, each cell keeps the recording of the smallest impulse that fell there.
+    ``timeout``: the wall-clock limit of one run [s] (None: ``timeout.default_limit`` of the
+    scenario's duration); a cell with a run past it reports status ``timeout``.
     """
-    if rerun_dir is not None and not os.path.isdir(rerun_dir):
-        raise ScenarioError(f"--rerun-dir {rerun_dir}: no such directory")
+    if rerun_dir is not None:
+        check_directory(rerun_dir, "--rerun-dir")
     scenario = load_scenario(path, list(overrides))
+    seconds = default_limit(scenario.duration) if timeout is None else timeout
     if not scenario.pushes:
         raise ScenarioError(f"{path}: pushes: the sweep varies the scenario's first push; add one [[pushes]] with a step")
     push_step = scenario.raw["pushes"][0]["step"]
@@ -133,7 +156,7 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
             raise ScenarioError(f"--steps: step {step} is a {sides[step]} support, the scenario's push step "
                                 f"{push_step} a {sides[push_step]} one (valid: {', '.join(map(str, same_side))})")
     jobs_list = [
-        (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0, rerun_dir, steps)
+        (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0, rerun_dir, steps, seconds)
         for f in formulations for i in range(directions) for p in phases
     ]
     cells = []
@@ -151,19 +174,33 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
     return sorted(cells, key=lambda c: order[(c.formulation, c.direction_deg, c.phase)])
 
 
+def _finite(d: dict) -> dict:
+    """JSON has no NaN: a cell without an answer has impulse_max null."""
+    return {k: None if isinstance(v, float) and not math.isfinite(v) else v for k, v in d.items()}
+
+
+def output_paths(stem: str) -> list[str]:
+    """The files ``write_outputs`` writes for ``stem``: .csv, .json and .png."""
+    return [f"{stem}.csv", f"{stem}.json", f"{stem}.png"]
+
+
+def check_outputs(stem: str) -> None:
+    """Refuse, before any run, an ``--out`` stem whose files could not be written (one line)."""
+    for path in output_paths(stem):
+        check_output(path, "--out")
+
+
 def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
     """``stem``.csv, .json and .png (a polar plot of the recovery frontier per formulation)."""
-    paths = [f"{stem}.csv", f"{stem}.json", f"{stem}.png"]
-    with open(paths[0] + ".tmp", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["formulation", "direction_deg", "phase", "impulse_max_Ns", "runs", "steps", "impulse_by_step_Ns"])
-        for c in cells:
-            w.writerow([c.formulation, c.direction_deg, c.phase, c.impulse_max, c.runs, " ".join(map(str, c.steps)),
-                        " ".join(f"{x:g}" for x in c.impulse_by_step)])
-    os.replace(paths[0] + ".tmp", paths[0])
-    with open(paths[1] + ".tmp", "w") as f:
-        json.dump([asdict(c) for c in cells], f, indent=2)
-    os.replace(paths[1] + ".tmp", paths[1])
+    paths = output_paths(stem)
+    rows = io.StringIO()
+    w = csv.writer(rows)
+    w.writerow(["formulation", "direction_deg", "phase", "impulse_max_Ns", "runs", "steps", "impulse_by_step_Ns", "status"])
+    for c in cells:
+        w.writerow([c.formulation, c.direction_deg, c.phase, c.impulse_max, c.runs, " ".join(map(str, c.steps)),
+                    " ".join(f"{x:g}" for x in c.impulse_by_step), c.status])
+    write_text(paths[0], rows.getvalue(), "--out")
+    write_text(paths[1], json.dumps([_finite(asdict(c)) for c in cells], indent=2), "--out")
 
     import matplotlib
 
@@ -182,6 +219,9 @@ def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
     ax.set_title("largest survived impulse [N s] by push direction (world frame)", fontsize=9)
     ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.1, -0.15))
     fig.tight_layout()
-    fig.savefig(paths[2], dpi=120)
-    plt.close(fig)
+    try:
+        with atomic_write(paths[2], "--out") as tmp:
+            fig.savefig(tmp, dpi=120, format="png")
+    finally:
+        plt.close(fig)
     return paths
