@@ -172,7 +172,7 @@ def test_a_sweep_cell_over_several_steps_reports_the_median(monkeypatch):
     import walksim.app.sweep as sweep
     from walksim.errors import ScenarioError
 
-    def survives(path, overrides, formulation, direction, phase, duration, impulse, recording=None):
+    def survives(path, overrides, formulation, direction, phase, duration, impulse, recording=None, seconds=None):
         step = int([o for o in overrides if o.startswith("pushes.0.step=")][-1].split("=")[1])
         return impulse <= 1.0 + 0.25 * step
 

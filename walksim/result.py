@@ -139,13 +139,42 @@ class RunResult:
             rtf += f" ({loop_rtf:.0f} for the loop after {setup:.2f} s of loading the model and kernels)"
         lines.append(f"wall time {self.wall_time:.2f} s{rtf}")
         lines.append("footsteps (x, y in mm)     reference         planned           actual")
-        for s in self.footsteps:
+        shown = _shown_steps(self.footsteps)
+        previous = -1
+        for i in shown:
+            if i > previous + 1:
+                lines.append(f"  ... {i - previous - 1} step(s) as planned")
+            s = self.footsteps[i]
             act = "-" if s.actual is None else f"({s.actual[0] * 1e3:7.1f}, {s.actual[1] * 1e3:7.1f})"
             lines.append(
                 f"  #{s.index:<3d} {s.side:<5s}          ({s.reference[0] * 1e3:7.1f}, {s.reference[1] * 1e3:7.1f})  "
                 f"({s.planned[0] * 1e3:7.1f}, {s.planned[1] * 1e3:7.1f})  {act}{_early(s)}{_slid(s)}"
             )
+            previous = i
+        if len(shown) < len(self.footsteps):
+            hidden = len(self.footsteps) - len(shown)
+            lines.append(f"  ({len(self.footsteps)} steps; {hidden} not shown here are in the JSON: --json OUT)")
         return "\n".join(lines)
+
+
+SUMMARY_ALL_STEPS = 16  # up to this many footsteps the summary shows them all
+SUMMARY_ENDS = 3  # else the first and last this many ...
+SUMMARY_NOTABLE = 8  # ... and at most this many between them that a push moved or that landed early
+MOVED = 1e-3  # [m] a step whose planned position is this far from its reference was moved
+
+
+def _shown_steps(steps: list[FootstepRecord]) -> list[int]:
+    """Indices (into ``steps``) of the rows of the summary's table, so that it keeps to one
+    screen: all of them up to SUMMARY_ALL_STEPS, else the first and last SUMMARY_ENDS and the
+    first SUMMARY_NOTABLE between them that were moved off their reference, landed early or slid."""
+    n = len(steps)
+    if n <= SUMMARY_ALL_STEPS:
+        return list(range(n))
+    ends = set(range(SUMMARY_ENDS)) | set(range(n - SUMMARY_ENDS, n))
+    notable = [i for i in range(SUMMARY_ENDS, n - SUMMARY_ENDS)
+               if _early(steps[i]) or _slid(steps[i])
+               or np.hypot(steps[i].planned[0] - steps[i].reference[0], steps[i].planned[1] - steps[i].reference[1]) > MOVED]
+    return sorted(ends | set(notable[:SUMMARY_NOTABLE]))
 
 
 def _early(step: FootstepRecord) -> str:

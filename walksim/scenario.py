@@ -72,8 +72,8 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
     "duration": Key("float", 10.0, "Simulated time.", "s", 0.1, 600.0),
     "model": Key("choice", "nao_scale", "Robot model (folder under models/).", choices=("nao_scale",)),
     "lipm": {
-        "T": Key("float", 0.1, "MPC sampling period.", "s", 0.005, 1.0),
-        "N": Key("int", 15, "Preview horizon in periods.", "", 2, 200),
+        "T": Key("float", 0.1, "MPC sampling period; with N, the Z-space Hessian of (14) must have a condition number below 1e15 (about N T sqrt(g / h) <= 17: N <= 27 at T = 0.1 s and the default h, g).", "s", 0.005, 1.0),
+        "N": Key("int", 15, "Preview horizon in periods; see lipm.T for the limit on N T.", "", 2, 200),
         "com_height": Key("float", 0.26, "CoM height of the pendulum.", "m", 0.05, 3.0),
         "gravity": Key("float", 9.8, "Gravity.", "m/s^2", 0.1, 100.0),
         "mass": Key("float", 5.3, "Mass that turns push forces into accelerations (LIPM plant).", "kg", 0.1, 500.0),
@@ -93,10 +93,10 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "alpha": Key("float", 150.0, "Weight of the CoM velocity term of (14).", "", 0.0, 1e9),
         "beta": Key("float", 2000.0, "Weight of the ZMP tracking term of (14).", "", 0.0, 1e9),
         "gamma": Key("float", 1.0, "Weight of the jerk term of (14).", "", 1e-9, 1e9),
-        "zmp_box_left": Key("floats", _PAPER_BOX, "ZMP box of the left foot (x_min, x_max, y_min, y_max) around the ankle; right mirrored.", "m", -0.5, 0.5, size=4),
+        "zmp_box_left": Key("floats", _PAPER_BOX, "ZMP box of the left foot (x_min, x_max, y_min, y_max) around the ankle; right mirrored. Min < max; on the MuJoCo plant inside the model's sole outline (the l_sole geom).", "m", -0.5, 0.5, size=4),
         "ds_margin": Key("float", 0.003, "Double-support boxes are this much tighter on every side (11).", "m", 0.0, 0.1),
         "theta_max": Key("float", 0.85, "Bound of the free theta of an F-F double support.", "", 0.01, 1.0),
-        "safety_zone": Key("floats", [-0.08, 0.08, -0.02, 0.06], "Safety zone (13): next foot relative to its nominal offset (x_min, x_max, inward_min, outward_max).", "m", -0.5, 0.5, size=4, optional=True),
+        "safety_zone": Key("floats", [-0.08, 0.08, -0.02, 0.06], "Safety zone (13): next foot relative to its nominal offset (x_min, x_max, inward_min, outward_max); min < max on both axes.", "m", -0.5, 0.5, size=4, optional=True),
         "max_swing_speed": Key("float", 0.5, "Largest change of the swing foot's landing point per axis, per second.", "m/s", 1e-3, 100.0),
         "com_velocity_ref": Key("floats", [0.0, 0.0], "CoM velocity reference (Herdt et al. 2010).", "m/s", -2.0, 2.0, size=2),
     },
@@ -114,7 +114,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         },
     },
     "sim": {
-        "control_rate": Key("float", 100.0, "Rate of the controller (swing feet, IK, joint targets); lipm.T must be a whole number of its periods.", "Hz", 20.0, 1000.0),
+        "control_rate": Key("float", 100.0, "Rate of the controller (swing feet, IK, joint targets) on the MuJoCo plant: its period a whole number of the model's physics steps (0.002 s for nao_scale: 500, 250, 166.67, 125, 100, ... Hz), lipm.T a whole number of its periods.", "Hz", 20.0, 1000.0),
         "swing_height": Key("float", 0.02, "Apex height of the swing foot.", "m", 0.0, 0.2),
         "replan_rate": Key("float", 50.0, "Rate of the MPC re-planning; above 1 / lipm.T the first period of the window is shortened. A whole number of control periods per re-plan, a whole number of re-plans per lipm.T.", "Hz", 1.0, 1000.0),
         "state_feedback": Key("float", 0.3, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state, per lipm.T (1: measured only); re-planning n times per T applies 1 - (1 - w)^(1/n) each time.", "", 0.0, 1.0),
@@ -141,8 +141,8 @@ PUSH_SCHEMA: dict[str, Key] = {
     "force": Key("floats", [0.0, 0.0, 0.0], "Force in the world frame.", "N", -1e4, 1e4, size=3),
     "duration": Key("float", 0.1, "How long the push acts.", "s", 1e-3, 60.0),
     "body": Key("str", "torso", "Body it acts on (MuJoCo plant)."),
-    "time": Key("float", None, "Start time (give either time, or step and phase).", "s", 0.0, 600.0),
-    "step": Key("int", None, "Index of the support step whose single support times the push (1 = first).", "", 1, 10000),
+    "time": Key("float", None, "Start time (give either time, or step and phase); before the end of the run (duration).", "s", 0.0, 600.0),
+    "step": Key("int", None, "Index of the support step whose single support times the push (1 = first); one the gait reaches before the end of the run.", "", 1, 10000),
     "phase": Key("float", 0.5, "Fraction of that single support at which the push starts.", "", 0.0, 1.0),
 }
 
@@ -308,8 +308,10 @@ def apply_overrides(doc: dict, overrides: list[str]) -> dict:
     return doc
 
 
-def load_scenario(path: str | Path, overrides: list[str] = (), body_names: list[str] | None = None) -> Scenario:
-    """Read, override and validate a scenario file; raises ``ScenarioError`` with one line."""
+def load_scenario(path: str | Path, overrides: list[str] = (), body_names: list[str] | None = None,
+                  pushes: bool = True) -> Scenario:
+    """Read, override and validate a scenario file; raises ``ScenarioError`` with one line.
+    ``pushes=False`` drops the pushes (they are then not checked against the run)."""
     path = str(path)
     try:
         text = Path(path).read_text()
@@ -317,11 +319,16 @@ def load_scenario(path: str | Path, overrides: list[str] = (), body_names: list[
         raise ScenarioError(f"{path}: no such file") from None
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a text file: byte {exc.start} is not UTF-8 (valid: a TOML document)") from None
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{path}: TOML syntax error: {exc}") from None
-    return scenario_from_dict(apply_overrides(doc, list(overrides)), path, body_names)
+    doc = apply_overrides(doc, list(overrides))
+    if not pushes and isinstance(doc, dict):
+        doc.pop("pushes", None)
+    return scenario_from_dict(doc, path, body_names)
 
 
 def _check_rates(path: str, sim: dict, T: float) -> None:
@@ -341,7 +348,7 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
     """Validate a parsed document into a Scenario (see ``load_scenario``)."""
     raw = _merge(path, "", SCHEMA, doc)
     if body_names is None and raw["plant"] == "mujoco" and doc.get("pushes"):
-        body_names = _model_bodies(raw["model"])
+        body_names = _model_info(raw["model"])["bodies"]
     pushes_doc = doc.get("pushes", [])
     if not isinstance(pushes_doc, list):
         raise _error(path, "pushes", "expected an array of tables [[pushes]]")
@@ -361,6 +368,16 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
     except ConfigError as exc:
         raise ScenarioError(f"{path}: {exc}") from None
     _check_rates(path, raw["sim"], lipm.T)
+    _check_horizon(path, lipm, mpc)
+    if m["safety_zone"] is not None:
+        x0, x1, i0, o1 = m["safety_zone"]
+        if not (x0 < x1 and i0 < o1):
+            raise _error(path, "mpc.safety_zone", f"{m['safety_zone']}: min must be below max on both axes "
+                         f"(valid: x_min < x_max and inward_min < outward_max, or false)")
+    model = _model_info(raw["model"]) if raw["plant"] == "mujoco" else None
+    if model is not None:
+        _check_physics_step(path, raw["sim"]["control_rate"], model["timestep"], raw["model"])
+        _check_sole(path, mpc, model["soles"], raw["model"])
     f = raw["formulations"]
     gains = {"fixed": Gains("fixed")}
     try:
@@ -390,6 +407,11 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
             close = difflib.get_close_matches(p["body"], body_names, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise _error(path, key + ".body", f"the model has no body {p['body']!r}{hint} (valid: {', '.join(body_names)})")
+        if start >= raw["duration"]:
+            where = key + (".time" if p["time"] is not None else ".step")
+            when = "" if p["time"] is not None else f"step {p['step']} puts it at {start:g} s, "
+            raise _error(path, where, f"{when}after the end of the run at duration = {raw['duration']:g} s, so it "
+                         f"would never act (valid: a start before {raw['duration']:g} s)")
         pushes.append(Push(np.array(p["force"]), start, p["duration"], p["body"]))
     expect = {k: v for k, v in raw["expect"].items() if v is not None}
     return Scenario(
@@ -398,15 +420,87 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
     )
 
 
-def _model_bodies(model: str) -> list[str]:
-    """Body names of a model's robot file, read from its XML (for checking where pushes act; the
-    model itself is loaded only when it runs)."""
+MAX_CONDITION = 1e15  # of the Z-space Hessian of (14); see _check_horizon
+
+
+def _check_horizon(path: str, lipm: Lipm, mpc: MpcParams) -> None:
+    """The MPC works in the ZMP Z = P_zu U + ...: its Hessian holds P_zu^-1, whose entries grow
+    like e^(omega N T) (the pendulum's unstable mode over the horizon), so a long horizon makes
+    it numerically singular (its Cholesky fails at N = 35, T = 0.1 s) and the solvers run to
+    their limits. Before that the plans go wrong: walk_turning on the LIPM plant, which walks
+    with every formulation at N = 15, falls with ``fixed`` at N = 32 (condition 2e17) and at
+    T = 0.2 s, N = 15 (1e17), and l1 moves its feet 6 mm off the reference at N = 30 (2e16);
+    at N = 28 (condition 1.6e15) every run is as at N = 15. Hence the limit MAX_CONDITION."""
+    from .planning.mpc.objective import Objective
+
+    with np.errstate(all="ignore"):
+        H = Objective(lipm, mpc).H_axis
+        ev = np.linalg.eigvalsh(H) if np.isfinite(H).all() else np.array([0.0, 1.0])
+    condition = ev[-1] / ev[0] if ev[0] > 0 else INF
+    if not condition < MAX_CONDITION:
+        raise _error(path, "lipm.N", f"N = {lipm.N} periods of T = {lipm.T:g} s ({lipm.N * lipm.T:g} s, "
+                     f"{lipm.N * lipm.T * lipm.omega:.1f} pendulum time constants) makes the MPC's Hessian "
+                     f"numerically singular (condition {condition:.1e}; valid: below {MAX_CONDITION:.0e}, "
+                     f"about N T sqrt(g / h) <= 17)")
+
+
+def _check_physics_step(path: str, rate: float, timestep: float, model: str) -> None:
+    """The robot's controller acts every whole number of physics steps (``simulate.control_period``)."""
+    steps = 1.0 / (rate * timestep)
+    if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
+        near = sorted({1.0 / (n * timestep) for n in (max(1, int(steps)), int(steps) + 1)}, reverse=True)
+        raise _error(path, "sim.control_rate", f"{rate:g} Hz: its period must be a whole number of the physics "
+                     f"steps of {model} ({timestep:g} s) (valid: 1 / ({timestep:g} n) Hz, e.g. "
+                     f"{', '.join(f'{r:g}' for r in near)})")
+
+
+def _check_sole(path: str, mpc: MpcParams, soles: dict, model: str) -> None:
+    """The ZMP box is a subset of the sole: the ZMP cannot leave the sole's contact patch."""
+    for side, outline in soles.items():
+        box = mpc.zmp_box(side)
+        x0, x1, y0, y1 = outline
+        if box[0] < x0 - 1e-9 or box[1] > x1 + 1e-9 or box[2] < y0 - 1e-9 or box[3] > y1 + 1e-9:
+            lx0, lx1, ly0, ly1 = soles["left"]
+            raise _error(path, "mpc.zmp_box_left", f"{list(mpc.zmp_box_left)} reaches beyond the {side} sole of "
+                         f"{model} (valid: inside [{lx0:.4g}, {lx1:.4g}, {ly0:.4g}, {ly1:.4g}] around the left ankle)")
+
+
+_MODEL_INFO: dict[str, dict] = {}
+
+
+def _model_info(model: str) -> dict:
+    """What the loader checks against, read from the model's robot file (the model itself is
+    loaded only when it runs): ``bodies`` (names), ``timestep`` [s] (the physics step), ``soles``
+    {side: (x_min, x_max, y_min, y_max)} of each sole box geom around its sole site, in the foot
+    frame [m] (a sole without a plain box geom is not checked)."""
+    if model in _MODEL_INFO:
+        return _MODEL_INFO[model]
     import xml.etree.ElementTree as ElementTree
 
-    from .plants.robot import model_dir
+    from .plants.robot import SOLE_FRAMES, model_dir
 
     root = ElementTree.parse(model_dir(model) / f"{model}.xml").getroot()
-    return [b.get("name") for b in root.iter("body") if b.get("name")]
+    option = root.find("option")
+    timestep = float(option.get("timestep", 0.002)) if option is not None else 0.002  # MuJoCo's default
+
+    def vec(text, n):
+        return [float(v) for v in text.split()][:n] if text else [0.0] * n
+
+    soles = {}
+    for side, name in SOLE_FRAMES.items():
+        geom = root.find(f".//geom[@name='{name}']")
+        site = root.find(f".//site[@name='{name}']")
+        if geom is None or geom.get("size") is None or geom.get("type", "box") != "box" or \
+                any(geom.get(k) for k in ("quat", "euler", "axisangle", "xyaxes", "zaxis")):
+            continue
+        gx, gy = vec(geom.get("pos"), 2)
+        sx, sy = vec(geom.get("size"), 2)
+        ox, oy = vec(site.get("pos"), 2) if site is not None else (0.0, 0.0)
+        soles[side] = (gx - sx - ox, gx + sx - ox, gy - sy - oy, gy + sy - oy)
+    info = {"bodies": [b.get("name") for b in root.iter("body") if b.get("name")], "timestep": timestep,
+            "soles": soles if len(soles) == 2 else {}}
+    _MODEL_INFO[model] = info
+    return info
 
 
 def schema_markdown() -> str:

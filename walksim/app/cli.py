@@ -98,7 +98,8 @@ def _cmd_run(args) -> int:
 
     # --plant is validated like a key of the file (pushes on bodies of the model, the rates
     # against the model's physics step), not swapped in after the checks.
-    scenario = load_scenario(args.scenario, args.set + ([f"plant='{args.plant}'"] if args.plant else []))
+    scenario = load_scenario(args.scenario, args.set + ([f"plant='{args.plant}'"] if args.plant else []),
+                             pushes=not args.no_push)
     # Every output is checked before the simulation, so a bad path costs no run.
     if args.json:
         check_output(args.json, "--json")

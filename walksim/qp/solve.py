@@ -18,6 +18,7 @@ from .boxqp import solve_box_qp
 from .problem import QP
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+PROXSUITE_MAX_ITER_IN = 100  # inner iterations per outer one
 
 
 @dataclass
@@ -78,6 +79,9 @@ class Solver:
         st.eps_primal_inf = 1e-12
         st.eps_dual_inf = 1e-12
         st.max_iter = self.max_iter
+        # Bounds the work of a solve: 1000 outer x 1500 inner (proxsuite's default) is minutes on
+        # an infeasible or singular problem; converging solves take under 60 iterations in all.
+        st.max_iter_in = PROXSUITE_MAX_ITER_IN
         st.verbose = False
         st.initial_guess = proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
         return qp
