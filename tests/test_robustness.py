@@ -304,3 +304,27 @@ def test_check_reports_a_run_past_its_wall_clock_limit_as_a_timeout_row():
     rows = run_check([str(SCENARIOS / "paper.toml")], ["formulations.l1.mu=1000.0"], jobs=1, timeout=1e-3)
     assert rows and all(r.got == "timeout" and not r.ok for r in rows)
     assert {r.formulation for r in rows} == {"fixed", "l2", "l1", "linf"}
+
+
+def test_a_solver_asked_with_non_finite_data_reports_a_failure_at_once():
+    import numpy as np
+
+    from walksim.qp.problem import QP
+    from walksim.qp.solve import Solver
+
+    H = np.eye(2)
+    problem = QP("x", H, np.array([np.nan, 0.0]), np.zeros((1, 2)), np.zeros(1), np.ones(1), np.full(2, -1.0),
+                 np.ones(2), np.eye(2), np.zeros(2), np.zeros((0, 2)), 1.0)
+    solution = Solver().solve(problem)
+    assert not solution.found and solution.status == "NON_FINITE_DATA"
+
+
+def test_a_sweep_cell_with_a_run_past_its_limit_reports_timeout(tmp_path):
+    from walksim.app.sweep import run_sweep, write_outputs
+
+    cells = run_sweep(str(SCENARIOS / "push_lateral.toml"), ["fixed"], 1, [0.5], 0.1, 0.5, jobs=1, progress=None,
+                      timeout=1e-3)
+    assert cells[0].status.startswith("timeout") and math.isnan(cells[0].impulse_max)
+    csv_file, json_file, _ = write_outputs(cells, str(tmp_path / "frontier"))
+    assert json.loads(Path(json_file).read_text())[0]["impulse_max"] is None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["frontier.csv", "frontier.json", "frontier.png"]

@@ -96,16 +96,19 @@ class Solver:
         eps_abs = self.eps_abs if self.eps_abs is not None else problem.eps_abs
         start = time.perf_counter()
         retried = False
+        if not _finite_data(problem):  # a diverged state: no solver is asked (proxsuite may not return)
+            return Solution(False, np.full(n, np.nan), np.zeros(n_in), np.zeros(n), "NON_FINITE_DATA", 0, False,
+                            (time.perf_counter() - start) * 1e6)
         if n_in == 0 and self.box_solver:
             box = solve_box_qp(problem.H, problem.g, problem.lb, problem.ub, x0, inverse=problem.inverse)
-            if box.converged:
+            if box.converged and np.isfinite(box.x).all():
                 elapsed = (time.perf_counter() - start) * 1e6
                 return Solution(True, box.x, np.zeros(0), box.z, "BOX_SOLVED", box.iterations, False, elapsed)
             retried = True
         elif self.backend == "activeset":
             dual = solve_qp(problem.H, problem.g, problem.C, problem.l, problem.u, problem.lb, problem.ub,
                             factor=problem.factor)
-            if dual.solved:
+            if dual.solved and np.isfinite(dual.x).all():
                 elapsed = (time.perf_counter() - start) * 1e6
                 return Solution(True, dual.x, dual.y, dual.z, dual.status, dual.iterations, False, elapsed)
             retried = True
@@ -134,6 +137,12 @@ class Solver:
         return Solution(
             found, x, np.array(res.z[:n_in]), np.array(res.z[n_in:]), info.status.name, int(info.iter), retried, elapsed,
         )
+
+
+def _finite_data(problem: QP) -> bool:
+    """H, g and C finite, and no bound NaN (an infinite bound is none)."""
+    return bool(np.isfinite(problem.H).all() and np.isfinite(problem.g).all() and np.isfinite(problem.C).all()
+                and not any(np.isnan(b).any() for b in (problem.l, problem.u, problem.lb, problem.ub)))
 
 
 def kkt_residual(problem: QP, solution: Solution) -> dict[str, float]:
