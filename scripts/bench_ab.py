@@ -23,9 +23,12 @@ import json, sys, time
 import walksim
 from walksim.scenario import load_scenario
 run = getattr(walksim, "simulate", None) or __import__("walksim.run", fromlist=["run_scenario"]).run_scenario
+import inspect
 path, formulation, seconds = sys.argv[1], sys.argv[2], float(sys.argv[3])
-run(load_scenario(path, ["duration=0.5"]), formulation, push=False)
-r = run(load_scenario(path, [f"duration={seconds}"]), formulation, push=False)
+# The runs drop the pushes; a loader that checks them against the duration is told so.
+kw = {"pushes": False} if "pushes" in inspect.signature(load_scenario).parameters else {}
+run(load_scenario(path, ["duration=0.5"], **kw), formulation, push=False)
+r = run(load_scenario(path, [f"duration={seconds}"], **kw), formulation, push=False)
 print(json.dumps({"rtf": r.sim_time / r.wall_time, "cpu": time.process_time()}))
 """
 

@@ -27,9 +27,9 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override")
     args = parser.parse_args()
     # A first short run loads the compiled kernels (numba's cache; compiles them if it is empty).
-    warm = simulate(load_scenario(args.scenario, [*args.set, "duration=0.5"]), args.formulation, push=False)
+    warm = simulate(load_scenario(args.scenario, [*args.set, "duration=0.5"], pushes=False), args.formulation, push=False)
     print(f"first run in this process (loads or compiles the kernels): {warm.wall_time:.2f} s wall for 0.5 s")
-    scenario = load_scenario(args.scenario, [*args.set, f"duration={args.seconds}"])
+    scenario = load_scenario(args.scenario, [*args.set, f"duration={args.seconds}"], pushes=False)
     result = simulate(scenario, args.formulation, push=False)
     sim = result.sim_time
     t = result.timing

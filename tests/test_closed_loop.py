@@ -178,7 +178,7 @@ def test_a_sweep_cell_over_several_steps_reports_the_median(monkeypatch):
 
     monkeypatch.setattr(sweep, "survives", survives)
     path = str(SCENARIOS / "push_lateral.toml")
-    cell = sweep._cell((path, [], "l1", 90.0, 0.5, 0.1, 0.01, 1.0, None, [3, 5, 9]))
+    cell = sweep._cell((path, [], "l1", 90.0, 0.5, 0.1, 0.01, 1.0, None, [3, 5, 9], None))
     assert cell.steps == [3, 5, 9]
     np.testing.assert_allclose(cell.impulse_by_step, [1.75, 2.25, 3.25], atol=0.01)
     assert cell.impulse_max == cell.impulse_by_step[1]

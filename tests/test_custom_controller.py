@@ -11,10 +11,11 @@ SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "custom_controller.py
 
 def test_the_readme_controller_runs_in_the_loop():
     """The README's example controller (hold the first measured posture) runs on the MuJoCo plant
-    through ``walksim.simulate`` and stands for 1 s (before the scenario's push at 1.9 s)."""
+    through ``walksim.simulate`` and stands for 1 s (without the scenario's push, at 1.9 s: a push
+    after the end of a run is refused)."""
     if not SCRIPT.is_file():
         pytest.skip("the repository's scripts/ are not here (the tests run against an installed package)")
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--duration", "1.0"], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--duration", "1.0", "--no-push"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.splitlines()
     assert "formulation stand_still" in lines[0]
