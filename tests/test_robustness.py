@@ -176,7 +176,10 @@ def test_drawn_scenarios_run_to_their_end_or_are_refused_in_one_line():
 
 @pytest.mark.slow
 def test_many_drawn_scenarios_run_to_their_end_or_are_refused_in_one_line():
-    """150 drawn documents x 2 plants (seeded, another seed than the fast test)."""
+    """150 drawn documents x 2 plants (seeded, another seed than the fast test). A run of 1000
+    documents (seed 7) found one run past the limit: T = 0.01 s, N = 188 on the MuJoCo plant with
+    l2 and alpha = 1e9, whose re-plans (about 380 variables) fail in the active-set solver 4 times
+    in 10 and fall back to proxsuite at about 12 s of CPU each: bounded, but slow."""
     outcomes = run_drawn(150, seed=2026)
     print(_report(outcomes))
     bad = _problems(outcomes)
