@@ -52,10 +52,10 @@ def test_walksim_list_without_a_folder_lists_every_shipped_scenario(tmp_path):
 
 def test_a_users_robot_folder_walks_like_the_shipped_model(tmp_path):
     """A folder that follows the contract (here a renamed copy of nao_scale, given relative to
-    the scenario file) is simulated exactly like the shipped model."""
+    the scenario file) is simulated exactly like the shipped model (2.5 s: through the push)."""
     _own_robot(tmp_path)
-    own = load_scenario(_scenario_with_model(tmp_path, "my_robot"), ["duration=1.5"])
-    shipped = load_scenario(scenarios_dir() / "push_lateral.toml", ["duration=1.5"])
+    own = load_scenario(_scenario_with_model(tmp_path, "my_robot"), ["duration=2.5"])
+    shipped = load_scenario(scenarios_dir() / "push_lateral.toml", ["duration=2.5"])
     assert own.model == str((tmp_path / "my_robot").resolve())
     a, b = simulate(own, "l1"), simulate(shipped, "l1")
     assert a.outcome == b.outcome and a.zmp_margin_min == b.zmp_margin_min
