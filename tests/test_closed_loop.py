@@ -172,13 +172,13 @@ def test_a_sweep_cell_over_several_steps_reports_the_median(monkeypatch):
     import walksim.app.sweep as sweep
     from walksim.errors import ScenarioError
 
-    def survives(path, overrides, formulation, direction, phase, duration, impulse, recording=None):
+    def survives(path, overrides, formulation, direction, phase, duration, impulse, recording=None, observers=()):
         step = int([o for o in overrides if o.startswith("pushes.0.step=")][-1].split("=")[1])
         return impulse <= 1.0 + 0.25 * step
 
     monkeypatch.setattr(sweep, "survives", survives)
     path = str(SCENARIOS / "push_lateral.toml")
-    cell = sweep._cell((path, [], "l1", 90.0, 0.5, 0.1, 0.01, 1.0, None, [3, 5, 9]))
+    cell = sweep._cell((path, [], "l1", 90.0, 0.5, 0.1, 0.01, 1.0, None, [3, 5, 9], None, None))
     assert cell.steps == [3, 5, 9]
     np.testing.assert_allclose(cell.impulse_by_step, [1.75, 2.25, 3.25], atol=0.01)
     assert cell.impulse_max == cell.impulse_by_step[1]

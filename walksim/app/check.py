@@ -45,10 +45,11 @@ def scenario_files(paths: list[str]) -> list[Path]:
     return files
 
 
-def _run_one(job: tuple[str, str, str, list[str], str | None]) -> CheckRow:
+def _run_one(job: tuple[str, str, str, list[str], str | None, str | None, str | None]) -> CheckRow:
     from ..simulate import simulate
+    from . import media
 
-    file, name, formulation, overrides, rerun_dir = job
+    file, name, formulation, overrides, rerun_dir, video_dir, plot_dir = job
     start = time.perf_counter()
     scenario = load_scenario(file, overrides)
     expected = scenario.expect[formulation]
@@ -58,16 +59,19 @@ def _run_one(job: tuple[str, str, str, list[str], str | None]) -> CheckRow:
 
         recording = Path(rerun_dir) / f"{name}_{formulation}.rrd"
         recorder = Recorder(str(recording), scenario_text=Path(file).read_text())
+    kept = media.observers(video_dir if scenario.plant == "mujoco" else None, plot_dir)
     try:
-        r = simulate(scenario, formulation, observers=[recorder] if recorder else [])
+        r = simulate(scenario, formulation, observers=([recorder] if recorder else []) + kept)
         if recording is not None and r.outcome == expected:
             recording.unlink(missing_ok=True)  # keep the recordings of failed checks only
+        problems = media.write(kept, video_dir, plot_dir, f"{name}_{formulation}") if r.outcome != expected else []
         if r.fell:
             detail = r.fall_reason or ""
         elif r.zmp_margin_min is not None:
             detail = f"min ZMP margin {round(r.zmp_margin_min * 1e3, 1) + 0.0:.1f} mm"
         else:
             detail = f"max foot deviation {r.max_foot_deviation * 1e3:.1f} mm"
+        detail += "".join(f" ({problem})" for problem in problems)
         return CheckRow(name, file, formulation, expected, r.outcome, r.fall_time, detail, time.perf_counter() - start)
     except Exception as exc:  # a crashing run is a reported mismatch, not a crash of check
         last = traceback.format_exception_only(type(exc), exc)[-1].strip()
@@ -75,11 +79,12 @@ def _run_one(job: tuple[str, str, str, list[str], str | None]) -> CheckRow:
 
 
 def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = None,
-              rerun_dir: str | None = None) -> list[CheckRow]:
+              rerun_dir: str | None = None, video_dir: str | None = None, plot_dir: str | None = None) -> list[CheckRow]:
     """Validate every scenario first (bad input raises ScenarioError), then run them all.
 
     With ``rerun_dir``, the recording of every run whose outcome differs from its expectation is
-    kept there as SCENARIO_FORMULATION.rrd.
+    kept there as SCENARIO_FORMULATION.rrd; with ``video_dir`` and ``plot_dir``, its video
+    (SCENARIO_FORMULATION.mp4, MuJoCo plant) and figure (.png).
     """
     if rerun_dir is not None:
         if not Path(rerun_dir).is_dir():
@@ -88,7 +93,7 @@ def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = No
     for f in scenario_files(paths):
         sc = load_scenario(f, overrides)
         for formulation in sc.expect:
-            work.append((str(f), sc.name, formulation, list(overrides), rerun_dir))
+            work.append((str(f), sc.name, formulation, list(overrides), rerun_dir, video_dir, plot_dir))
     jobs = jobs or os.cpu_count() or 1
     with ProcessPoolExecutor(max_workers=jobs) as pool:
         return list(pool.map(_run_one, work))

@@ -1,4 +1,4 @@
-"""The command line: ``walksim run | check | list | sweep``."""
+"""The command line: ``walksim run | compare | check | list | sweep``."""
 
 from __future__ import annotations
 
@@ -14,9 +14,18 @@ EXAMPLES = """examples:
   walksim run scenarios/push_lateral.toml --formulation l1
   walksim run scenarios/paper.toml --plant lipm --formulation fixed --json out.json
   walksim run scenarios/walk_forward.toml --set gait.step_length=0.05 --no-push
+  walksim run scenarios/push_lateral.toml --video push.mp4 --plot push.png
+  walksim compare scenarios/push_lateral.toml --formulations fixed,l1 --video compare.mp4
   walksim check scenarios/
   walksim list scenarios/
 """
+
+
+def _media_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--video-speed", type=float, default=1.0, metavar="X",
+                   help="simulated seconds per second of video (default: 1, real time; 0.25: four times slower)")
+    p.add_argument("--video-size", default="640x480", metavar="WxH", help="video size in pixels, of each panel (default: 640x480)")
+    p.add_argument("--video-fps", type=float, default=30.0, metavar="FPS", help="video frames per second (default: 30)")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -45,6 +54,27 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable), e.g. gait.step_length=0.05")
     run.add_argument("--rerun", metavar="OUT.rrd", help="write a rerun recording (MuJoCo plant; no viewer needed)")
     run.add_argument("--spawn", action="store_true", help="open a rerun viewer (needs a display)")
+    run.add_argument("--video", metavar="OUT.mp4", help="render the run to a video: .mp4, .gif or .webp (MuJoCo plant; "
+                     "needs walksim[video] and a headless OpenGL: EGL or OSMesa)")
+    run.add_argument("--plot", metavar="OUT.png", help="write a figure of the run: top view, ZMP margin, CoM height, torso tilt, foot deviation")
+    _media_options(run)
+
+    cmp = sub.add_parser(
+        "compare",
+        help="run one scenario with several formulations; print their outcomes and render them side by side",
+        epilog="examples:\n  walksim compare scenarios/push_lateral.toml --formulations fixed,l1 --video compare.mp4\n"
+        "  walksim compare scenarios/push_lateral.toml --formulations fixed,l1 --video docs/media/push_lateral.gif "
+        "--video-size 320x240 --video-fps 15\n"
+        "exit status: 0 when every outcome matches the scenario's expectation (or there is none), 1 when not, 2 on bad input",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    cmp.add_argument("scenario", help="scenario TOML file (MuJoCo plant for --video)")
+    cmp.add_argument("--formulations", default="fixed,l1", help="comma-separated (default: fixed,l1)")
+    cmp.add_argument("--video", metavar="OUT.mp4", help="the runs side by side, each labelled with its formulation and outcome")
+    cmp.add_argument("--plot-dir", metavar="DIR", help="write the figure of each run there as SCENARIO_FORMULATION.png")
+    cmp.add_argument("--no-push", action="store_true", help="drop the scenario's pushes")
+    cmp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
+    _media_options(cmp)
 
     chk = sub.add_parser(
         "check",
@@ -58,6 +88,8 @@ def _parser() -> argparse.ArgumentParser:
     chk.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
     chk.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a key in every scenario")
     chk.add_argument("--rerun-dir", metavar="DIR", help="keep the rerun recordings of the runs that do not match")
+    chk.add_argument("--video-dir", metavar="DIR", help="keep a video of each run that does not match (SCENARIO_FORMULATION.mp4)")
+    chk.add_argument("--plot-dir", metavar="DIR", help="keep the figure of each run that does not match (SCENARIO_FORMULATION.png)")
 
     sw = sub.add_parser(
         "sweep",
@@ -79,6 +111,8 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
     sw.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key (repeatable)")
     sw.add_argument("--rerun-dir", metavar="DIR", help="keep, per cell, the recording of the smallest impulse that fell")
+    sw.add_argument("--video-dir", metavar="DIR", help="keep, per cell, a video of the smallest impulse that fell")
+    sw.add_argument("--plot-dir", metavar="DIR", help="keep, per cell, the figure of the smallest impulse that fell")
 
     lst = sub.add_parser("list", help="list scenarios with their descriptions", epilog="example:\n  walksim list scenarios/", formatter_class=argparse.RawDescriptionHelpFormatter)
     lst.add_argument("directory", nargs="?", default="scenarios")
@@ -92,6 +126,8 @@ def _cmd_run(args) -> int:
     scenario = load_scenario(args.scenario, args.set)
     if args.plant:
         scenario = scenario.with_plant(args.plant)
+    # Media first: their checks (GL backend, encoder, paths) fail before the recording is opened.
+    observers = _media(args, scenario, args.video, args.plot)
     recorder = None
     if args.rerun or args.spawn:
         if scenario.plant != "mujoco":
@@ -103,7 +139,8 @@ def _cmd_run(args) -> int:
         if args.rerun and not Path(args.rerun).resolve().parent.is_dir():
             raise ScenarioError(f"{args.rerun}: no such directory for the recording")
         recorder = Recorder(args.rerun, args.spawn, Path(args.scenario).read_text())
-    result = simulate(scenario, args.formulation, observers=[recorder] if recorder else [], push=not args.no_push)
+    observers += [recorder] if recorder else []
+    result = simulate(scenario, args.formulation, observers=observers, push=not args.no_push)
     if args.no_push:
         result.expected = None  # the expectation is for the scenario with its pushes
     print(result.summary())
@@ -115,10 +152,86 @@ def _cmd_run(args) -> int:
     return 0 if result.matches_expectation else 1
 
 
+def _video_setup(args, scenario, path: str):
+    """(size, fps, speed, an open Canvas) after checking the plant, the path, the options, the
+    encoder and the GL backend (WalksimError, one line, on any)."""
+    from .video import Canvas, check_encoder, parse_size
+
+    if scenario.plant != "mujoco":
+        raise ScenarioError(f"{args.scenario}: plant: --video renders the MuJoCo plant (valid: plant = 'mujoco')")
+    check_encoder(path)
+    size = parse_size(args.video_size)
+    if not 0.01 <= args.video_speed <= 100:
+        raise ScenarioError(f"--video-speed: {args.video_speed} (valid: 0.01 to 100 simulated seconds per second)")
+    if not 1 <= args.video_fps <= 120:
+        raise ScenarioError(f"--video-fps: {args.video_fps} (valid: 1 to 120)")
+    return size, args.video_fps, args.video_speed, Canvas(*size)
+
+
+def _media(args, scenario, video: str | None, plot: str | None) -> list:
+    """The observers of ``walksim run --video/--plot``, checked before the run."""
+    observers = []
+    if plot:
+        from .figures import FigureRecorder, check_figure_path
+
+        check_figure_path(plot)
+        observers.append(FigureRecorder(plot))
+    if video:
+        from .video import VideoRecorder
+
+        size, fps, speed, canvas = _video_setup(args, scenario, video)
+        observers.append(VideoRecorder(video, size, fps, speed, canvas=canvas))
+    return observers
+
+
+def _cmd_compare(args) -> int:
+    from ..simulate import simulate
+    from ..scenario import load_scenario
+
+    formulations = [f for f in args.formulations.split(",") if f]
+    bad = [f for f in formulations if f not in FORMULATIONS]
+    if bad or not formulations:
+        raise ScenarioError(f"--formulations: unknown {', '.join(bad) or '(none)'} (valid: {', '.join(FORMULATIONS)})")
+    if args.plot_dir and not os.path.isdir(args.plot_dir):
+        raise ScenarioError(f"--plot-dir {args.plot_dir}: no such directory")
+    scenario = load_scenario(args.scenario, args.set)
+    setup = _video_setup(args, scenario, args.video) if args.video else None
+    from .figures import FigureRecorder
+    from .video import VideoRecorder, write_video
+
+    videos, ok = [], True
+    for formulation in formulations:
+        observers = []
+        if setup:
+            videos.append(VideoRecorder(None, setup[0], setup[1], setup[2]))
+            observers.append(videos[-1])
+        if args.plot_dir:
+            observers.append(FigureRecorder(os.path.join(args.plot_dir, f"{scenario.name}_{formulation}.png")))
+        result = simulate(scenario, formulation, observers=observers, push=not args.no_push)
+        if args.no_push:
+            result.expected = None
+        ok &= result.matches_expectation
+        print("\n".join(result.summary().splitlines()[:3]))
+    if setup:
+        size, fps, speed, canvas = setup
+        frames = write_video(args.video, videos, size, fps, speed, canvas)
+        print(f"wrote {args.video} ({frames} frames, {len(videos)} panels of {size[0]}x{size[1]})")
+    return 0 if ok else 1
+
+
+def _media_dirs(args) -> None:
+    """Check --video-dir and --plot-dir of check and sweep before any run (the GL backend in a
+    separate process: the runs render in forked workers, which must not inherit a context)."""
+    from .media import check_dirs
+
+    check_dirs(args.video_dir, args.plot_dir)
+
+
 def _cmd_check(args) -> int:
     from .check import format_table, run_check, write_json
 
-    rows = run_check(args.paths, args.set, args.jobs, args.rerun_dir)
+    _media_dirs(args)
+    rows = run_check(args.paths, args.set, args.jobs, args.rerun_dir, args.video_dir, args.plot_dir)
     print(format_table(rows))
     if args.json:
         write_json(rows, args.json)
@@ -144,8 +257,9 @@ def _cmd_sweep(args) -> int:
         steps = [int(m) for m in args.steps.split(",") if m.strip()]
     except ValueError:
         raise ScenarioError(f"--steps: {args.steps!r} is not a list of step numbers (valid: e.g. 3,5,7)") from None
+    _media_dirs(args)
     cells = run_sweep(args.scenario, formulations, args.directions, phases, args.duration, args.resolution, args.set,
-                      args.jobs, rerun_dir=args.rerun_dir, steps=steps)
+                      args.jobs, rerun_dir=args.rerun_dir, steps=steps, video_dir=args.video_dir, plot_dir=args.plot_dir)
     several = len(cells[0].steps) > 1
     print(f"{'formulation':<12}{'direction':>10}{'phase':>7}{'impulse [N s]':>15}"
           + (f"   by step ({', '.join(map(str, cells[0].steps))})" if several else ""))
@@ -175,7 +289,8 @@ def _cmd_list(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"run": _cmd_run, "check": _cmd_check, "sweep": _cmd_sweep, "list": _cmd_list}[args.command](args)
+        return {"run": _cmd_run, "compare": _cmd_compare, "check": _cmd_check, "sweep": _cmd_sweep,
+                "list": _cmd_list}[args.command](args)
     except WalksimError as exc:
         print(f"walksim: error: {exc}", file=sys.stderr)
         return 2

@@ -46,7 +46,7 @@ def push_overrides(direction_deg: float, phase: float, duration: float, impulse:
     return [f"pushes.0.force=[{fx:.9g}, {fy:.9g}, 0.0]", f"pushes.0.duration={duration}", f"pushes.0.phase={phase}"]
 
 
-def survives(path, base, formulation, direction, phase, duration, impulse, recording=None) -> bool:
+def survives(path, base, formulation, direction, phase, duration, impulse, recording=None, observers=()) -> bool:
     from ..simulate import simulate
 
     scenario = load_scenario(path, base + push_overrides(direction, phase, duration, impulse))
@@ -57,7 +57,7 @@ def survives(path, base, formulation, direction, phase, duration, impulse, recor
         from .recording import Recorder
 
         recorder = Recorder(recording, scenario_text=Path(path).read_text())
-    return not simulate(scenario, formulation, observers=[recorder] if recorder else []).fell
+    return not simulate(scenario, formulation, observers=([recorder] if recorder else []) + list(observers)).fell
 
 
 def largest_survived(ok, resolution: float, start: float = 1.0, ceiling: float = 1e3) -> float:
@@ -76,8 +76,11 @@ def largest_survived(ok, resolution: float, start: float = 1.0, ceiling: float =
 
 
 def _cell(job) -> SweepCell:
-    path, base, formulation, direction, phase, duration, resolution, start, rerun_dir, steps = job
+    from . import media
+
+    path, base, formulation, direction, phase, duration, resolution, start, rerun_dir, steps, video_dir, plot_dir = job
     runs = 0
+    kept = [math.inf, []]  # the media observers of the smallest impulse that fell
     keep = None
     if rerun_dir is not None:
         keep = os.path.join(rerun_dir, f"{formulation}_{direction:g}deg_phase{phase:g}_fall.rrd")
@@ -86,7 +89,11 @@ def _cell(job) -> SweepCell:
     def ok(impulse, overrides):
         nonlocal runs
         runs += 1
-        survived = survives(path, overrides, formulation, direction, phase, duration, impulse, probe if keep else None)
+        observers = media.observers(video_dir, plot_dir)
+        survived = survives(path, overrides, formulation, direction, phase, duration, impulse, probe if keep else None,
+                            observers)
+        if observers and not survived and impulse <= kept[0]:
+            kept[:] = [impulse, observers]
         if keep:
             # Keep the recording of the smallest impulse that fell: the failing side of the frontier.
             if survived:
@@ -103,18 +110,22 @@ def _cell(job) -> SweepCell:
     for step in steps:
         at_step = [*base, f"pushes.0.step={step}"]
         by_step.append(largest_survived(lambda impulse: ok(impulse, at_step), resolution, start))
+    if kept[1]:
+        media.write(kept[1], video_dir, plot_dir, f"{formulation}_{direction:g}deg_phase{phase:g}_fall")
     return SweepCell(formulation, direction, phase, median(by_step), runs, list(steps), by_step)
 
 
 def run_sweep(path: str, formulations: list[str], directions: int, phases: list[float], duration: float,
               resolution: float, overrides: list[str] = (), jobs: int | None = None, progress=sys.stderr,
-              rerun_dir: str | None = None, steps: list[int] | None = None) -> list[SweepCell]:
+              rerun_dir: str | None = None, steps: list[int] | None = None, video_dir: str | None = None,
+              plot_dir: str | None = None) -> list[SweepCell]:
     """Every cell of the grid; validates the scenario first (it must have a push to vary).
 
     ``steps``: the support steps to push in, each cell bisected at each of them and reporting
     the median (None: the scenario's push step); they must all have the support foot of the
     scenario's push step, so that a direction means the same towards the swing foot. With
-    ``rerun_dir``, each cell keeps the recording of the smallest impulse that fell there.
+    ``rerun_dir``, each cell keeps the recording of the smallest impulse that fell there (with
+    ``video_dir`` and ``plot_dir``, its video and figure).
     """
     if rerun_dir is not None and not os.path.isdir(rerun_dir):
         raise ScenarioError(f"--rerun-dir {rerun_dir}: no such directory")
@@ -133,7 +144,7 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
             raise ScenarioError(f"--steps: step {step} is a {sides[step]} support, the scenario's push step "
                                 f"{push_step} a {sides[push_step]} one (valid: {', '.join(map(str, same_side))})")
     jobs_list = [
-        (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0, rerun_dir, steps)
+        (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0, rerun_dir, steps, video_dir, plot_dir)
         for f in formulations for i in range(directions) for p in phases
     ]
     cells = []
@@ -152,7 +163,7 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
 
 
 def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
-    """``stem``.csv, .json and .png (a polar plot of the recovery frontier per formulation)."""
+    """``stem``.csv, .json and .png (the recovery frontier: ``figures.write_sweep_figure``)."""
     paths = [f"{stem}.csv", f"{stem}.json", f"{stem}.png"]
     with open(paths[0] + ".tmp", "w", newline="") as f:
         w = csv.writer(f)
@@ -165,23 +176,7 @@ def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
         json.dump([asdict(c) for c in cells], f, indent=2)
     os.replace(paths[1] + ".tmp", paths[1])
 
-    import matplotlib
+    from .figures import write_sweep_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    fig = plt.figure(figsize=(5, 5))
-    ax = fig.add_subplot(projection="polar")
-    for phase in sorted({c.phase for c in cells}):
-        for form in dict.fromkeys(c.formulation for c in cells):
-            sel = [c for c in cells if c.formulation == form and c.phase == phase]
-            ang = np.radians([c.direction_deg for c in sel] + [sel[0].direction_deg])
-            val = [c.impulse_max for c in sel] + [sel[0].impulse_max]
-            ax.plot(ang, val, marker="o", label=f"{form} (phase {phase:g})")
-    ax.set_title("largest survived impulse [N s] by push direction (world frame)", fontsize=9)
-    ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.1, -0.15))
-    fig.tight_layout()
-    fig.savefig(paths[2], dpi=120)
-    plt.close(fig)
+    write_sweep_figure(cells, paths[2])
     return paths

@@ -136,9 +136,10 @@ class VideoRecorder(Observer):
 
     def start(self, scenario, plant, controller) -> None:
         """The initial state and the reference footsteps."""
-        if not hasattr(plant, "data"):
-            raise WalksimError(f"{scenario.path}: plant: a video renders the MuJoCo plant (valid: plant = 'mujoco')")
-        self.model, self.scenario_name = plant.model, scenario.name
+        self.scenario_name = scenario.name
+        if not hasattr(plant, "data"):  # not the MuJoCo plant: nothing to render (write_video says so)
+            return
+        self.model = plant.model
         sole = self.model.geom("l_sole")
         self.sole_half = np.array([sole.size[0], sole.size[1], 0.0005])
         self.sole_offset = {"left": sole.pos[:2].copy(), "right": sole.pos[:2] * np.array([1.0, -1.0])}
@@ -171,6 +172,8 @@ class VideoRecorder(Observer):
 
     def tick(self, record: TickRecord) -> None:
         """The state at the end of the tick, the push during it, the footsteps as planned then."""
+        if self.model is None:
+            return
         plan, plant = record.plan, record.plant
         if plan is not None and plan.footholds is not None:
             footholds = plan.footholds
@@ -341,6 +344,8 @@ def write_video(path: str, runs: list[VideoRecorder], size: tuple[int, int] = (6
     """Render ``runs`` side by side (each a ``size`` panel, all on one clock: a run that ended
     holds its last frame) and encode them to ``path``; returns the number of frames."""
     check_encoder(path)
+    if any(run.model is None for run in runs):
+        raise WalksimError(f"{path}: a video renders the MuJoCo plant (valid: plant = 'mujoco')")
     width, height = size
     own = canvas is None
     canvas = canvas or Canvas(width, height)
