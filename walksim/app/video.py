@@ -287,6 +287,7 @@ class Canvas:
                 mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, 0.015, start, end)
                 scene.ngeom += 1
         viewport = mujoco.MjrRect(0, 0, self.width, self.height)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, context)  # each context has its own buffer
         mujoco.mjr_render(viewport, scene, context)
         for grid, (left, right) in texts.items():
             mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, grid, viewport, left, right, context)
