@@ -8,7 +8,10 @@ Entity tree (documented in the README):
   each MPC sample; actual at each touch-down)
 - ``world/support_polygon``, ``world/mpc/zmp_boxes`` (the ZMP boxes of the current window),
   ``world/push`` (an arrow at the pushed body while a push acts)
-- ``plots/{zmp_margin,foot_deviation,com_height,torso_tilt,mpc_us,ik_us}``
+- ``plots/{zmp_margin,foot_deviation,com_height,torso_tilt,mpc_us,ik_us}``; the run's first MPC
+  and IK solves, which load the compiled kernels (tens of ms), are ``plots/{mpc,ik}_first_us``,
+  out of the timing plot
+- the blueprint: the 3D view follows the torso from the front left; one plot per quantity
 - ``meta/scenario``, ``meta/result``: text documents
 
 Dense per-tick data is buffered and sent once with ``send_columns``; the few per-sample items
@@ -30,17 +33,25 @@ from ..simulate import Observer, TickRecord
 TIMELINE = "sim_time"
 
 
+PLOTS = {  # view name -> the entities it plots: one quantity, in one unit, per plot
+    "ZMP margin in the support polygon [m]": ["plots/zmp_margin"],
+    "CoM height [m]": ["plots/com_height"],
+    "torso tilt [deg]": ["plots/torso_tilt"],
+    "foot deviation from the reference [m]": ["plots/foot_deviation"],
+    "solve time per tick [us] (first solves apart)": ["plots/mpc_us", "plots/ik_us"],
+}
+EYE_IN_WORLD = [1.0, 0.9, 0.55]  # where the 3D view's eye starts [m]; it then follows the torso
+
+
 def blueprint() -> rrb.Blueprint:
-    """A 3D view beside the plots, so that a push and its recovery are seen at once."""
-    plots = [
-        rrb.TimeSeriesView(origin="plots/zmp_margin", name="ZMP margin [m]"),
-        rrb.TimeSeriesView(origin="plots/foot_deviation", name="foot deviation [m]"),
-        rrb.TimeSeriesView(contents=["plots/com_height", "plots/torso_tilt"], name="CoM height [m], torso tilt [deg]"),
-        rrb.TimeSeriesView(contents=["plots/mpc_us", "plots/ik_us"], name="solve time [us]"),
-    ]
+    """A 3D view that follows the robot, beside one plot per quantity, so that a push and its
+    recovery are seen at once."""
+    plots = [rrb.TimeSeriesView(origin="plots", contents=entities, name=name) for name, entities in PLOTS.items()]
+    eye = rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=EYE_IN_WORLD, look_target=[0.0, 0.0, 0.25],
+                            tracking_entity="world/robot/torso")
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin="world", name="robot, CoM, ZMP, footsteps"),
+            rrb.Spatial3DView(origin="world", name="robot, CoM, ZMP, footsteps", eye_controls=eye),
             rrb.Vertical(*plots),
             column_shares=[3, 2],
         ),
@@ -248,6 +259,13 @@ class Recorder(Observer):
             for key in ("com_measured", "com_planned", "zmp_measured", "zmp_planned", "capture_point"):
                 path = "world/" + key.replace("_measured", "/measured").replace("_planned", "/planned")
                 rec.send_columns(path, indexes=index, columns=rr.Points3D.columns(positions=np.array(self.series[key])))
+            ik = np.array(self.series["ik_us"], dtype=float)
+            solved = np.flatnonzero(np.isfinite(ik))
+            if len(solved):  # the first IK solve loads the kernels: on its own entity
+                rec.set_time(TIMELINE, duration=self.times[solved[0]])
+                rec.log("plots/ik_first_us", rr.Scalars(ik[solved[0]]))
+                ik[solved[0]] = np.nan
+            self.series["ik_us"] = ik
             for key in ("zmp_margin", "foot_deviation", "com_height", "torso_tilt", "ik_us"):
                 rec.send_columns(f"plots/{key}", indexes=index, columns=rr.Scalars.columns(scalars=np.array(self.series[key], dtype=float)))
         colours = {"world/footsteps/planned": [220, 60, 60], "world/mpc/zmp_boxes": [80, 120, 230]}
@@ -260,9 +278,14 @@ class Recorder(Observer):
             rec.log("world/support_polygon", rr.LineStrips3D.from_fields(colors=[[230, 200, 40]]), static=True)
             rec.send_columns("world/support_polygon", indexes=[rr.TimeColumn(TIMELINE, duration=np.array(self.polygons[0]))],
                              columns=rr.LineStrips3D.columns(strips=self.polygons[1]).partition([1] * len(self.polygons[1])))
-        if self.mpc_times:
-            rec.send_columns("plots/mpc_us", indexes=[rr.TimeColumn(TIMELINE, duration=np.array(self.mpc_times))],
-                             columns=rr.Scalars.columns(scalars=np.array(self.mpc_us)))
+        if self.mpc_times:  # the first re-plan loads the kernels: on its own entity
+            rec.set_time(TIMELINE, duration=self.mpc_times[0])
+            rec.log("plots/mpc_first_us", rr.Scalars(self.mpc_us[0]))
+        if len(self.mpc_times) > 1:
+            rec.send_columns("plots/mpc_us", indexes=[rr.TimeColumn(TIMELINE, duration=np.array(self.mpc_times[1:]))],
+                             columns=rr.Scalars.columns(scalars=np.array(self.mpc_us[1:])))
+        for key, name in (("mpc_us", "MPC re-plan"), ("ik_us", "IK")):
+            rec.log(f"plots/{key}", rr.SeriesLines(names=name), static=True)
         rec.log("meta/result", rr.TextDocument(json.dumps(result.to_dict(), indent=2), media_type="text/plain"), static=True)
         rec.flush()
         rec.disconnect()
