@@ -240,16 +240,21 @@ def write_sweep_figure(cells, path: str) -> None:
     styles = ["-", "--", ":", "-."]
 
     def series(form, phase):
+        """Directions [deg] and impulses [N s], the first direction repeated at +360 deg (a closed curve)."""
         sel = sorted((c for c in cells if c.formulation == form and c.phase == phase), key=lambda c: c.direction_deg)
-        return np.array([c.direction_deg for c in sel]), np.array([c.impulse_max for c in sel])
+        sel = sel + sel[:1]
+        directions = np.array([c.direction_deg for c in sel])
+        directions[-1] += 360.0
+        return directions, np.array([c.impulse_max for c in sel])
 
+    top = 1.08 * max((c.impulse_max for c in cells), default=1.0) or 1.0
     for ax, phase in zip(axes, phases):
         for form in formulations:
             d, v = series(form, phase)
             ax.plot(d, v, marker="o", ms=4, color=colours[form], label=form)
         ax.set_title(f"push at {phase:g} of the single support", fontsize=9)
         ax.set_ylabel("largest survived impulse [N s]")
-        ax.set_ylim(bottom=0)
+        ax.set_ylim(0.0, top)  # the same scale in every phase panel
     if gains:
         ax = axes[-1]
         for i, phase in enumerate(phases):
@@ -277,3 +282,21 @@ def write_sweep_figure(cells, path: str) -> None:
         labels = labels[: len(formulations)] + [f"gain: {x}" for x in labels[len(formulations):]]
     fig.legend(handles, labels, loc="outside right upper", fontsize=8)
     _save(fig, path)
+
+
+def read_sweep_csv(path: str) -> list:
+    """The cells of a sweep's CSV (``walksim sweep --out STEM`` writes STEM.csv)."""
+    import csv
+
+    from .sweep import SweepCell
+
+    with open(path, newline="") as f:
+        return [SweepCell(row["formulation"], float(row["direction_deg"]), float(row["phase"]), float(row["impulse_max_Ns"]),
+                          int(row["runs"]), [int(m) for m in row["steps"].split()],
+                          [float(x) for x in row["impulse_by_step_Ns"].split()]) for row in csv.DictReader(f)]
+
+
+if __name__ == "__main__":  # redraw a sweep's figure from its CSV: python -m walksim.app.figures IN.csv OUT.png
+    import sys
+
+    write_sweep_figure(read_sweep_csv(sys.argv[1]), sys.argv[2])
