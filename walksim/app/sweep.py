@@ -111,7 +111,8 @@ def _cell(job) -> SweepCell:
         at_step = [*base, f"pushes.0.step={step}"]
         by_step.append(largest_survived(lambda impulse: ok(impulse, at_step), resolution, start))
     if kept[1]:
-        media.write(kept[1], video_dir, plot_dir, f"{formulation}_{direction:g}deg_phase{phase:g}_fall")
+        for problem in media.write(kept[1], video_dir, plot_dir, f"{formulation}_{direction:g}deg_phase{phase:g}_fall"):
+            print(f"walksim sweep: {problem}", file=sys.stderr)
     return SweepCell(formulation, direction, phase, median(by_step), runs, list(steps), by_step)
 
 
