@@ -48,14 +48,16 @@ def scenario_files(paths: list[str]) -> list[Path]:
     return files
 
 
-def _run_one(job: tuple[str, str, str, list[str], str | None, float | None]) -> CheckRow:
+def _run_one(job: tuple[str, str, str, list[str], str | None, float | None, str | None, str | None]) -> CheckRow:
     from ..simulate import simulate
+    from . import media
 
-    file, name, formulation, overrides, rerun_dir, seconds = job
+    file, name, formulation, overrides, rerun_dir, seconds, video_dir, plot_dir = job
     start = time.perf_counter()
     scenario = load_scenario(file, overrides)
     expected = scenario.expect[formulation]
     recorder = recording = None
+    kept = media.observers(video_dir if scenario.plant == "mujoco" else None, plot_dir)
     try:
         with limit(seconds):
             if rerun_dir and scenario.plant == "mujoco":
@@ -63,15 +65,17 @@ def _run_one(job: tuple[str, str, str, list[str], str | None, float | None]) -> 
 
                 recording = Path(rerun_dir) / f"{name}_{formulation}.rrd"
                 recorder = Recorder(str(recording), scenario_text=Path(file).read_text(errors="replace"))
-            r = simulate(scenario, formulation, observers=[recorder] if recorder else [])
+            r = simulate(scenario, formulation, observers=([recorder] if recorder else []) + kept)
         if recording is not None and r.outcome == expected:
             recording.unlink(missing_ok=True)  # keep the recordings of failed checks only
+        problems = media.write(kept, video_dir, plot_dir, f"{name}_{formulation}") if r.outcome != expected else []
         if r.fell:
             detail = r.fall_reason or ""
         elif r.zmp_margin_min is not None:
             detail = f"min ZMP margin {round(r.zmp_margin_min * 1e3, 1) + 0.0:.1f} mm"
         else:
             detail = f"max foot deviation {r.max_foot_deviation * 1e3:.1f} mm"
+        detail += "".join(f" ({problem})" for problem in problems)
         return CheckRow(name, file, formulation, expected, r.outcome, r.fall_time, detail, time.perf_counter() - start)
     except RunTimeout as exc:  # a stuck run is a reported mismatch; the others go on
         return CheckRow(name, file, formulation, expected, "timeout", None, str(exc), time.perf_counter() - start)
@@ -84,13 +88,15 @@ def _run_one(job: tuple[str, str, str, list[str], str | None, float | None]) -> 
 
 
 def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = None,
-              rerun_dir: str | None = None, timeout: float | None = None) -> list[CheckRow]:
+              rerun_dir: str | None = None, timeout: float | None = None, video_dir: str | None = None,
+              plot_dir: str | None = None) -> list[CheckRow]:
     """Validate every scenario first (bad input raises ScenarioError), then run them all.
 
     With ``rerun_dir``, the recording of every run whose outcome differs from its expectation is
-    kept there as SCENARIO_FORMULATION.rrd. ``timeout``: the wall-clock limit of one run [s]
-    (None: ``timeout.default_limit`` of the scenario's duration); a run past it is a row
-    ``timeout``.
+    kept there as SCENARIO_FORMULATION.rrd; with ``video_dir`` and ``plot_dir``, its video
+    (SCENARIO_FORMULATION.mp4, MuJoCo plant) and figure (.png). ``timeout``: the wall-clock limit
+    of one run [s] (None: ``timeout.default_limit`` of the scenario's duration); a run past it is
+    a row ``timeout``.
     """
     if rerun_dir is not None:
         check_directory(rerun_dir, "--rerun-dir")
@@ -99,7 +105,7 @@ def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = No
         sc = load_scenario(f, overrides)
         seconds = default_limit(sc.duration) if timeout is None else timeout
         for formulation in sc.expect:
-            work.append((str(f), sc.name, formulation, list(overrides), rerun_dir, seconds))
+            work.append((str(f), sc.name, formulation, list(overrides), rerun_dir, seconds, video_dir, plot_dir))
     jobs = jobs or os.cpu_count() or 1
     if jobs > 1 and len(work) > 1:
         warm_up([(w[0], w[2]) for w in work], list(overrides))  # compile here once, not in every worker

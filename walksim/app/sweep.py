@@ -51,9 +51,10 @@ def push_overrides(direction_deg: float, phase: float, duration: float, impulse:
     return [f"pushes.0.force=[{fx:.9g}, {fy:.9g}, 0.0]", f"pushes.0.duration={duration}", f"pushes.0.phase={phase}"]
 
 
-def survives(path, base, formulation, direction, phase, duration, impulse, recording=None, seconds=None) -> bool:
+def survives(path, base, formulation, direction, phase, duration, impulse, recording=None, seconds=None,
+             observers=()) -> bool:
     """Whether the formulation survives the push; ``seconds``: the run's wall-clock limit
-    (``RunTimeout`` past it)."""
+    (``RunTimeout`` past it); ``observers``: more observers of the run (videos, figures)."""
     from ..simulate import simulate
 
     scenario = load_scenario(path, base + push_overrides(direction, phase, duration, impulse))
@@ -66,7 +67,7 @@ def survives(path, base, formulation, direction, phase, duration, impulse, recor
                 from .recording import Recorder
 
                 recorder = Recorder(recording, scenario_text=Path(path).read_text(errors="replace"))
-            return not simulate(scenario, formulation, observers=[recorder] if recorder else []).fell
+            return not simulate(scenario, formulation, observers=([recorder] if recorder else []) + list(observers)).fell
     finally:
         if recorder is not None:
             recorder.discard()
@@ -88,8 +89,11 @@ def largest_survived(ok, resolution: float, start: float = 1.0, ceiling: float =
 
 
 def _cell(job) -> SweepCell:
-    path, base, formulation, direction, phase, duration, resolution, start, rerun_dir, steps, seconds = job
+    from . import media
+
+    path, base, formulation, direction, phase, duration, resolution, start, rerun_dir, steps, seconds, video_dir, plot_dir = job
     runs = 0
+    kept = [math.inf, []]  # the media observers of the smallest impulse that fell
     keep = None
     if rerun_dir is not None:
         keep = os.path.join(rerun_dir, f"{formulation}_{direction:g}deg_phase{phase:g}_fall.rrd")
@@ -98,13 +102,16 @@ def _cell(job) -> SweepCell:
     def ok(impulse, overrides):
         nonlocal runs
         runs += 1
+        observers = media.observers(video_dir, plot_dir)
         try:
             survived = survives(path, overrides, formulation, direction, phase, duration, impulse, probe if keep else None,
-                                seconds)
+                                seconds, observers)
         except RunTimeout:
             if keep:
                 discard(probe)
             raise
+        if observers and not survived and impulse <= kept[0]:
+            kept[:] = [impulse, observers]
         if keep:
             # Keep the recording of the smallest impulse that fell: the failing side of the frontier.
             if survived or not os.path.exists(probe):
@@ -124,20 +131,25 @@ def _cell(job) -> SweepCell:
             by_step.append(largest_survived(lambda impulse: ok(impulse, at_step), resolution, start))
     except RunTimeout as exc:  # the cell has no answer; the other cells go on
         return SweepCell(formulation, direction, phase, math.nan, runs, list(steps), by_step, f"timeout: {exc}")
+    if kept[1]:
+        for problem in media.write(kept[1], video_dir, plot_dir, f"{formulation}_{direction:g}deg_phase{phase:g}_fall"):
+            print(f"walksim sweep: {problem}", file=sys.stderr)
     return SweepCell(formulation, direction, phase, median(by_step), runs, list(steps), by_step)
 
 
 def run_sweep(path: str, formulations: list[str], directions: int, phases: list[float], duration: float,
               resolution: float, overrides: list[str] = (), jobs: int | None = None, progress=sys.stderr,
-              rerun_dir: str | None = None, steps: list[int] | None = None, timeout: float | None = None) -> list[SweepCell]:
+              rerun_dir: str | None = None, steps: list[int] | None = None, timeout: float | None = None,
+              video_dir: str | None = None, plot_dir: str | None = None) -> list[SweepCell]:
     """Every cell of the grid; validates the scenario first (it must have a push to vary).
 
     ``steps``: the support steps to push in, each cell bisected at each of them and reporting
     the median (None: the scenario's push step); they must all have the support foot of the
     scenario's push step, so that a direction means the same towards the swing foot. With
-    ``rerun_dir``, each cell keeps the recording of the smallest impulse that fell there.
-    ``timeout``: the wall-clock limit of one run [s] (None: ``timeout.default_limit`` of the
-    scenario's duration); a cell with a run past it reports status ``timeout``.
+    ``rerun_dir``, each cell keeps the recording of the smallest impulse that fell there (with
+    ``video_dir`` and ``plot_dir``, its video and figure). ``timeout``: the wall-clock limit of one
+    run [s] (None: ``timeout.default_limit`` of the scenario's duration); a cell with a run past it
+    reports status ``timeout``.
     """
     if rerun_dir is not None:
         check_directory(rerun_dir, "--rerun-dir")
@@ -157,7 +169,8 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
             raise ScenarioError(f"--steps: step {step} is a {sides[step]} support, the scenario's push step "
                                 f"{push_step} a {sides[push_step]} one (valid: {', '.join(map(str, same_side))})")
     jobs_list = [
-        (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0, rerun_dir, steps, seconds)
+        (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0, rerun_dir, steps, seconds,
+         video_dir, plot_dir)
         for f in formulations for i in range(directions) for p in phases
     ]
     cells = []
@@ -195,7 +208,8 @@ def check_outputs(stem: str) -> None:
 
 
 def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
-    """``stem``.csv, .json and .png (a polar plot of the recovery frontier per formulation)."""
+    """``stem``.csv, .json and .png (the recovery frontier: ``figures.write_sweep_figure``; only with
+    matplotlib, the extra ``figures``). Returns the paths written."""
     paths = output_paths(stem)
     rows = io.StringIO()
     w = csv.writer(rows)
@@ -205,32 +219,13 @@ def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
                     " ".join(f"{x:g}" for x in c.impulse_by_step), c.status])
     write_text(paths[0], rows.getvalue(), "--out")
     write_text(paths[1], json.dumps([_finite(asdict(c)) for c in cells], indent=2), "--out")
-
     try:
-        import matplotlib
+        import matplotlib  # noqa: F401
     except ImportError:
         print(f"walksim: {paths[2]} not written: the plot needs matplotlib (pip install 'walksim[figures]')",
               file=sys.stderr)
         return paths[:2]
+    from .figures import write_sweep_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    fig = plt.figure(figsize=(5, 5))
-    ax = fig.add_subplot(projection="polar")
-    for phase in sorted({c.phase for c in cells}):
-        for form in dict.fromkeys(c.formulation for c in cells):
-            sel = [c for c in cells if c.formulation == form and c.phase == phase]
-            ang = np.radians([c.direction_deg for c in sel] + [sel[0].direction_deg])
-            val = [c.impulse_max for c in sel] + [sel[0].impulse_max]
-            ax.plot(ang, val, marker="o", label=f"{form} (phase {phase:g})")
-    ax.set_title("largest survived impulse [N s] by push direction (world frame)", fontsize=9)
-    ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.1, -0.15))
-    fig.tight_layout()
-    try:
-        with atomic_write(paths[2], "--out") as tmp:
-            fig.savefig(tmp, dpi=120, format="png")
-    finally:
-        plt.close(fig)
+    write_sweep_figure(cells, paths[2])
     return paths

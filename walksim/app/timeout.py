@@ -33,13 +33,23 @@ def limit(seconds: float | None) -> Iterator[None]:
         yield
         return
 
+    message = f"no result after {seconds:g} s of wall time"
+    expired = []
+
     def expire(signum, frame):
-        raise RunTimeout(f"no result after {seconds:g} s of wall time")
+        expired.append(True)
+        raise RunTimeout(message)
 
     previous = signal.signal(signal.SIGALRM, expire)
     signal.setitimer(signal.ITIMER_REAL, seconds)
     try:
         yield
+    except RunTimeout:
+        raise
+    except Exception as exc:
+        if expired:  # raised inside a compiled kernel, the timeout surfaces as numba's SystemError
+            raise RunTimeout(message) from exc
+        raise
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
