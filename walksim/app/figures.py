@@ -24,12 +24,14 @@ COLOURS = {"reference": "black", "planned": "tab:red", "actual": "tab:green", "c
 
 
 def check_figure_path(path: str, option: str = "--plot") -> None:
-    """Raise WalksimError (one line) unless ``path`` is a .png or .svg in an existing directory."""
+    """Raise a one-line error unless ``path`` is a .png, .svg or .pdf that ``walksim.outputs`` can
+    write (a new or regular file in a writable directory)."""
+    from ..outputs import check_output
+
     p = Path(path)
     if p.suffix.lower() not in (".png", ".svg", ".pdf"):
         raise WalksimError(f"{option} {path}: unknown figure format {p.suffix or '(none)'} (valid: .png, .svg, .pdf)")
-    if not p.resolve().parent.is_dir():
-        raise WalksimError(f"{option} {path}: no such directory for the figure")
+    check_output(path, option)
 
 
 def _pyplot():

@@ -80,8 +80,9 @@ def check_encoder(path: str) -> None:
     p = Path(path)
     if p.suffix.lower() not in FORMATS:
         raise WalksimError(f"{path}: unknown video format {p.suffix or '(none)'} (valid: {', '.join(FORMATS)})")
-    if not p.resolve().parent.is_dir():
-        raise WalksimError(f"{path}: no such directory for the video")
+    from ..outputs import check_output
+
+    check_output(path, "--video")  # a new or regular file in a writable directory
     try:
         import imageio_ffmpeg  # noqa: F401
     except ImportError:
@@ -384,7 +385,9 @@ def write_video(path: str, runs: list[VideoRecorder], size: tuple[int, int] = (6
             n += 1
         writer.close()
         writer = None
-        os.replace(partial, final)
+        from ..outputs import commit
+
+        commit(str(partial), path, "--video")  # checked again: replaces a regular file or nothing
     except Exception as exc:
         if writer is not None:
             try:
