@@ -96,9 +96,6 @@ class Solver:
         eps_abs = self.eps_abs if self.eps_abs is not None else problem.eps_abs
         start = time.perf_counter()
         retried = False
-        if not _finite_data(problem):  # a diverged state: no solver is asked (proxsuite may not return)
-            return Solution(False, np.full(n, np.nan), np.zeros(n_in), np.zeros(n), "NON_FINITE_DATA", 0, False,
-                            (time.perf_counter() - start) * 1e6)
         if n_in == 0 and self.box_solver:
             box = solve_box_qp(problem.H, problem.g, problem.lb, problem.ub, x0, inverse=problem.inverse)
             if box.converged and np.isfinite(box.x).all():
@@ -112,6 +109,12 @@ class Solver:
                 elapsed = (time.perf_counter() - start) * 1e6
                 return Solution(True, dual.x, dual.y, dual.z, dual.status, dual.iterations, False, elapsed)
             retried = True
+        # Own solvers are iteration-bounded and their answers checked above; proxsuite may not return
+        # on non-finite data (a diverged state), so it is not asked then. Checked here only: it
+        # costs about as much as a warm-started box solve.
+        if not _finite_data(problem):
+            return Solution(False, np.full(n, np.nan), np.zeros(n_in), np.zeros(n), "NON_FINITE_DATA", 0, retried,
+                            (time.perf_counter() - start) * 1e6)
         # A fresh object each solve (re-using one after init() stalled for seconds). On failure,
         # retry with a larger proximal step and a looser tolerance (at most 100x: ~1e-6 m of ZMP).
         for eps_factor, rho in ((1.0, 1e-9), (10.0, 1e-7), (100.0, 1e-6)):
