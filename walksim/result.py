@@ -137,7 +137,7 @@ class RunResult:
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["outcome"] = self.outcome
-        return _finite(d)
+        return json_safe(d)
 
     def write_json(self, path: str, option: str = "--json") -> None:
         """Write atomically (``walksim.outputs``): a temporary file in the same directory replaces
@@ -230,12 +230,12 @@ def _slid(step: FootstepRecord) -> str:
     return f", then moved {step.slid * 1e3:.0f} mm" if step.slid > 0.0 else ""
 
 
-def _finite(obj: Any) -> Any:
+def json_safe(obj: Any) -> Any:
     """JSON has no NaN or infinity: they become null."""
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
+        return {k: json_safe(v) for k, v in obj.items()}
     if isinstance(obj, list):
-        return [_finite(v) for v in obj]
+        return [json_safe(v) for v in obj]
     return obj

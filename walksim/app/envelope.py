@@ -16,6 +16,7 @@ A gait the loader refuses is a cell too, with the loader's message.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import os
 import sys
@@ -24,6 +25,9 @@ from dataclasses import asdict, dataclass
 from statistics import median
 
 from ..errors import ScenarioError
+from ..outputs import atomic_write, check_output, write_text
+from ..result import json_safe
+from .sweep import output_paths
 from ..planning.mpc.params import FORMULATIONS
 
 
@@ -182,19 +186,16 @@ def read_cells(path: str) -> list[EnvelopeCell]:
 def write_outputs(cells: list[EnvelopeCell], out: str) -> list[str]:
     """OUT.csv, OUT.json and OUT.png (fall / no-fall, touch-down and landing errors per gait and
     formulation); each written to a temporary file and renamed into place."""
-    paths = [f"{out}.csv", f"{out}.json", f"{out}.png"]
+    paths = output_paths(out)
     for p in paths:
-        if not os.path.isdir(os.path.dirname(os.path.abspath(p))):
-            raise ScenarioError(f"--out {out}: no such directory")
+        check_output(p, "--out")
     rows = [asdict(c) for c in cells]
-    with open(paths[0] + ".tmp", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(paths[0] + ".tmp", paths[0])
-    with open(paths[1] + ".tmp", "w") as f:
-        json.dump(_finite(rows), f, indent=2)
-    os.replace(paths[1] + ".tmp", paths[1])
+    table = io.StringIO()
+    w = csv.DictWriter(table, fieldnames=list(rows[0]))
+    w.writeheader()
+    w.writerows(rows)
+    write_text(paths[0], table.getvalue(), "--out")
+    write_text(paths[1], json.dumps(json_safe(rows), indent=2), "--out")
     try:
         import matplotlib  # noqa: F401
     except ImportError:
@@ -203,12 +204,6 @@ def write_outputs(cells: list[EnvelopeCell], out: str) -> list[str]:
         return paths[:2]
     _figure(cells, paths[2])
     return paths
-
-
-def _finite(rows: list[dict]) -> list[dict]:
-    import math
-
-    return [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in r.items()} for r in rows]
 
 
 def _figure(cells: list[EnvelopeCell], path: str) -> None:
@@ -248,8 +243,11 @@ def _figure(cells: list[EnvelopeCell], path: str) -> None:
     axes[0].set_yticks(range(len(gaits)), labels, fontsize=6)
     fig.suptitle("walk envelope, unpushed: numbers per gait and formulation (FALL: the run fell)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    try:
+        with atomic_write(path, "--out") as tmp:
+            fig.savefig(tmp, dpi=120, format="png")
+    finally:
+        plt.close(fig)
 
 
 def format_table(cells: list[EnvelopeCell]) -> str:

@@ -22,6 +22,7 @@ from statistics import median
 from ..errors import ScenarioError
 from ..outputs import atomic_write, check_directory, check_output, discard, write_text
 from ..planning.footsteps import reference_footsteps
+from ..result import json_safe
 from ..scenario import load_scenario
 from .timeout import RunTimeout, default_limit, limit
 from .warmup import warm_up
@@ -191,11 +192,6 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
     return sorted(cells, key=lambda c: order[(c.formulation, c.direction_deg, c.phase)])
 
 
-def _finite(d: dict) -> dict:
-    """JSON has no NaN: a cell without an answer has impulse_max null."""
-    return {k: None if isinstance(v, float) and not math.isfinite(v) else v for k, v in d.items()}
-
-
 def output_paths(stem: str) -> list[str]:
     """The files ``write_outputs`` writes for ``stem``: .csv, .json and .png."""
     return [f"{stem}.csv", f"{stem}.json", f"{stem}.png"]
@@ -218,7 +214,7 @@ def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
         w.writerow([c.formulation, c.direction_deg, c.phase, c.impulse_max, c.runs, " ".join(map(str, c.steps)),
                     " ".join(f"{x:g}" for x in c.impulse_by_step), c.status])
     write_text(paths[0], rows.getvalue(), "--out")
-    write_text(paths[1], json.dumps([_finite(asdict(c)) for c in cells], indent=2), "--out")
+    write_text(paths[1], json.dumps([json_safe(asdict(c)) for c in cells], indent=2), "--out")
     try:
         import matplotlib  # noqa: F401
     except ImportError:
