@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+from walksim.resources import scenarios_dir
+
+SCENARIOS = scenarios_dir()  # the shipped ones: the tests also run against the installed wheel
 NO_GL = "no headless OpenGL backend works here"
 
 

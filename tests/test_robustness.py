@@ -18,10 +18,11 @@ from pathlib import Path
 import pytest
 
 from walksim.errors import ScenarioError
+from walksim.resources import scenarios_dir
 from walksim.scenario import PUSH_SCHEMA, SCHEMA, Key
 
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIOS = ROOT / "scenarios"
+SCENARIOS = scenarios_dir()  # the shipped ones: the tests also run against the installed wheel
 RUNNER = Path(__file__).with_name("scenario_runner.py")
 RUN_LIMIT_S = 120.0  # wall clock per run (the machine may be loaded); a solve is bounded well below
 BODIES = ["torso", "head", "l_foot", "r_tibia", "l_lower_arm", "no_such_body"]
