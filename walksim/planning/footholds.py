@@ -77,10 +77,21 @@ class Footholds:
         for n, m in enumerate(steps):
             self.planned[m] = positions[n]
 
+    def unwrapped(self, step: int, pose_in_world: np.ndarray) -> np.ndarray:
+        """A measured pose (x, y, yaw in the world) with its yaw, measured in (-pi, pi], moved by
+        a whole number of turns to within pi of the step's reference yaw (which keeps growing as
+        the robot turns): past half a turn the torso's yaw target, the mean of the feet's yaws,
+        would otherwise flip by pi."""
+        pose = np.array(pose_in_world, dtype=float)
+        reference_yaw = self.steps[step].yaw
+        pose[2] = reference_yaw + (pose[2] - reference_yaw + np.pi) % (2 * np.pi) - np.pi
+        return pose
+
     def fix(self, step: int, pose_in_world: np.ndarray, sample: int | None = None) -> None:
-        """A landed step's sole is held at this pose (x, y, yaw in the world): the MPC fixes the
-        step there (from ``sample`` on, if given: an early touch-down)."""
-        self.landed_pose[step] = pose_in_world.copy()
+        """A landed step's sole is held at this pose (x, y, yaw in the world; the yaw is unwrapped
+        next to the step's reference yaw, ``unwrapped``): the MPC fixes the step there (from
+        ``sample`` on, if given: an early touch-down)."""
+        self.landed_pose[step] = self.unwrapped(step, pose_in_world)
         self.planned_at_touchdown.setdefault(step, self.planned[step].copy())
         self.planned = self.planned.copy()
         self.planned[step] = self.from_world(pose_in_world[:2])
@@ -92,7 +103,7 @@ class Footholds:
         """A step touched down at time t [s], its sole measured at ``pose_in_world`` (x, y, yaw);
         ``early``: before the timeline's touch-down (the MPC fixes it from that sample on)."""
         self.measured = True
-        self.touchdown_pose[step] = pose_in_world.copy()
+        self.touchdown_pose[step] = self.unwrapped(step, pose_in_world)
         sample = None
         if early:
             self.touchdown_time[step] = t
