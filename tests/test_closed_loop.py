@@ -367,3 +367,52 @@ def test_command_ramp_smooths_the_measured_zmp(monkeypatch):
 
     held, ramped = chatter("false"), chatter("true")
     assert ramped < 0.5 * held, (ramped, held)
+
+
+@pytest.mark.parametrize("roll", [0.0, 0.02])
+def test_the_swing_target_moves_against_the_trunk_error(roll):
+    """With ``sim.swing_trunk_correction``, a measured trunk displaced by a rigid motion E of the
+    IK's (joints at the IK's targets) moves the swing sole's target to where E's inverse would
+    put the sole: translation by sole - E sole, rotation by E's inverse; with the trunk where the
+    IK has it, or the correction off, the target is unchanged. ``sim.swing_leg_correction`` g
+    adds g times the swing leg's own height error (joints at targets minus measured)."""
+    import pinocchio as pin
+    from walksim.simulate import make_controller, make_plant
+
+    sets = ["sim.swing_trunk_correction=true", "sim.swing_leg_correction=0.5"]
+    scenario = load_scenario(SCENARIOS / "walk_forward.toml", sets)
+    plant = make_plant(scenario)
+    ctrl = make_controller(scenario, "fixed", plant, plant.reset())
+    model, data = plant.robot.pin_model, ctrl.data
+    side = "left"
+    frame = ctrl.sole_frame_ids[side]
+    target = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.1), np.array([0.05, 0.05, 0.01]))
+    ctrl.q_measured = ctrl.q_ik.copy()
+    same = ctrl.swing_correction(side, target)
+    assert same.isApprox(target, 1e-12)
+
+    error = pin.SE3(pin.rpy.rpyToMatrix(roll, 0.0, 0.0), np.array([0.001, -0.002, -0.003]))
+    base = pin.XYZQUATToSE3(ctrl.q_ik[:7])
+    ctrl.q_measured = ctrl.q_ik.copy()
+    ctrl.q_measured[:7] = pin.SE3ToXYZQUAT(error * base)
+    pin.framesForwardKinematics(model, data, ctrl.q_ik)
+    sole = data.oMf[frame].copy()
+    moved = ctrl.swing_correction(side, target)
+    np.testing.assert_allclose(moved.translation, target.translation + sole.translation - (error * sole).translation,
+                               atol=1e-12)
+    np.testing.assert_allclose(moved.rotation, error.rotation.T @ target.rotation, atol=1e-12)
+
+    knee = plant.robot.joint_names.index(f"{side[0]}_knee")
+    ctrl.q_measured = ctrl.q_ik.copy()
+    ctrl.q_measured[plant.robot.pin_q_index[knee]] += 0.01
+    pin.framesForwardKinematics(model, data, ctrl.q_ik)
+    at_targets = data.oMf[frame].translation[2]
+    pin.framesForwardKinematics(model, data, ctrl.q_measured)
+    measured = data.oMf[frame].translation[2]
+    leg = ctrl.swing_correction(side, target)
+    np.testing.assert_allclose(leg.translation, target.translation + [0, 0, 0.5 * (at_targets - measured)], atol=1e-12)
+
+    off = load_scenario(SCENARIOS / "walk_forward.toml")
+    ctrl_off = make_controller(off, "fixed", make_plant(off), make_plant(off).reset())
+    ctrl_off.q_measured = ctrl.q_measured
+    assert ctrl_off.swing_correction(side, target).isApprox(target, 1e-12)

@@ -93,6 +93,7 @@ class WalkingController:
         self.feet_commanded: dict[str, np.ndarray] = {}  # side -> (4,) last target sent to the IK
         self.blend_from: dict[int, tuple[float, np.ndarray]] = {}  # step -> (touch-down time [s], (4,) target then)
         self._tick = 0
+        self.q_measured: np.ndarray | None = None  # Pinocchio q of the last estimate (swing_correction)
         _, _, soles = self.estimate(measurement)
         for m in (0, 1):
             self.land(m, soles[self.footholds.side(m)], 0.0)
@@ -111,6 +112,7 @@ class WalkingController:
         q, v = self.robot.pinocchio_state(m.base_position_in_world, m.base_quaternion_in_world,
                                           m.base_linear_velocity_in_world, m.base_angular_velocity_in_base,
                                           m.joint_positions, m.joint_velocities)
+        self.q_measured = q
         pin.centerOfMass(model, self.data, q, v)
         pin.updateFramePlacements(model, self.data)
         soles = {}
@@ -229,6 +231,46 @@ class WalkingController:
             return None
         return swing
 
+    def swing_side(self, t: float) -> str | None:
+        """The side of the sole in swing at time t (single support, not landed yet), else None."""
+        kind, i, _ = self.pg.timeline.phase(self._sample(t))
+        swing = i + 1
+        if kind != SS or swing >= len(self.footholds.steps) or swing in self.footholds.landed_pose:
+            return None
+        return self.footholds.side(swing)
+
+    def swing_correction(self, side: str, target: pin.SE3) -> pin.SE3:
+        """The swing sole's IK target (in the world) moved against what the measured robot does to it.
+
+        The stance leg gives under load (its position servos deflect by torque / kp), so the trunk
+        is lower and rolled against the IK's own floating base: with the joints at the IK's targets
+        the swing sole would be mm lower and inward of its target and touch down early
+        (docs/gait_envelope.md). With ``sim.swing_trunk_correction`` the target moves by the sole
+        with the IK's q minus the sole with the measured base and the joints at the IK's targets
+        (position, and rotation in the world); ``sim.swing_leg_correction`` times the swing leg's
+        own height error (the sole with the joints at their targets minus as measured) is added
+        to its height. Measured on the state of this tick's estimate.
+        """
+        sim = self.sim
+        if self.q_measured is None or (not sim.swing_trunk_correction and sim.swing_leg_correction == 0.0):
+            return target
+        model, data = self.robot.pin_model, self.data
+        frame = self.sole_frame_ids[side]
+        q_at_targets = self.q_measured.copy()
+        q_at_targets[self.robot.pin_q_index] = self.q_ik[self.robot.pin_q_index]
+        pin.framesForwardKinematics(model, data, q_at_targets)
+        sole_at_targets = data.oMf[frame].copy()
+        translation, rotation = target.translation.copy(), target.rotation
+        if sim.swing_trunk_correction:
+            pin.framesForwardKinematics(model, data, self.q_ik)
+            sole_ik = data.oMf[frame]
+            translation += sole_ik.translation - sole_at_targets.translation
+            rotation = sole_ik.rotation @ sole_at_targets.rotation.T @ rotation
+        if sim.swing_leg_correction:
+            pin.framesForwardKinematics(model, data, self.q_measured)
+            translation[2] += sim.swing_leg_correction * (sole_at_targets.translation[2] - data.oMf[frame].translation[2])
+        return pin.SE3(rotation, translation)
+
     # -- the control tick -------------------------------------------------------------------
     def predicted_state(self, t: float) -> np.ndarray | None:
         """CoM state (3, 2) in the plan frame that the current plan predicts at time t."""
@@ -337,13 +379,15 @@ class WalkingController:
         if com_measured is not None:
             com_ik[:2] += self.sim.com_feedback * (com[:2] - com_measured[:2])
         feet = self.feet_targets(t)
+        soles = {side: pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, f[3]), f[:3]) for side, f in feet.items()}
+        swing = self.swing_side(t)
+        if swing is not None:
+            soles[swing] = self.swing_correction(swing, soles[swing])
+            feet[swing] = np.r_[soles[swing].translation, feet[swing][3]]  # a touch-down blends from here
         self.feet_commanded = feet
         yaw = sum(float(f[3]) for f in feet.values()) / len(feet)
-        targets = IkTargets(
-            com_ik,
-            {SOLE_FRAMES[side]: pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, f[3]), f[:3]) for side, f in feet.items()},
-            pin.rpy.rpyToMatrix(0.0, 0.0, yaw),
-        )
+        targets = IkTargets(com_ik, {SOLE_FRAMES[side]: pose for side, pose in soles.items()},
+                            pin.rpy.rpyToMatrix(0.0, 0.0, yaw))
         start = time.perf_counter()
         result = self.ik.solve(self.q_ik, targets)
         ik_us = (time.perf_counter() - start) * 1e6
