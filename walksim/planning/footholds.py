@@ -84,7 +84,8 @@ class Footholds:
         would otherwise flip by pi."""
         pose = np.array(pose_in_world, dtype=float)
         reference_yaw = self.steps[step].yaw
-        pose[2] = reference_yaw + (pose[2] - reference_yaw + np.pi) % (2 * np.pi) - np.pi
+        if abs(pose[2] - reference_yaw) > np.pi:  # (else untouched, to the last bit)
+            pose[2] = reference_yaw + (pose[2] - reference_yaw + np.pi) % (2 * np.pi) - np.pi
         return pose
 
     def fix(self, step: int, pose_in_world: np.ndarray, sample: int | None = None) -> None:
