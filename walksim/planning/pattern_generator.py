@@ -218,13 +218,13 @@ class PatternGenerator:
             static = fused_inputs(self.lipm.N, self.timeline, self.table, self.params, self.gait.step_width, objective)
             self._fused_static[objective.lipm.first_period] = static
         last_x = self._last_x if self._last_x is not None else _EMPTY
-        x, z, zmp, jerks, iterations, ok = solve_fixed(*static, self.touchdown, self.planned, state, last_x,
-                                                       k - self._last_k, k)
+        planned, touchdown = self.footholds.planned, self.footholds.touchdown  # never written in place
+        x, z, zmp, jerks, iterations, ok = solve_fixed(*static, touchdown, planned, state, last_x, k - self._last_k, k)
         elapsed = (time.perf_counter() - start) * 1e6
         if not ok:
             return None
         self._last_k, self._last_x = k, x
-        planned, touchdown, state = self.planned, self.touchdown, state.copy()  # the first two: never written in place
+        state = state.copy()
 
         def problem() -> tuple[Window, QP]:
             window = self._window(k, None, True, planned, touchdown)
