@@ -196,11 +196,9 @@ def write_outputs(cells: list[EnvelopeCell], out: str) -> list[str]:
     w.writerows(rows)
     write_text(paths[0], table.getvalue(), "--out")
     write_text(paths[1], json.dumps(json_safe(rows), indent=2), "--out")
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        print(f"walksim: {paths[2]} not written: the figure needs matplotlib (pip install 'walksim[figures]')",
-              file=sys.stderr)
+    from .figures import can_draw
+
+    if not can_draw(paths[2]):
         return paths[:2]
     _figure(cells, paths[2])
     return paths

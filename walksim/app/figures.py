@@ -34,6 +34,19 @@ def check_figure_path(path: str, option: str = "--plot") -> None:
     check_output(path, option)
 
 
+def can_draw(path: str) -> bool:
+    """Whether matplotlib is installed; if not, say on stderr that ``path`` is not written and
+    which extra gives it (the batch commands still write their tables)."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        import sys
+
+        print(f"walksim: {path} not written: figures need matplotlib (pip install 'walksim[figures]')", file=sys.stderr)
+        return False
+    return True
+
+
 def _pyplot():
     import matplotlib
 

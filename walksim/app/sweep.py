@@ -215,13 +215,10 @@ def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
                     " ".join(f"{x:g}" for x in c.impulse_by_step), c.status])
     write_text(paths[0], rows.getvalue(), "--out")
     write_text(paths[1], json.dumps([json_safe(asdict(c)) for c in cells], indent=2), "--out")
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        print(f"walksim: {paths[2]} not written: the plot needs matplotlib (pip install 'walksim[figures]')",
-              file=sys.stderr)
+    from .figures import can_draw, write_sweep_figure
+
+    if not can_draw(paths[2]):
         return paths[:2]
-    from .figures import write_sweep_figure
 
     write_sweep_figure(cells, paths[2])
     return paths
