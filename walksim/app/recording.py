@@ -196,11 +196,12 @@ class Recorder(Observer):
         period = record.time - record.start
         if margin is not None and record.index % int(round(self.T / period)) == 0:  # once per MPC sample
             self.support_polygon(t, contact.hull)
-        for push, position in plant.active_pushes(record.start):
+        acting = plant.active_pushes(record.start)
+        for push, position in acting:
             self.push(record.start, position, push.force_in_world)
-        if self.pushing and not plant.active_pushes(record.start):
+        if self.pushing and not acting:
             self.push(record.start, None, None)
-        self.pushing = bool(plant.active_pushes(record.start))
+        self.pushing = bool(acting)
 
     def _landed(self, t: float, footholds, k: int) -> None:
         """Log the actual footsteps when one more has landed (the result's rule: index >= 2, its
