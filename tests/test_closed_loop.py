@@ -167,7 +167,7 @@ def test_sweep_writes_its_frontier_and_the_found_impulse_survives(tmp_path):
 
 
 def test_a_sweep_cell_over_several_steps_reports_the_median(monkeypatch):
-    """With several steps a cell is bisected at each (the push moved to that step) and reports
+    """With several steps a cell is searched at each (the push moved to that step) and reports
     the median; steps with the other support foot are refused before anything runs. (A stand-in
     survival function, survived up to 1 + 0.25 step N s, in place of the simulations.)"""
     import walksim.app.sweep as sweep
@@ -178,10 +178,10 @@ def test_a_sweep_cell_over_several_steps_reports_the_median(monkeypatch):
         step = int([o for o in overrides if o.startswith("pushes.0.step=")][-1].split("=")[1])
         return impulse <= 1.0 + 0.25 * step
 
-    monkeypatch.setattr(sweep, "survives", survives)
+    monkeypatch.setattr(sweep, "survives", survives)  # forked into the worker
     path = str(SCENARIOS / "push_lateral.toml")
-    cell = sweep._cell((path, [], "l1", 90.0, 0.5, 0.1, 0.01, 1.0, None, [3, 5, 9], None, None, None))
-    assert cell.steps == [3, 5, 9]
+    cell = sweep.run_sweep(path, ["l1"], 4, [0.5], 0.1, 0.01, jobs=1, progress=None, steps=[3, 5, 9])[1]
+    assert cell.direction_deg == 90.0 and cell.steps == [3, 5, 9]
     np.testing.assert_allclose(cell.impulse_by_step, [1.75, 2.25, 3.25], atol=0.01)
     assert cell.impulse_max == cell.impulse_by_step[1]
     with pytest.raises(ScenarioError, match="step 4 is a left support"):

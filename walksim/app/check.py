@@ -6,13 +6,13 @@ import json
 import os
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from ..errors import ScenarioError
 from ..outputs import check_directory, write_text
 from ..scenario import load_scenario
+from .backend import make_backend, run_all
 from .timeout import RunTimeout, default_limit, limit
 from .warmup import warm_up
 
@@ -89,14 +89,16 @@ def _run_one(job: tuple[str, str, str, list[str], str | None, float | None, str 
 
 def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = None,
               rerun_dir: str | None = None, timeout: float | None = None, video_dir: str | None = None,
-              plot_dir: str | None = None) -> list[CheckRow]:
+              plot_dir: str | None = None, backend: str = "local", address: str | None = None) -> list[CheckRow]:
     """Validate every scenario first (bad input raises ScenarioError), then run them all.
 
     With ``rerun_dir``, the recording of every run whose outcome differs from its expectation is
     kept there as SCENARIO_FORMULATION.rrd; with ``video_dir`` and ``plot_dir``, its video
     (SCENARIO_FORMULATION.mp4, MuJoCo plant) and figure (.png). ``timeout``: the wall-clock limit
     of one run [s] (None: ``timeout.default_limit`` of the scenario's duration); a run past it is
-    a row ``timeout``.
+    a row ``timeout``. ``backend``, ``jobs``, ``address``: where the runs happen
+    (``backend.make_backend``); a run whose worker died (after its retries) is a row ``error``.
+    An interrupt stops every run and propagates.
     """
     if rerun_dir is not None:
         check_directory(rerun_dir, "--rerun-dir")
@@ -106,11 +108,18 @@ def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = No
         seconds = default_limit(sc.duration) if timeout is None else timeout
         for formulation in sc.expect:
             work.append((str(f), sc.name, formulation, list(overrides), rerun_dir, seconds, video_dir, plot_dir))
-    jobs = jobs or os.cpu_count() or 1
-    if jobs > 1 and len(work) > 1:
+    if (backend != "local" or (jobs or os.cpu_count() or 1) > 1) and len(work) > 1:
         warm_up([(w[0], w[2]) for w in work], list(overrides))  # compile here once, not in every worker
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        return list(pool.map(_run_one, work))
+    pool = make_backend(backend, jobs, address)
+    cancel = True
+    try:
+        results = run_all(pool, _run_one, work)
+        cancel = False
+    finally:
+        pool.close(cancel=cancel)
+    return [r if isinstance(r, CheckRow) else
+            CheckRow(w[1], w[0], w[2], load_scenario(w[0], w[3]).expect[w[2]], "error", None, str(r), 0.0)
+            for w, r in zip(work, results)]
 
 
 def format_table(rows: list[CheckRow]) -> str:

@@ -30,6 +30,26 @@ def _media_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--video-fps", type=float, default=30.0, metavar="FPS", help="video frames per second (default: 30)")
 
 
+def _backend_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="where the runs happen: local worker processes (default), or Ray (needs walksim[ray]): one task per run")
+    p.add_argument("--address", metavar="ADDR", help="with --backend ray, the Ray cluster to use: auto (RAY_ADDRESS, or the "
+                   "cluster 'ray start' started on this machine) or HOST:PORT of its head (default: start Ray here with --jobs CPUs)")
+
+
+SWEEP_SEARCH = """how a cell is found: a coarse scan refined around its first fall. The scan tries
+--scan, 2 --scan, ... (4 at a time) until two consecutive impulses fell (or --max-impulse);
+once its first fall F is known it also tries every multiple of --resolution between the last
+scanned impulse below F and F. A cell reports two numbers: impulse_max, the largest tried
+impulse below which every tried impulse survived (what --steps takes the median of), and
+impulse_survived_max, the largest tried impulse that survived (near a limit survival is not
+monotone: a fall can sit between survived impulses). Which impulses are tried depends only on
+the outcomes, so every backend and number of workers gives the same cells.
+
+Each finished cell is appended to OUT.cells.jsonl as it finishes; after an interrupt (Ctrl-C
+stops every run and keeps the finished cells) --resume goes on from it, skipping them."""
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="walksim",
@@ -94,13 +114,16 @@ def _parser() -> argparse.ArgumentParser:
                      "a row 'timeout' (default: 60 s + 30 s per simulated second)")
     chk.add_argument("--video-dir", metavar="DIR", help="keep a video of each run that does not match (SCENARIO_FORMULATION.mp4)")
     chk.add_argument("--plot-dir", metavar="DIR", help="keep the figure of each run that does not match (SCENARIO_FORMULATION.png)")
+    _backend_options(chk)
 
     sw = sub.add_parser(
         "sweep",
-        help="largest survivable push impulse per formulation, direction and phase (bisection)",
+        help="largest survivable push impulse per formulation, direction and phase (coarse scan, refined)",
         epilog="examples:\n  walksim sweep scenarios/push_lateral.toml --formulations fixed,l1,linf --directions 8 --phases 0.5\n"
         "  walksim sweep scenarios/push_lateral.toml --directions 4 --phases 0.25,0.75 --out out/frontier\n"
-        "writes OUT.csv, OUT.json and OUT.png (polar plot of the recovery frontier)",
+        "  walksim sweep push_lateral --out out/frontier --resume                  (go on after an interrupt)\n"
+        "  walksim sweep push_lateral --backend ray --address auto                  (on a Ray cluster)\n"
+        "writes OUT.csv, OUT.json and OUT.png (polar plot of the recovery frontier) and OUT.cells.jsonl\n\n" + SWEEP_SEARCH,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sw.add_argument("scenario", help="scenario TOML file (or a shipped one's name) with one [[pushes]] timed by step")
@@ -108,7 +131,9 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--directions", type=int, default=8, help="push directions, evenly spaced over 360 deg (default: 8)")
     sw.add_argument("--phases", default="0.5", help="comma-separated fractions of the single support (default: 0.5)")
     sw.add_argument("--duration", type=float, default=0.1, help="push duration [s] (default: 0.1)")
-    sw.add_argument("--resolution", type=float, default=0.1, help="impulse resolution [N s] (default: 0.1)")
+    sw.add_argument("--scan", type=float, default=0.25, help="the coarse scan's step [N s] (default: 0.25)")
+    sw.add_argument("--resolution", type=float, default=0.1, help="the refinement's step around the first fall [N s] (default: 0.1)")
+    sw.add_argument("--max-impulse", type=float, default=10.0, help="the scan's ceiling [N s] (default: 10)")
     sw.add_argument("--steps", default="", help="support steps to push in, comma separated, all with the same support "
                     "foot; each cell reports the median over them (default: the scenario's push step)")
     sw.add_argument("--out", default="sweep", help="output stem (default: sweep)")
@@ -119,6 +144,9 @@ def _parser() -> argparse.ArgumentParser:
                     "past it reports 'timeout' (default: 60 s + 30 s per simulated second)")
     sw.add_argument("--video-dir", metavar="DIR", help="keep, per cell, a video of the smallest impulse that fell")
     sw.add_argument("--plot-dir", metavar="DIR", help="keep, per cell, the figure of the smallest impulse that fell")
+    sw.add_argument("--resume", action="store_true", help="go on with the interrupted sweep of OUT.cells.jsonl: skip its "
+                    "finished cells (crashed ones are run again); the other options must be the same")
+    _backend_options(sw)
 
     env = sub.add_parser(
         "envelope",
@@ -136,6 +164,7 @@ def _parser() -> argparse.ArgumentParser:
     env.add_argument("--out", default="envelope", help="output stem (default: envelope)")
     env.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
     env.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a scenario key in every run")
+    _backend_options(env)
 
     lst = sub.add_parser("list", help="list scenarios with their descriptions (default: the shipped ones)",
                          epilog="examples:\n  walksim list\n  walksim list my_scenarios/", formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -272,7 +301,7 @@ def _cmd_check(args) -> int:
         check_output(args.json, "--json")
     _media_dirs(args)
     rows = run_check(args.paths or [str(scenarios_dir())], args.set, args.jobs, args.rerun_dir, timeout=args.timeout,
-                     video_dir=args.video_dir, plot_dir=args.plot_dir)
+                     video_dir=args.video_dir, plot_dir=args.plot_dir, backend=args.backend, address=_address(args))
     print(format_table(rows))
     if args.json:
         write_json(rows, args.json)
@@ -305,14 +334,29 @@ def _cmd_sweep(args) -> int:
 
     check_outputs(args.out)
     _media_dirs(args)
-    cells = run_sweep(args.scenario, formulations, args.directions, phases, args.duration, args.resolution, args.set,
-                      args.jobs, rerun_dir=args.rerun_dir, steps=steps, timeout=args.timeout, video_dir=args.video_dir,
-                      plot_dir=args.plot_dir)
+    from .journal import journal_path
+    from .sweep import SweepInterrupted
+
+    try:
+        cells = run_sweep(args.scenario, formulations, args.directions, phases, args.duration, args.resolution, args.set,
+                          args.jobs, rerun_dir=args.rerun_dir, steps=steps, timeout=args.timeout, video_dir=args.video_dir,
+                          plot_dir=args.plot_dir, scan=args.scan, max_impulse=args.max_impulse, backend=args.backend,
+                          address=_address(args), journal=journal_path(args.out), resume=args.resume)
+    except SweepInterrupted as stop:
+        import shlex
+
+        again = [*args.argv, *([] if args.resume else ["--resume"])]
+        print(f"walksim sweep: interrupted; {stop.done} of {stop.total} cells finished, kept in {stop.journal}; "
+              f"to go on: walksim {shlex.join(again)}", file=sys.stderr)
+        return 130
     several = len(cells[0].steps) > 1
-    print(f"{'formulation':<12}{'direction':>10}{'phase':>7}{'impulse [N s]':>15}"
+    print(f"{'formulation':<12}{'direction':>10}{'phase':>7}{'all below [N s]':>17}{'largest [N s]':>15}"
           + (f"   by step ({', '.join(map(str, cells[0].steps))})" if several else ""))
     for c in cells:
-        value = f"{c.impulse_max:>15.2f}" if c.status == "ok" else f"{'timeout':>15}"
+        if c.status == "ok":
+            value = f"{c.impulse_max:>17.2f}{c.impulse_survived_max:>15.2f}"
+        else:
+            value = f"{c.status.split(':')[0]:>17}{'':>15}"
         print(f"{c.formulation:<12}{c.direction_deg:>9.0f}\u00b0{c.phase:>7.2f}{value}"
               + ("   " + " ".join(f"{x:.2f}" for x in c.impulse_by_step) if several else ""))
     print("wrote " + ", ".join(write_outputs(cells, args.out)))
@@ -326,7 +370,7 @@ def _cmd_envelope(args) -> int:
         raise ScenarioError(f"--steps {args.steps} (valid: 1 to 1000)")
     grid = default_grid() if args.grid == "default" else full_grid()
     cells = run_envelope(grid, [f for f in args.formulations.split(",") if f], args.scenario, args.set, args.steps,
-                         args.jobs)
+                         args.jobs, backend=args.backend, address=_address(args))
     print(format_table(cells))
     print("wrote " + ", ".join(write_outputs(cells, args.out)))
     return 0
@@ -349,14 +393,25 @@ def _cmd_list(args) -> int:
     return 0
 
 
+def _address(args) -> str | None:
+    """``--address``, refused without ``--backend ray``; ``auto`` is Ray's own (RAY_ADDRESS first)."""
+    if args.address and args.backend != "ray":
+        raise ScenarioError(f"--address {args.address}: only with --backend ray")
+    return args.address
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     try:
         return {"run": _cmd_run, "compare": _cmd_compare, "check": _cmd_check, "sweep": _cmd_sweep, "envelope": _cmd_envelope,
                 "list": _cmd_list}[args.command](args)
     except WalksimError as exc:
         print(f"walksim: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # check, envelope: their runs are stopped; nothing is written
+        print(f"walksim {args.command}: interrupted; nothing written", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # output piped into a reader that stopped (walksim run ... | head)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1

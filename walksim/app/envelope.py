@@ -20,7 +20,6 @@ import io
 import json
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from statistics import median
 
@@ -143,38 +142,42 @@ def _apply(overrides: list[str]) -> dict:
     return apply_overrides({}, overrides)
 
 
-def _progress(done: int, total: int, out) -> None:
-    width = 30
-    filled = width * done // total
-    out.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} runs")
-    if done == total:
-        out.write("\n")
-    out.flush()
-
-
 def run_envelope(grid: list[EnvelopeGait], formulations: list[str], base: str | None = None,
                  overrides: list[str] = (), n_steps: int = 20, jobs: int | None = None,
-                 progress=sys.stderr) -> list[EnvelopeCell]:
+                 progress=sys.stderr, backend: str = "local", address: str | None = None) -> list[EnvelopeCell]:
     """Every (gait, formulation) of the grid, in parallel; the cells in grid order.
 
     ``base``: a scenario file whose other keys the gaits override (None: the schema's defaults);
-    it is validated first, so that bad input fails before any run.
+    it is validated first, so that bad input fails before any run. ``backend``, ``jobs``,
+    ``address``: where the runs happen (``backend.make_backend``); a run whose worker died (after
+    its retries) is a cell ``error``. An interrupt stops every run and propagates.
     """
+    from tqdm import tqdm
+
+    from .backend import make_backend, run_all
+
     from ..scenario import load_scenario, scenario_from_dict
 
     bad = [f for f in formulations if f not in FORMULATIONS]
     if bad:
         raise ScenarioError(f"--formulations: unknown {', '.join(bad)} (valid: {', '.join(FORMULATIONS)})")
     scenario = load_scenario(base, list(overrides)) if base else scenario_from_dict(_apply(list(overrides)), "--set")
+    base = os.path.abspath(base) if base else None
     work = [(g, f, base, list(overrides), n_steps, scenario.lipm.T) for g in grid for f in formulations]
-    cells: list[EnvelopeCell | None] = [None] * len(work)
-    with ProcessPoolExecutor(max_workers=jobs or os.cpu_count() or 1) as pool:
-        futures = {pool.submit(_cell, job): i for i, job in enumerate(work)}
-        for done, fut in enumerate(as_completed(futures), 1):
-            cells[futures[fut]] = fut.result()
-            if progress is not None:
-                _progress(done, len(work), progress)
-    return cells  # type: ignore[return-value]
+    pool = make_backend(backend, jobs, address)
+    bar = tqdm(total=len(work), desc="envelope", unit="run", file=progress, disable=progress is None, dynamic_ncols=True)
+    cancel = True
+    try:
+        results = run_all(pool, _cell, work, lambda done: bar.update(1))
+        cancel = False
+    finally:
+        bar.close()
+        pool.close(cancel=cancel)
+    ss = [g.ss_samples * scenario.lipm.T for g, *_ in work]
+    return [r if isinstance(r, EnvelopeCell) else
+            EnvelopeCell(g.step_length, g.step_lateral, g.yaw_per_step, t, f, "error", None, 0, None, None, None, None,
+                         None, f"{type(r).__name__}: {r}", 0.0, 0.0)
+            for (g, f, *_), t, r in zip(work, ss, results)]
 
 
 def read_cells(path: str) -> list[EnvelopeCell]:

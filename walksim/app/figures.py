@@ -237,10 +237,11 @@ class FigureRecorder(Observer):
 
 
 def write_sweep_figure(cells, path: str) -> None:
-    """The recovery frontier: one panel per phase (largest survived impulse [N s] by push
-    direction, one line per formulation) and, with ``fixed`` in the sweep, one panel of each
-    other formulation's gain over it [%] by direction (a line style per phase). ``cells``:
-    ``walksim.app.sweep.SweepCell``."""
+    """The recovery frontier: one panel per phase (by push direction, one colour per
+    formulation: solid, the impulse [N s] below which every tried impulse survived; dotted, where
+    it differs, the largest survived one) and, with ``fixed`` in the sweep, one panel of each
+    other formulation's gain over it [%] by direction (a line style per phase, of the first
+    number). ``cells``: ``walksim.app.sweep.SweepCell``."""
     plt = _pyplot()
     phases = sorted({c.phase for c in cells})
     formulations = list(dict.fromkeys(c.formulation for c in cells))
@@ -251,21 +252,27 @@ def write_sweep_figure(cells, path: str) -> None:
     colours = {f: f"C{i}" for i, f in enumerate(formulations)}
     styles = ["-", "--", ":", "-."]
 
-    def series(form, phase):
+    def series(form, phase, key="impulse_max"):
         """Directions [deg] and impulses [N s], the first direction repeated at +360 deg (a closed curve)."""
         sel = sorted((c for c in cells if c.formulation == form and c.phase == phase), key=lambda c: c.direction_deg)
         sel = sel + sel[:1]
         directions = np.array([c.direction_deg for c in sel])
         directions[-1] += 360.0
-        return directions, np.array([c.impulse_max for c in sel])
+        return directions, np.array([getattr(c, key) for c in sel], dtype=float)
 
-    top = 1.08 * max((c.impulse_max for c in cells if np.isfinite(c.impulse_max)), default=1.0) or 1.0  # timed-out cells: NaN
+    values = [v for c in cells for v in (c.impulse_max, c.impulse_survived_max) if np.isfinite(v)]
+    top = 1.08 * max(values, default=1.0) or 1.0  # timed-out cells: NaN
+    dotted = False
     for ax, phase in zip(axes, phases):
         for form in formulations:
             d, v = series(form, phase)
             ax.plot(d, v, marker="o", ms=4, color=colours[form], label=form)
+            d, best = series(form, phase, "impulse_survived_max")
+            if np.any(best > v):  # only where a survived impulse lies above a fall
+                ax.plot(d, best, ls=":", lw=1.2, marker=".", ms=3, color=colours[form])
+                dotted = True
         ax.set_title(f"push at {phase:g} of the single support", fontsize=9)
-        ax.set_ylabel("largest survived impulse [N s]")
+        ax.set_ylabel("every tried impulse survived below [N s]")
         ax.set_ylim(0.0, top)  # the same scale in every phase panel
     if gains:
         ax = axes[-1]
@@ -292,8 +299,18 @@ def write_sweep_figure(cells, path: str) -> None:
         first = axes[0].get_legend_handles_labels()
         handles, labels = first[0] + handles, first[1] + labels
         labels = labels[: len(formulations)] + [f"gain: {x}" for x in labels[len(formulations):]]
+    if dotted:
+        handles = [*handles, matplotlib_line(ls=":", color="grey")]
+        labels = [*labels, "largest survived"]
     fig.legend(handles, labels, loc="outside right upper", fontsize=8)
     _save(fig, path)
+
+
+def matplotlib_line(**style):
+    """A legend handle: a line of ``style``."""
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], **style)
 
 
 def read_sweep_csv(path: str) -> list:
@@ -302,10 +319,16 @@ def read_sweep_csv(path: str) -> list:
 
     from .sweep import SweepCell
 
+    def number(text):
+        return float(text) if text not in (None, "") else float("nan")  # a CSV of before impulse_survived_max
+
     with open(path, newline="") as f:
         return [SweepCell(row["formulation"], float(row["direction_deg"]), float(row["phase"]), float(row["impulse_max_Ns"]),
                           int(row["runs"]), [int(m) for m in row["steps"].split()],
-                          [float(x) for x in row["impulse_by_step_Ns"].split()]) for row in csv.DictReader(f)]
+                          [float(x) for x in row["impulse_by_step_Ns"].split()], row.get("status") or "ok",
+                          number(row.get("impulse_survived_max_Ns")),
+                          [float(x) for x in (row.get("survived_max_by_step_Ns") or "").split()])
+                for row in csv.DictReader(f)]
 
 
 if __name__ == "__main__":  # redraw a sweep's figure from its CSV: python -m walksim.app.figures IN.csv OUT.png

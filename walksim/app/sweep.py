@@ -1,10 +1,15 @@
-"""``walksim sweep``: the largest survivable push impulse per (formulation, direction, phase).
+"""``walksim sweep``: the push impulses a formulation survives, per (formulation, direction, phase).
 
-Each cell is a bisection on the impulse of the scenario's first push (its body is kept; its
-direction, phase and duration are the cell's): the largest impulse [N s] that the formulation
-survives, to the given resolution. Near a limit survival is chaotic (a fall can sit between two
-survived impulses), so a cell can also be bisected at several steps of the gait, all with the
-same support foot, and report the median. Cells run in parallel across the cores.
+Each cell varies the impulse of the scenario's first push (its body is kept; its direction, phase
+and duration are the cell's). Near a limit survival is not monotone in the impulse (a fall can
+sit between two survived impulses), so a cell is found by a coarse scan refined around its first
+fall (``search.scan``) and reports two numbers: ``impulse_max``, the largest tried impulse below
+which every tried impulse survived, and ``impulse_survived_max``, the largest tried impulse that
+survived. A cell can also be searched at several steps of the gait, all with the same support
+foot, and report the medians. Every simulation is one call on a backend (``backend``: local
+processes or Ray); a cell's runs go out as soon as its search asks for them, the earliest cells
+first, and each finished cell is appended to the sweep's journal (``journal``), from which
+``resume`` goes on.
 """
 
 from __future__ import annotations
@@ -15,24 +20,27 @@ import json
 import math
 import os
 import sys
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from statistics import median
 
 from ..errors import ScenarioError
-from ..outputs import atomic_write, check_directory, check_output, discard, write_text
+from ..outputs import check_directory, check_output, discard, write_text
 from ..planning.footsteps import reference_footsteps
 from ..result import json_safe
 from ..scenario import load_scenario
 from .timeout import RunTimeout, default_limit, limit
-from .warmup import warm_up
+
+SCAN_STEP = 0.25  # [N s] the coarse scan's step (default of --scan)
+MAX_IMPULSE = 10.0  # [N s] the scan's ceiling (default of --max-impulse)
 
 
 @dataclass
 class SweepCell:
-    """One cell: the largest survived impulse [N s] (0 if even the resolution falls; with several
-    steps, the median over them), how many runs it took, and the push's steps with the largest
-    impulse survived at each."""
+    """One cell [N s]: ``impulse_max``, the largest tried impulse below which every tried impulse
+    survived (0 if the smallest tried fell; with several steps, the median over them; NaN when a
+    run timed out or crashed, ``status`` saying which), how many runs it took, the push's steps
+    with that number at each, the largest tried impulse survived (median over the steps, and at
+    each) and, per step, every tried impulse with its outcome ([impulse, survived], increasing)."""
 
     formulation: str
     direction_deg: float
@@ -41,7 +49,19 @@ class SweepCell:
     runs: int
     steps: list[int] = field(default_factory=list)
     impulse_by_step: list[float] = field(default_factory=list)
-    status: str = "ok"  # or "timeout: ..." when a run passed its wall-clock limit (impulse_max is then NaN)
+    status: str = "ok"  # or "timeout: ..." (a run passed its wall-clock limit), "error: ..." (a run crashed)
+    impulse_survived_max: float = math.nan
+    survived_max_by_step: list[float] = field(default_factory=list)
+    tried: list[list[list]] = field(default_factory=list)
+    note: str = ""  # e.g. no fall up to the scan's ceiling
+
+    @classmethod
+    def from_dict(cls, row: dict) -> "SweepCell":
+        """A cell from its JSON (``None`` where JSON has no NaN)."""
+        row = dict(row)
+        for key in ("impulse_max", "impulse_survived_max"):
+            row[key] = math.nan if row.get(key) is None else row[key]
+        return cls(**row)
 
 
 def push_overrides(direction_deg: float, phase: float, duration: float, impulse: float) -> list[str]:
@@ -78,82 +98,100 @@ def largest_survived(ok, resolution: float, start: float = 1.0, ceiling: float =
     """The largest x, to ``resolution``, for which ``ok(x)`` holds: 0 if ``ok(resolution)``
     fails, else doubling from ``start`` (up to ``ceiling``) then bisection. It assumes survival
     is monotone in x; where it is not, it reports one crossing."""
-    if not ok(resolution):
-        return 0.0
-    lo, hi = resolution, max(start, 2 * resolution)
-    while hi <= ceiling and ok(hi):
-        lo, hi = hi, 2 * hi
-    while hi - lo > resolution:
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-    return lo
+    from .search import bisection, run_search
+
+    return run_search(bisection(resolution, start, ceiling), ok)[0].safe
 
 
-def _cell(job) -> SweepCell:
+@dataclass(frozen=True)
+class PushRun:
+    """One simulation of a sweep: the scenario file, its overrides (the step included), the
+    formulation, the push (direction [deg], phase, duration [s], impulse [N s]) and the run's
+    wall-clock limit [s]."""
+
+    path: str
+    overrides: tuple[str, ...]
+    formulation: str
+    direction: float
+    phase: float
+    duration: float
+    impulse: float
+    seconds: float | None
+
+
+def push_run(run: PushRun) -> bool:
+    """Whether the run survives (a backend's call: ``RunTimeout`` or any error propagate)."""
+    return survives(run.path, list(run.overrides), run.formulation, run.direction, run.phase, run.duration,
+                    run.impulse, None, run.seconds)
+
+
+def push_media(job: tuple[PushRun, str | None, str | None, str | None, str]) -> list[str]:
+    """Run ``run`` again (deterministic: it falls again) keeping its rerun recording (at
+    ``recording``), video (VIDEO_DIR/STEM.mp4) and figure (PLOT_DIR/STEM.png); one line per file
+    that could not be written."""
     from . import media
 
-    path, base, formulation, direction, phase, duration, resolution, start, rerun_dir, steps, seconds, video_dir, plot_dir = job
-    runs = 0
-    kept = [math.inf, []]  # the media observers of the smallest impulse that fell
-    keep = None
-    if rerun_dir is not None:
-        keep = os.path.join(rerun_dir, f"{formulation}_{direction:g}deg_phase{phase:g}_fall.rrd")
-        probe = keep + ".probe"
-
-    def ok(impulse, overrides):
-        nonlocal runs
-        runs += 1
-        observers = media.observers(video_dir, plot_dir)
-        try:
-            survived = survives(path, overrides, formulation, direction, phase, duration, impulse, probe if keep else None,
-                                seconds, observers)
-        except RunTimeout:
-            if keep:
-                discard(probe)
-            raise
-        if observers and not survived and impulse <= kept[0]:
-            kept[:] = [impulse, observers]
-        if keep:
-            # Keep the recording of the smallest impulse that fell: the failing side of the frontier.
-            if survived or not os.path.exists(probe):
-                discard(probe)
-            elif not os.path.exists(keep) or impulse <= smallest_fall[0]:
-                os.replace(probe, keep)
-                smallest_fall[0] = impulse
-            else:
-                os.remove(probe)
-        return survived
-
-    smallest_fall = [math.inf]
-    by_step = []
+    run, recording, video_dir, plot_dir, stem = job
+    observers = media.observers(video_dir, plot_dir)
+    probe = recording + ".probe" if recording else None
     try:
-        for step in steps:
-            at_step = [*base, f"pushes.0.step={step}"]
-            by_step.append(largest_survived(lambda impulse: ok(impulse, at_step), resolution, start))
-    except RunTimeout as exc:  # the cell has no answer; the other cells go on
-        return SweepCell(formulation, direction, phase, math.nan, runs, list(steps), by_step, f"timeout: {exc}")
-    if kept[1]:
-        for problem in media.write(kept[1], video_dir, plot_dir, f"{formulation}_{direction:g}deg_phase{phase:g}_fall"):
-            print(f"walksim sweep: {problem}", file=sys.stderr)
-    return SweepCell(formulation, direction, phase, median(by_step), runs, list(steps), by_step)
+        survived = survives(run.path, list(run.overrides), run.formulation, run.direction, run.phase, run.duration,
+                            run.impulse, probe, run.seconds, observers)
+    except RunTimeout as exc:
+        discard(probe)
+        return [f"{stem}: the kept run: {exc}"]
+    if probe:
+        if not survived and os.path.exists(probe):
+            os.replace(probe, recording)
+        else:
+            discard(probe)
+    if survived:
+        return [f"{stem}: the kept run survived when run again"]
+    return media.write(observers, video_dir, plot_dir, stem)
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """An interrupt stopped the sweep; ``done`` of ``total`` cells are in the journal ``journal``."""
+
+    def __init__(self, done: int, total: int, journal: str | None):
+        super().__init__(f"{done} of {total} cells finished")
+        self.done, self.total, self.journal = done, total, journal
 
 
 def run_sweep(path: str, formulations: list[str], directions: int, phases: list[float], duration: float,
               resolution: float, overrides: list[str] = (), jobs: int | None = None, progress=sys.stderr,
               rerun_dir: str | None = None, steps: list[int] | None = None, timeout: float | None = None,
-              video_dir: str | None = None, plot_dir: str | None = None) -> list[SweepCell]:
-    """Every cell of the grid; validates the scenario first (it must have a push to vary).
+              video_dir: str | None = None, plot_dir: str | None = None, *, scan: float = SCAN_STEP,
+              max_impulse: float = MAX_IMPULSE, search: str = "scan", backend: str = "local",
+              address: str | None = None, journal: str | None = None, resume: bool = False) -> list[SweepCell]:
+    """Every cell of the grid, in grid order; validates the scenario first (it must have a push
+    to vary).
 
-    ``steps``: the support steps to push in, each cell bisected at each of them and reporting
-    the median (None: the scenario's push step); they must all have the support foot of the
-    scenario's push step, so that a direction means the same towards the swing foot. With
+    ``steps``: the support steps to push in, each cell searched at each of them and reporting the
+    medians (None: the scenario's push step); they must all have the support foot of the
+    scenario's push step, so that a direction means the same towards the swing foot. ``scan``,
+    ``resolution``, ``max_impulse`` [N s]: the search's coarse step, refinement and ceiling
+    (``search="bisection"``: the doubling and bisection of ``largest_survived`` instead). With
     ``rerun_dir``, each cell keeps the recording of the smallest impulse that fell there (with
-    ``video_dir`` and ``plot_dir``, its video and figure). ``timeout``: the wall-clock limit of one
-    run [s] (None: ``timeout.default_limit`` of the scenario's duration); a cell with a run past it
-    reports status ``timeout``.
+    ``video_dir`` and ``plot_dir``, its video and figure), from one more run at that impulse.
+    ``timeout``: the wall-clock limit of one run [s] (None: ``timeout.default_limit`` of the
+    scenario's duration); a cell with a run past it reports status ``timeout``, one whose run
+    crashed ``error``. ``journal``: the JSON-lines file each finished cell is appended to;
+    ``resume``: skip the cells it already holds (except crashed ones). ``backend``, ``jobs``,
+    ``address``: where the runs happen (``backend.make_backend``). An interrupt stops every run
+    and raises ``SweepInterrupted``.
     """
+    from .search import bisection
+    from .search import scan as scan_search
+
     if rerun_dir is not None:
         check_directory(rerun_dir, "--rerun-dir")
+    if search not in ("scan", "bisection"):
+        raise ValueError(f"unknown search {search!r}")
+    if not (scan > 0 and resolution > 0 and max_impulse >= scan):
+        raise ScenarioError(f"--scan {scan:g}, --resolution {resolution:g}, --max-impulse {max_impulse:g} "
+                            "(valid: all > 0, --max-impulse >= --scan)")
+    path = os.path.abspath(path)
     scenario = load_scenario(path, list(overrides))
     seconds = default_limit(scenario.duration) if timeout is None else timeout
     if not scenario.pushes:
@@ -169,27 +207,42 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
             same_side = [m for m in range(1, scenario.gait.n_steps + 2) if sides[m] == sides[push_step]]
             raise ScenarioError(f"--steps: step {step} is a {sides[step]} support, the scenario's push step "
                                 f"{push_step} a {sides[push_step]} one (valid: {', '.join(map(str, same_side))})")
-    jobs_list = [
-        (path, list(overrides), f, 360.0 * i / directions, p, duration, resolution, 1.0, rerun_dir, steps, seconds,
-         video_dir, plot_dir)
-        for f in formulations for i in range(directions) for p in phases
-    ]
-    cells = []
-    jobs = jobs or os.cpu_count() or 1
-    if jobs > 1 and len(jobs_list) > 1:
-        warm_up([(path, f) for f in formulations], list(overrides))  # compile here once, not in every worker
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = [pool.submit(_cell, j) for j in jobs_list]
-        for n, fut in enumerate(as_completed(futures), 1):
-            cells.append(fut.result())
-            if progress is not None:
-                bar = "#" * int(30 * n / len(futures))
-                progress.write(f"\rsweep [{bar:<30}] {n}/{len(futures)} cells")
-                progress.flush()
-    if progress is not None:
-        progress.write("\n")
-    order = {(j[2], j[3], j[4]): i for i, j in enumerate(jobs_list)}
-    return sorted(cells, key=lambda c: order[(c.formulation, c.direction_deg, c.phase)])
+    grid = [(f, 360.0 * i / directions, p) for f in formulations for i in range(directions) for p in phases]
+
+    def new_search():
+        if search == "bisection":
+            return bisection(resolution)
+        return scan_search(scan, resolution, max_impulse)
+
+    from .journal import Journal, settings
+    from .sweep_runs import Cell, Media, drive
+
+    book = None
+    if journal is not None:
+        book = Journal(journal, settings(path, list(overrides), duration, resolution, scan, max_impulse, steps,
+                                         seconds, search), resume)
+    finished = {} if book is None else {k: SweepCell.from_dict(row) for k, row in book.finished.items()
+                                        if not row["status"].startswith("error")}
+    todo = [Cell(i, f, d, p, [PushRun(path, (*overrides, f"pushes.0.step={m}"), f, d, p, duration, 0.0, seconds)
+                             for m in steps], [new_search() for _ in steps])
+            for i, (f, d, p) in enumerate(grid) if (f, d, p) not in finished]
+    keep = Media(rerun_dir, video_dir, plot_dir) if (rerun_dir or video_dir or plot_dir) else None
+    cells = dict(finished)
+    runs = drive(todo, len(grid), len(grid) - len(todo), backend, jobs, address, progress, keep,
+                 [(path, f) for f in formulations], list(overrides))
+    try:
+        for cell in runs:
+            c = SweepCell(cell.formulation, cell.direction, cell.phase, *cell.numbers(steps))
+            cells[(c.formulation, c.direction_deg, c.phase)] = c
+            if book is not None:
+                book.append(asdict(c))
+    except KeyboardInterrupt:
+        raise SweepInterrupted(sum(k in cells for k in grid), len(grid), journal) from None
+    finally:
+        runs.close()  # stops the runs still out, if any
+        if book is not None:
+            book.close()
+    return [cells[k] for k in grid]
 
 
 def output_paths(stem: str) -> list[str]:
@@ -199,7 +252,9 @@ def output_paths(stem: str) -> list[str]:
 
 def check_outputs(stem: str) -> None:
     """Refuse, before any run, an ``--out`` stem whose files could not be written (one line)."""
-    for path in output_paths(stem):
+    from .journal import journal_path
+
+    for path in [*output_paths(stem), journal_path(stem)]:
         check_output(path, "--out")
 
 
@@ -209,10 +264,12 @@ def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
     paths = output_paths(stem)
     rows = io.StringIO()
     w = csv.writer(rows)
-    w.writerow(["formulation", "direction_deg", "phase", "impulse_max_Ns", "runs", "steps", "impulse_by_step_Ns", "status"])
+    w.writerow(["formulation", "direction_deg", "phase", "impulse_max_Ns", "runs", "steps", "impulse_by_step_Ns", "status",
+                "impulse_survived_max_Ns", "survived_max_by_step_Ns", "note"])
     for c in cells:
         w.writerow([c.formulation, c.direction_deg, c.phase, c.impulse_max, c.runs, " ".join(map(str, c.steps)),
-                    " ".join(f"{x:g}" for x in c.impulse_by_step), c.status])
+                    " ".join(f"{x:g}" for x in c.impulse_by_step), c.status, c.impulse_survived_max,
+                    " ".join(f"{x:g}" for x in c.survived_max_by_step), c.note])
     write_text(paths[0], rows.getvalue(), "--out")
     write_text(paths[1], json.dumps([json_safe(asdict(c)) for c in cells], indent=2), "--out")
     from .figures import can_draw, write_sweep_figure

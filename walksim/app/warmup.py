@@ -14,7 +14,7 @@ def warm_up(jobs: list[tuple[str, str]], overrides: list[str] = ()) -> None:
     When the first such run compiled nothing, the cache is warm and the others are skipped."""
     done = set()
     for path, formulation in jobs:
-        scenario = load_scenario(path, [*overrides, "duration=1.0"])
+        scenario = load_scenario(path, [*overrides, "duration=1.0"], pushes=False)  # a push past 1 s is refused
         if (scenario.plant, formulation) in done:
             continue
         before = compiles_so_far()
