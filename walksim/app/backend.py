@@ -167,6 +167,7 @@ class RayBackend:
                 raise ScenarioError(f"--address {address}: no Ray cluster there ({str(exc).splitlines()[0]}); "
                                     "valid: auto, or the head's HOST:PORT") from None
         self._remote: dict = {}
+        self._out: set = set()  # tasks sent and not yet reported
         self.workers = int(ray.cluster_resources().get("CPU", 1))
 
     @property
@@ -179,13 +180,16 @@ class RayBackend:
         remote = self._remote.get(fn)
         if remote is None:
             remote = self._remote[fn] = self._ray.remote(num_cpus=1, max_retries=RETRIES)(fn)
-        return remote.remote(arg)
+        ref = remote.remote(arg)
+        self._out.add(ref)
+        return ref
 
     def wait(self, handles) -> list:
         ray = self._ray
         done, _ = ray.wait(list(handles), num_returns=1)
         out = []
         for ref in done:
+            self._out.discard(ref)
             try:
                 out.append((ref, ray.get(ref)))
             except ray.exceptions.RayTaskError as exc:  # the call raised: its own exception
@@ -196,8 +200,14 @@ class RayBackend:
         return out
 
     def close(self, cancel: bool = False) -> None:
+        """Disconnect (and stop the Ray instance started here); ``cancel``: stop the tasks still
+        out first, which on a cluster would otherwise run on."""
+        if cancel:
+            for ref in self._out:
+                self._ray.cancel(ref, force=True)
+        self._out.clear()
         if self._started:
-            self._ray.shutdown()  # stops this driver's tasks and, on a local instance, its workers
+            self._ray.shutdown()
 
 
 def make_backend(name: str = "local", jobs: int | None = None, address: str | None = None):
