@@ -134,3 +134,30 @@ def test_an_interrupt_stops_the_sweep_at_once_keeps_the_finished_cells_and_resum
     rows = [json.loads(line) for line in journal.read_text().splitlines()[1:]]
     assert len(rows) == 32 and len({(r["formulation"], r["direction_deg"]) for r in rows}) == 32
     assert len(json.loads(Path(f"{out}.json").read_text())) == 32
+
+
+def test_both_numbers_go_to_the_csv_and_json_and_come_back(monkeypatch, tmp_path):
+    """A cell whose largest survived impulse lies above its first fall: CSV and JSON hold both
+    numbers and every tried impulse; the figure's reader gets both back from the CSV."""
+    from walksim.app.figures import read_sweep_csv
+
+    monkeypatch.setattr(sweep, "survives", _stand_in(None))
+    cells = sweep.run_sweep(PAPER, ["fixed"], 1, [0.5], 0.1, 0.1, jobs=1, progress=None)
+    assert (cells[0].impulse_max, cells[0].impulse_survived_max) == (0.95, 2.25)
+    csv_file, json_file, *_ = sweep.write_outputs(cells, str(tmp_path / "frontier"))
+    back = read_sweep_csv(csv_file)[0]
+    assert (back.impulse_max, back.impulse_survived_max, back.survived_max_by_step) == (0.95, 2.25, [2.25])
+    row = json.loads(Path(json_file).read_text())[0]
+    assert row["impulse_survived_max"] == 2.25 and [0.95, True] in row["tried"][0] and [1.0, False] in row["tried"][0]
+
+
+def test_the_command_line_refuses_backend_options_it_cannot_use(capsys, tmp_path):
+    from walksim.app.cli import main
+
+    for argv in (["sweep", PAPER, "--address", "auto", "--out", str(tmp_path / "s")],
+                 ["check", PAPER, "--address", "127.0.0.1:6379"],
+                 ["sweep", PAPER, "--scan", "0", "--out", str(tmp_path / "s")]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert not list(tmp_path.iterdir())

@@ -1,0 +1,65 @@
+"""End-to-end wall time of one sweep on the local backend and on Ray, alternated, medians.
+
+    python scripts/bench_backends.py [--rounds 3] [--jobs 2] [SWEEP OPTIONS ...]
+
+Each round runs ``walksim sweep`` once per backend (in a fresh subprocess, in alternating order
+so that a change in the machine's load hits both), Ray on an instance of ``--jobs`` CPUs started
+by the sweep itself, so its start-up is counted. Prints each run, the medians, Ray's overhead over
+local, and the cost per simulation (wall time x workers / runs, from the sweep's journal). The
+cells of every run must be the same (the script checks it). Default sweep: the README frontier's
+options on fewer cells (``--formulations fixed,l1 --directions 4 --phases 0.5``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(backend: str, jobs: int, sweep: list[str], out: Path) -> tuple[float, int, list]:
+    argv = [sys.executable, "-m", "walksim", "sweep", *sweep, "--jobs", str(jobs), "--backend", backend, "--out", str(out)]
+    start = time.perf_counter()
+    proc = subprocess.run(argv, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        sys.exit(f"{' '.join(argv)} failed:\n{proc.stderr[-2000:]}")
+    rows = [json.loads(line) for line in Path(f"{out}.cells.jsonl").read_text().splitlines()[1:]]
+    cells = sorted(json.dumps({k: r[k] for k in ("formulation", "direction_deg", "phase", "tried")}, sort_keys=True)
+                   for r in rows)
+    return wall, sum(r["runs"] for r in rows), cells
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--rounds", type=int, default=3)
+    p.add_argument("--jobs", type=int, default=2)
+    args, sweep = p.parse_known_args()
+    sweep = sweep or [str(ROOT / "scenarios" / "push_lateral.toml"), "--formulations", "fixed,l1", "--directions", "4",
+                      "--phases", "0.5"]
+    walls: dict[str, list[float]] = {"local": [], "ray": []}
+    reference = None
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(args.rounds):
+            for backend in (("local", "ray") if r % 2 == 0 else ("ray", "local")):
+                wall, runs, cells = run(backend, args.jobs, sweep, Path(tmp) / f"{backend}{r}")
+                reference = reference or cells
+                if cells != reference:
+                    sys.exit(f"round {r}, {backend}: other cells than the first run's")
+                walls[backend].append(wall)
+                print(f"round {r} {backend:<5} {wall:7.1f} s  {runs} runs  {wall * args.jobs / runs:.2f} s per run per worker",
+                      flush=True)
+    local, ray = statistics.median(walls["local"]), statistics.median(walls["ray"])
+    print(f"median: local {local:.1f} s, ray {ray:.1f} s, ray / local - 1 = {(ray / local - 1) * 100:+.1f} %  "
+          f"({runs} runs a sweep; {args.rounds} rounds, alternated; {len(reference)} cells, the same in every run)")
+
+
+if __name__ == "__main__":
+    main()
