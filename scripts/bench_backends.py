@@ -1,6 +1,7 @@
 """End-to-end wall time of one sweep on the local backend and on Ray, alternated, medians.
 
     python scripts/bench_backends.py [--rounds 3] [--jobs 2] [SWEEP OPTIONS ...]
+    python scripts/bench_backends.py --calls 400     # the fixed costs only: start-up and one empty call
 
 Each round runs ``walksim sweep`` once per backend (in a fresh subprocess, in alternating order
 so that a change in the machine's load hits both), Ray on an instance of ``--jobs`` CPUs started
@@ -37,11 +38,46 @@ def run(backend: str, jobs: int, sweep: list[str], out: Path) -> tuple[float, in
     return wall, sum(r["runs"] for r in rows), cells
 
 
+def empty(x: int) -> tuple[int, int]:
+    import os
+
+    return x, os.getpid()
+
+
+def fixed_costs(calls: int, jobs: int, rounds: int) -> None:
+    """Per backend: the start-up (make_backend to its first call's result) and the cost of one
+    empty call through ``run_all`` (``calls`` of them), medians over ``rounds``, alternated."""
+    from walksim.app.backend import make_backend, run_all
+
+    costs: dict[str, list[tuple[float, float]]] = {"local": [], "ray": []}
+    for r in range(rounds):
+        for name in (("local", "ray") if r % 2 == 0 else ("ray", "local")):
+            start = time.perf_counter()
+            backend = make_backend(name, jobs)
+            run_all(backend, empty, [0])
+            up = time.perf_counter() - start
+            start = time.perf_counter()
+            out = run_all(backend, empty, list(range(calls)))
+            per_call = (time.perf_counter() - start) / calls
+            assert [x for x, _ in out] == list(range(calls))
+            backend.close()
+            costs[name].append((up, per_call))
+            print(f"round {r} {name:<5} start-up {up:6.2f} s, {per_call * 1e3:6.2f} ms per empty call, "
+                  f"{len({pid for _, pid in out})} worker processes served them", flush=True)
+    for name, c in costs.items():
+        print(f"median {name:<5} start-up {statistics.median(u for u, _ in c):.2f} s, "
+              f"{statistics.median(x for _, x in c) * 1e3:.2f} ms per empty call ({calls} calls, {jobs} workers)")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--calls", type=int, help="measure the fixed costs with this many empty calls instead of a sweep")
     args, sweep = p.parse_known_args()
+    if args.calls:
+        fixed_costs(args.calls, args.jobs, args.rounds)
+        return
     sweep = sweep or [str(ROOT / "scenarios" / "push_lateral.toml"), "--formulations", "fixed,l1", "--directions", "4",
                       "--phases", "0.5"]
     walls: dict[str, list[float]] = {"local": [], "ray": []}

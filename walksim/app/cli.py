@@ -397,6 +397,11 @@ def _address(args) -> str | None:
     """``--address``, refused without ``--backend ray``; ``auto`` is Ray's own (RAY_ADDRESS first)."""
     if args.address and args.backend != "ray":
         raise ScenarioError(f"--address {args.address}: only with --backend ray")
+    if args.backend == "ray":
+        import importlib.util
+
+        if importlib.util.find_spec("ray") is None:  # before any run, not after the warm-up
+            raise ScenarioError("--backend ray: needs Ray: pip install 'walksim[ray]'")
     return args.address
 
 
