@@ -34,7 +34,8 @@ def _backend_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", choices=("local", "ray"), default="local",
                    help="where the runs happen: local worker processes (default), or Ray (needs walksim[ray]): one task per run")
     p.add_argument("--address", metavar="ADDR", help="with --backend ray, the Ray cluster to use: auto (RAY_ADDRESS, or the "
-                   "cluster 'ray start' started on this machine) or HOST:PORT of its head (default: start Ray here with --jobs CPUs)")
+                   "cluster 'ray start' started on this machine) or HOST:PORT of its head (default: RAY_ADDRESS if set, else "
+                   "a Ray instance of --jobs CPUs started here for the command)")
 
 
 SWEEP_SEARCH = """how a cell is found: a coarse scan refined around its first fall. The scan tries
@@ -47,7 +48,8 @@ monotone: a fall can sit between survived impulses). Which impulses are tried de
 the outcomes, so every backend and number of workers gives the same cells.
 
 Each finished cell is appended to OUT.cells.jsonl as it finishes; after an interrupt (Ctrl-C
-stops every run and keeps the finished cells) --resume goes on from it, skipping them."""
+stops every run and keeps the finished cells) --resume goes on from it, skipping them;
+without --resume a sweep starts OUT.cells.jsonl afresh."""
 
 
 def _parser() -> argparse.ArgumentParser:
