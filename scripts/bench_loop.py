@@ -1,22 +1,111 @@
 """Where the time of one simulated second goes in the closed loop, and the real-time factor.
 
-    python scripts/bench_loop.py [--scenario scenarios/walk_forward.toml] [--formulation l1] [--seconds 10] [--set KEY=VALUE]
+    python scripts/bench_loop.py [--scenario scenarios/walk_forward.toml] [--formulation l1] [--seconds 10]
+                                 [--set KEY=VALUE] [--log-seconds 10,60] [--repeats 3]
 
-Runs the scenario without logging and prints, per simulated second: physics (mj_step), MPC
-(window + QP + solve), IK, and the rest of the control tick (sensing, swing feet, fall checks),
-with the real-time factor (simulated over wall seconds), after a short first run that loads the
-compiled kernels (its time is printed separately: it is paid once per process).
+Runs the scenario without logging, after a short first run that loads the compiled kernels (its
+time is printed separately: it is paid once per process), and prints:
+
+- the real-time factor (simulated over wall seconds) of ``--repeats`` plain runs (median), with
+  physics (the plant's step), MPC (the pattern generator's re-plans) and IK as the result's
+  ``timing`` has them, and the rest of the control tick;
+- one more run with every part of the tick timed apart (``Parts``: each method's own time,
+  without the parts it calls), per simulated second: physics (``mj_step`` alone), sensing (the
+  soles' contacts and the measurement the plant builds after its steps), estimate (the
+  controller's kinematics of the measured state), footsteps (touch-downs, re-localised supports,
+  the timeline's bookkeeping), MPC (re-plans; ``MPC glue``: the controller's share of a
+  re-plan beyond the pattern generator), swing (the feet's targets), IK targets (their SE3 and
+  the torso's rotation), IK, falls (the fall criteria), and ``Python overhead``: the loop, the
+  records and everything not in a part. The timers cost a little (``timers``: the instrumented
+  run's wall time less the plain runs' median, shown apart; it is what the instrumented run's
+  parts sum to beyond a plain run);
+- the logging cost: the same run alternately without and with a rerun recording, for each of
+  ``--log-seconds`` simulated seconds (medians of ``--repeats``).
 """
 
 from __future__ import annotations
 
 import argparse
+import tempfile
+import time
 from pathlib import Path
+from statistics import median
 
 from walksim import simulate
 from walksim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
+
+# part -> (module path, object name, attribute names): each attribute's own time goes to the part.
+# An attribute the checkout lacks is skipped (so that the script times older checkouts too).
+PARTS = {
+    "physics": [("mujoco", None, ["mj_step"])],
+    "sensing": [("walksim.plants.mujoco_plant", None, ["sense_soles"]),
+                ("walksim.plants.mujoco_plant", "MujocoPlant", ["_measure", "contact"])],
+    "estimate": [("walksim.control.controller", "WalkingController", ["estimate", "_estimate", "sole_poses"])],
+    "footsteps": [("walksim.control.controller", "WalkingController",
+                   ["early_touchdown", "land", "relocalise_supports", "support_steps", "_scheduled_touchdowns"])],
+    "MPC": [("walksim.planning.pattern_generator", "PatternGenerator", ["plan"])],
+    "MPC glue": [("walksim.control.controller", "WalkingController", ["replan"])],
+    "swing": [("walksim.control.controller", "WalkingController",
+               ["feet_targets", "swing_side", "swing_correction"])],
+    "IK targets": [("walksim.control.controller", "WalkingController", ["_ik_targets"])],
+    "IK": [("walksim.control.ik", "WholeBodyIK", ["solve"])],
+    "falls": [("walksim.plants.mujoco_plant", "MujocoPlant", ["fallen"])],
+}
+
+
+class Parts:
+    """Wraps functions so that each call's own time (its wall time less that of the wrapped calls
+    it makes) is added to its part [s]; ``restore`` puts the originals back."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+        self.calls: dict[str, int] = {}
+        self._stack: list[float] = []  # per open call: the time of the wrapped calls inside it
+        self._undo: list[tuple[object, str, object]] = []
+
+    def wrap(self, owner: object, attribute: str, part: str) -> None:
+        original = owner.__dict__[attribute] if isinstance(owner, type) else getattr(owner, attribute)
+        if isinstance(original, (staticmethod, classmethod, property)):
+            return
+        clock, stack, seconds, calls = time.perf_counter, self._stack, self.seconds, self.calls
+        seconds.setdefault(part, 0.0)
+        calls.setdefault(part, 0)
+
+        def timed(*args, **kwargs):
+            stack.append(0.0)
+            start = clock()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                elapsed = clock() - start
+                inner = stack.pop()
+                seconds[part] += elapsed - inner
+                calls[part] += 1
+                if stack:
+                    stack[-1] += elapsed
+
+        self._undo.append((owner, attribute, original))
+        setattr(owner, attribute, timed)
+
+    def install(self) -> "Parts":
+        import importlib
+
+        for part, places in PARTS.items():
+            for module_name, owner_name, attributes in places:
+                module = importlib.import_module(module_name)
+                owner = getattr(module, owner_name) if owner_name else module
+                for attribute in attributes:
+                    present = attribute in owner.__dict__ if isinstance(owner, type) else hasattr(owner, attribute)
+                    if present:
+                        self.wrap(owner, attribute, part)
+        return self
+
+    def restore(self) -> None:
+        for owner, attribute, original in reversed(self._undo):
+            setattr(owner, attribute, original)
+        self._undo.clear()
 
 
 def main() -> None:
@@ -25,34 +114,56 @@ def main() -> None:
     parser.add_argument("--formulation", default="l1")
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="scenario override")
+    parser.add_argument("--repeats", type=int, default=3, help="plain runs (median), and runs of each logging pair")
+    parser.add_argument("--log-seconds", default="10", help="simulated seconds of the logging pairs, comma-separated "
+                        "('' to skip)")
     args = parser.parse_args()
     # A first short run loads the compiled kernels (numba's cache; compiles them if it is empty).
     warm = simulate(load_scenario(args.scenario, [*args.set, "duration=0.5"], pushes=False), args.formulation, push=False)
     print(f"first run in this process (loads or compiles the kernels): {warm.wall_time:.2f} s wall for 0.5 s")
     scenario = load_scenario(args.scenario, [*args.set, f"duration={args.seconds}"], pushes=False)
-    result = simulate(scenario, args.formulation, push=False)
-    sim = result.sim_time
-    t = result.timing
-    other = result.wall_time - t["physics_s"] - t["mpc_s"] - t["ik_s"]
-    print(f"{Path(args.scenario).name}, {args.formulation}, {sim:.1f} s simulated ({'fell' if result.fell else 'walked'})")
-    print(f"{'part':<10}{'ms per simulated s':>20}{'share':>8}")
+    runs = [simulate(scenario, args.formulation, push=False) for _ in range(args.repeats)]
+    result = sorted(runs, key=lambda r: r.wall_time)[len(runs) // 2]
+    sim, wall, t = result.sim_time, result.wall_time, result.timing
+    other = wall - t["physics_s"] - t["mpc_s"] - t["ik_s"]
+    print(f"{Path(args.scenario).name}, {args.formulation}, {sim:.1f} s simulated ({'fell' if result.fell else 'walked'}), "
+          f"median of {len(runs)} runs")
+    print(f"{'part':<14}{'ms per simulated s':>20}{'share':>8}")
     for name, seconds in (("physics", t["physics_s"]), ("MPC", t["mpc_s"]), ("IK", t["ik_s"]), ("rest", other)):
-        print(f"{name:<10}{seconds / sim * 1e3:>20.1f}{seconds / result.wall_time * 100:>7.0f}%")
-    print(f"real-time factor {result.realtime_factor:.1f} (wall {result.wall_time:.2f} s)")
-    # Logging cost: the same run, alternately without and with a rerun recording.
-    import tempfile
+        print(f"{name:<14}{seconds / sim * 1e3:>20.1f}{seconds / wall * 100:>7.0f}%")
+    print(f"real-time factor {sim / wall:.1f} (wall {wall:.2f} s; runs {', '.join(f'{r.sim_time / r.wall_time:.1f}' for r in runs)})")
 
+    parts = Parts().install()
+    try:
+        timed = simulate(scenario, args.formulation, push=False)
+    finally:
+        parts.restore()
+    timers = timed.wall_time - wall
+    parts.seconds["Python overhead"] = timed.wall_time - sum(parts.seconds.values()) - timers
+    print(f"\nthe tick split into parts (one instrumented run; its timers cost {timers / sim * 1e3:.1f} ms per "
+          f"simulated second, not in the parts)")
+    print(f"{'part':<16}{'ms per simulated s':>20}{'share':>8}{'calls per tick':>16}")
+    n_ticks = max(1, parts.calls.get("falls", 0))  # fallen() runs once a tick
+    for name, seconds in parts.seconds.items():
+        per_tick = parts.calls.get(name, 0) / n_ticks if name in parts.calls else float("nan")
+        print(f"{name:<16}{seconds / timed.sim_time * 1e3:>20.2f}{seconds / wall * 100:>7.0f}%{per_tick:>16.2f}")
+
+    if not args.log_seconds.strip():
+        return
     from walksim.app.recording import Recorder
 
-    plain, logged, size = [], [], 0
-    with tempfile.TemporaryDirectory() as tmp:
-        for i in range(3):
-            plain.append(simulate(scenario, args.formulation, push=False).wall_time)
-            path = f"{tmp}/run{i}.rrd"
-            logged.append(simulate(scenario, args.formulation, observers=[Recorder(path)], push=False).wall_time)
-            size = Path(path).stat().st_size
-    p, q = sorted(plain)[1], sorted(logged)[1]
-    print(f"logging: median wall {p:.2f} s without, {q:.2f} s with a recording (x{q / p:.2f}); recording {size / 1e6:.1f} MB for {sim:.0f} s")
+    for seconds in [float(s) for s in args.log_seconds.split(",")]:
+        logged_scenario = load_scenario(args.scenario, [*args.set, f"duration={seconds}"], pushes=False)
+        plain, logged, size = [], [], 0
+        with tempfile.TemporaryDirectory() as tmp:
+            for i in range(args.repeats):
+                plain.append(simulate(logged_scenario, args.formulation, push=False).wall_time)
+                path = f"{tmp}/run{i}.rrd"
+                logged.append(simulate(logged_scenario, args.formulation, observers=[Recorder(path)], push=False).wall_time)
+                size = Path(path).stat().st_size
+        p, q = median(plain), median(logged)
+        print(f"logging {seconds:.0f} s: median wall {p:.2f} s without, {q:.2f} s with a recording (x{q / p:.2f}); "
+              f"recording {size / 1e6:.1f} MB")
 
 
 if __name__ == "__main__":
