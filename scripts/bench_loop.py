@@ -14,8 +14,9 @@ time is printed separately: it is paid once per process), and prints:
   soles' contacts and the measurement the plant builds after its steps), estimate (the
   controller's kinematics of the measured state), footsteps (touch-downs, re-localised supports,
   the timeline's bookkeeping), MPC (re-plans; ``MPC glue``: the controller's share of a
-  re-plan beyond the pattern generator), swing (the feet's targets), IK targets (their SE3 and
-  the torso's rotation), IK, falls (the fall criteria), and ``Python overhead``: the loop, the
+  re-plan beyond the pattern generator), swing (the feet's targets), IK targets (the rest of
+  ``control``: the CoM and ZMP targets, the soles' SE3, the torso's rotation, the joint
+  velocities), IK, falls (the fall criteria), and ``Python overhead``: the loop, the
   records and everything not in a part. The timers cost a little (``timers``: the instrumented
   run's wall time less the plain runs' median, shown apart; it is what the instrumented run's
   parts sum to beyond a plain run);
@@ -49,7 +50,7 @@ PARTS = {
     "MPC glue": [("walksim.control.controller", "WalkingController", ["replan"])],
     "swing": [("walksim.control.controller", "WalkingController",
                ["feet_targets", "swing_side", "swing_correction"])],
-    "IK targets": [("walksim.control.controller", "WalkingController", ["_ik_targets"])],
+    "IK targets": [("walksim.control.controller", "WalkingController", ["control", "_ik_targets"])],
     "IK": [("walksim.control.ik", "WholeBodyIK", ["solve"])],
     "falls": [("walksim.plants.mujoco_plant", "MujocoPlant", ["fallen"])],
 }
