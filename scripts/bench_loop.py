@@ -41,7 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # An attribute the checkout lacks is skipped (so that the script times older checkouts too).
 PARTS = {
     "physics": [("mujoco", None, ["mj_step"])],
-    "sensing": [("walksim.plants.mujoco_plant", None, ["sense_soles"]),
+    "sensing": [("walksim.plants.mujoco_plant", None, ["sense_soles"]), ("walksim.plants.sensing", "SoleSensor", ["sense"]),
                 ("walksim.plants.mujoco_plant", "MujocoPlant", ["_measure", "contact"])],
     "estimate": [("walksim.control.controller", "WalkingController", ["estimate", "_estimate", "sole_poses"])],
     "footsteps": [("walksim.control.controller", "WalkingController",

@@ -94,6 +94,11 @@ class WalkingController:
         self.blend_from: dict[int, tuple[float, np.ndarray]] = {}  # step -> (touch-down time [s], (4,) target then)
         self._tick = 0
         self.q_measured: np.ndarray | None = None  # Pinocchio q of the last estimate (swing_correction)
+        self._soles: dict[str, np.ndarray] | None = None  # sole_poses of the last estimate, once computed
+        # sample -> the steps (>= 2) that the timeline lands then, in step order
+        self._touchdowns_at: dict[int, list[int]] = {}
+        for m in range(2, len(self.pg.timeline.touchdown)):
+            self._touchdowns_at.setdefault(int(self.pg.timeline.touchdown[m]), []).append(m)
         _, _, soles = self.estimate(measurement)
         for m in (0, 1):
             self.land(m, soles[self.footholds.side(m)], 0.0)
@@ -108,19 +113,34 @@ class WalkingController:
     def estimate(self, m: Measurement) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         """From the kinematics of the measured state (the one source of both): the CoM position and
         velocity (3,) in the world [m, m/s], and each sole's pose (x, y, yaw) in the world."""
-        model = self.robot.pin_model
+        com, com_velocity = self._estimate(m)
+        return com, com_velocity, self.sole_poses()
+
+    def _estimate(self, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        """The CoM position and velocity (3,) in the world [m, m/s] of the measured state; its
+        joint placements stay in ``self.data`` for ``sole_poses`` (the soles are needed only at
+        touch-downs and re-plans)."""
         q, v = self.robot.pinocchio_state(m.base_position_in_world, m.base_quaternion_in_world,
                                           m.base_linear_velocity_in_world, m.base_angular_velocity_in_base,
                                           m.joint_positions, m.joint_velocities)
         self.q_measured = q
-        pin.centerOfMass(model, self.data, q, v)
-        pin.updateFramePlacements(model, self.data)
-        soles = {}
-        for side, frame in self.sole_frame_ids.items():
-            placement = self.data.oMf[frame]
-            R = placement.rotation
-            soles[side] = np.array([placement.translation[0], placement.translation[1], np.arctan2(R[1, 0], R[0, 0])])
-        return self.data.com[0].copy(), self.data.vcom[0].copy(), soles
+        self._soles = None
+        pin.centerOfMass(self.robot.pin_model, self.data, q, v)
+        return self.data.com[0].copy(), self.data.vcom[0].copy()
+
+    def sole_poses(self) -> dict[str, np.ndarray]:
+        """Each sole's pose (x, y, yaw) in the world of the state of the last estimate (computed
+        once per estimate, when first asked for)."""
+        if self._soles is None:
+            model, data = self.robot.pin_model, self.data
+            soles = {}
+            for side, frame in self.sole_frame_ids.items():
+                placement = pin.updateFramePlacement(model, data, frame)
+                R = placement.rotation
+                t = placement.translation
+                soles[side] = np.array([t[0], t[1], np.arctan2(R[1, 0], R[0, 0])])
+            self._soles = soles
+        return self._soles
 
     def _sample(self, t: float) -> int:
         """The MPC sample that time t [s] belongs to."""
@@ -254,6 +274,7 @@ class WalkingController:
         sim = self.sim
         if self.q_measured is None or (not sim.swing_trunk_correction and sim.swing_leg_correction == 0.0):
             return target
+        self.sole_poses()  # (kept before the kinematics below overwrite the estimate's placements)
         model, data = self.robot.pin_model, self.data
         frame = self.sole_frame_ids[side]
         q_at_targets = self.q_measured.copy()
@@ -283,25 +304,29 @@ class WalkingController:
         every ``replan_ticks`` ticks, then the swing feet and the IK."""
         t = measurement.time
         tick, self._tick = self._tick, self._tick + 1
-        com, com_velocity, soles = self.estimate(measurement)
+        com, com_velocity = self._estimate(measurement)
         if tick > 0 and self.sim.early_touchdown:  # the sole forces as measured at the end of the previous tick
             early = self.early_touchdown(t, measurement.sole_force)
             if early is not None:
-                self.land(early, soles[self.footholds.side(early)], t, early=True)
+                self.land(early, self.sole_poses()[self.footholds.side(early)], t, early=True)
         if tick % self.ticks_per_sample == 0:
-            k = tick // self.ticks_per_sample
-            for m in np.flatnonzero(self.pg.timeline.touchdown == k):
-                if m >= 2 and m not in self.footholds.landed_pose:  # (an early touch-down already landed it)
-                    self.land(int(m), soles[self.footholds.side(m)], t)
+            self._scheduled_touchdowns(tick // self.ticks_per_sample, t)
         summary = PlanSummary(plan=self.plan, footholds=self.footholds)
         if tick % self.replan_ticks == 0:
             if tick > 0 and self.sim.relocalise_supports:
-                self.relocalise_supports(t, measurement.sole_force, soles)
+                self.relocalise_supports(t, measurement.sole_force, self.sole_poses())
             summary = self.replan(t, com, com_velocity)
         out = self.control(t, com)
         summary.com_in_world, summary.zmp_in_world = out.com_target_in_world, out.zmp_target_in_world
         summary.ik_us, summary.ik_residual = out.ik_us, out.ik_residual
         return Command(joint_targets=out.joint_targets, joint_velocities=out.joint_velocities, plan=summary)
+
+    def _scheduled_touchdowns(self, k: int, t: float) -> None:
+        """At sample k (time t [s]): the steps that the timeline lands now and that have not
+        landed early land where their soles are measured."""
+        for m in self._touchdowns_at.get(k, ()):
+            if m not in self.footholds.landed_pose:  # (an early touch-down already landed it)
+                self.land(m, self.sole_poses()[self.footholds.side(m)], t)
 
     def replan(self, t: float, com: np.ndarray, com_velocity: np.ndarray) -> PlanSummary:
         """Re-plan at time t from the measured CoM (between two samples: a shortened first period).

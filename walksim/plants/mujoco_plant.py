@@ -18,7 +18,7 @@ import numpy as np
 from .base import Command, FallCriteria, Measurement
 from .pushes import Push
 from .robot import SOLE_FRAMES, Robot
-from .sensing import SoleSensing, floor_touch, sense_soles
+from .sensing import SoleSensing, SoleSensor, floor_touch
 
 
 class MujocoPlant:
@@ -52,6 +52,7 @@ class MujocoPlant:
         self.sole_geoms = {side: mj.geom(SOLE_FRAMES[side]).id for side in SOLE_FRAMES}
         self.is_sole = np.zeros(mj.ngeom, dtype=bool)  # mask over the geoms: True for a sole
         self.is_sole[list(self.sole_geoms.values())] = True
+        self.sensor = SoleSensor(mj, self.sole_geoms)
         self.torso = mj.body("torso").id
         self.time = 0.0
         self.sensed: SoleSensing | None = None
@@ -62,7 +63,7 @@ class MujocoPlant:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
         mujoco.mj_forward(self.model, self.data)
         self.time = 0.0
-        self.sensed = sense_soles(self.model, self.data, self.sole_geoms)
+        self.sensed = self.sensor.sense(self.data)
         self.nominal_com_height = float(self.data.subtree_com[1][2])
         return self._measure()
 
@@ -71,13 +72,16 @@ class MujocoPlant:
         t, h = self.time, self.timestep
         substeps = max(1, int(round((until - t) / h)))
         actuator_targets = command.joint_targets + self.servo_lead * command.joint_velocities
-        data.ctrl[:] = actuator_targets
+        ctrl = data.ctrl
+        ctrl[:] = actuator_targets
         ramp = self.command_ramp and substeps > 1
         pushed = any(p.start < until and p.end > t for p in self.pushes)
         if pushed or ramp:
+            if ramp:  # row sub: the targets moved on by sub steps (sub * h exactly as a scalar would)
+                ramped = actuator_targets + np.multiply.outer(np.arange(substeps) * h, command.joint_velocities)
             for sub in range(substeps):  # the commands (and the forces of a push) physics step by physics step
                 if ramp:
-                    data.ctrl[:] = actuator_targets + (sub * h) * command.joint_velocities
+                    ctrl[:] = ramped[sub]
                 if pushed:
                     ts = t + sub * h
                     data.xfrc_applied[:] = 0.0
@@ -85,11 +89,12 @@ class MujocoPlant:
                         if p.active(ts):
                             data.xfrc_applied[body, :3] += p.force_in_world
                 mujoco.mj_step(model, data)
-            data.xfrc_applied[:] = 0.0
+            if pushed:
+                data.xfrc_applied[:] = 0.0
         else:
             mujoco.mj_step(model, data, substeps)
         self.time = until
-        self.sensed = sense_soles(model, data, self.sole_geoms)
+        self.sensed = self.sensor.sense(data)
         return self._measure()
 
     def fallen(self) -> str | None:

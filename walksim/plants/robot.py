@@ -114,8 +114,7 @@ class Robot:
         q[:3] = base_position_in_world
         q[3:6] = base_quaternion_in_world[1:4]
         q[6] = base_quaternion_in_world[0]
-        w, x, y, z = base_quaternion_in_world
-        rotation_base_to_world = pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
+        rotation_base_to_world = pin.Quaternion(q[3:7]).normalized().toRotationMatrix()  # from (x, y, z, w)
         v[:3] = rotation_base_to_world.T @ base_linear_velocity_in_world
         v[3:6] = base_angular_velocity_in_base
         q[self.pin_q_index] = joint_positions

@@ -7,6 +7,7 @@ compiled with numba.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -37,18 +38,30 @@ def sense_soles(model: mujoco.MjModel, data: mujoco.MjData, sole_geoms: dict[str
 
     The force of each contact is decoded from the constraint forces as ``mj_contactForce`` does
     (pyramidal or elliptic cones) and projected on the world z axis. One compiled kernel: this
-    runs at every control tick.
+    runs at every control tick (``SoleSensor`` keeps what does not change between calls).
     """
-    sides = list(sole_geoms)
-    c = data.contact
-    zmp, force, hull, margin = _sense(
-        c.geom, c.frame, c.efc_address, c.dim, c.friction, c.pos, data.efc_force,
-        model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL, np.array([sole_geoms[s] for s in sides]),
-        data.geom_xpos, data.geom_xmat, model.geom_size,
-    )
-    has_zmp = np.isfinite(zmp[0])
-    return SoleSensing(zmp if has_zmp else None, dict(zip(sides, force.tolist())), hull,
-                       float(margin) if has_zmp else None)
+    return SoleSensor(model, sole_geoms).sense(data)
+
+
+class SoleSensor:
+    """``sense_soles`` of one model, with what does not change between ticks kept: the cone
+    type, the soles' geom ids and sizes (``model.opt`` alone costs 1-3 us a call)."""
+
+    def __init__(self, model: mujoco.MjModel, sole_geoms: dict[str, int]):
+        self.sides = list(sole_geoms)
+        self.pyramidal = bool(model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL)
+        self.sole_ids = np.array([sole_geoms[s] for s in self.sides], dtype=np.int64)
+        self.geom_size = model.geom_size
+
+    def sense(self, data: mujoco.MjData) -> SoleSensing:
+        """The soles' contacts of ``data`` now (see ``sense_soles``)."""
+        c = data.contact
+        zmp, force, hull, margin = _sense(c.geom, c.frame, c.efc_address, c.dim, c.friction, c.pos, data.efc_force,
+                                          self.pyramidal, self.sole_ids, data.geom_xpos, data.geom_xmat,
+                                          self.geom_size)
+        has_zmp = math.isfinite(zmp[0])
+        return SoleSensing(zmp if has_zmp else None, dict(zip(self.sides, force.tolist())), hull,
+                           float(margin) if has_zmp else None)
 
 
 @numba.njit(cache=True)
