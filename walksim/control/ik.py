@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 import proxsuite
 
-from ..qp.boxqp import solve_box_qp
+from ..qp.boxqp import BOX_MAX_ITER, BOX_TOL, solve_box_compiled, solve_box_qp
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -103,6 +103,15 @@ def _normal_equations(J, e, task_weights, damping, posture, q_reference, q, lowe
         g[i] -= posture * (q_reference[i + 1] - q[i + 1])
         lb[i] = min(lower[i - 6] - q[i + 1], 0.0)
         ub[i] = max(upper[i - 6] - q[i + 1], 0.0)
+
+
+@numba.njit(cache=True)
+def _ik_step(J, e, task_weights, damping, posture, q_reference, q, lower, upper, H, g, lb, ub, x0):
+    """The step QP of the module docstring (``_normal_equations``) solved by the box solver from
+    x0 (zeros), in one compiled call: (dv (nv,), converged)."""
+    _normal_equations(J, e, task_weights, damping, posture, q_reference, q, lower, upper, H, g, lb, ub)
+    x, _, _, ok = solve_box_compiled(H, g, lb, ub, x0, BOX_MAX_ITER, BOX_TOL)
+    return x, ok
 
 
 @dataclass(frozen=True)
@@ -196,21 +205,37 @@ class WholeBodyIK:
         n_feet = len(foot_frames)
         self._positions, self._positions_target = np.zeros((n_feet, 3)), np.zeros((n_feet, 3))
         self._rotations, self._rotations_target = np.zeros((n_feet + 1, 3, 3)), np.zeros((n_feet + 1, 3, 3))
+        self._foot_fids = list(self.foot_ids.values())
+        self._zeros = np.zeros(nv)  # the box solver's start (it is not written)
 
     def _errors(self, q: np.ndarray, targets: IkTargets):
         """Forward kinematics at q; the stacked task errors e (3 + 6 n_feet + 3,) and the residuals
         (com, worst foot position, worst foot orientation, torso)."""
-        model, data = self.model, self.data
-        pin.framesForwardKinematics(model, data, q)
-        com = pin.centerOfMass(model, data, pin.KinematicLevel.POSITION, False)
-        P, R, P_t, R_t = self._positions, self._rotations, self._positions_target, self._rotations_target
-        for n, (name, fid) in enumerate(self.foot_ids.items()):
-            current, target = data.oMf[fid], targets.feet[name]
-            P[n], R[n] = current.translation, current.rotation
+        self._set_targets(targets)
+        return self._errors_at(q, np.asarray(targets.com, dtype=float))
+
+    def _set_targets(self, targets: IkTargets) -> None:
+        """The feet's and the torso's targets into the arrays that ``_errors_at`` compares with."""
+        P_t, R_t = self._positions_target, self._rotations_target
+        feet = targets.feet
+        for n, name in enumerate(self.foot_ids):
+            target = feet[name]
             P_t[n], R_t[n] = target.translation, target.rotation
-        R[-1], R_t[-1] = data.oMf[self.torso_id].rotation, targets.torso_rotation
+        R_t[-1] = targets.torso_rotation
+
+    def _errors_at(self, q: np.ndarray, com_target: np.ndarray):
+        """``_errors`` against the targets last set (``_set_targets``): forward kinematics of the
+        joints at q and the placements of the task frames only (the Jacobians read those)."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q)
+        com = pin.centerOfMass(model, data, pin.KinematicLevel.POSITION, False)
+        P, R = self._positions, self._rotations
+        for n, fid in enumerate(self._foot_fids):
+            current = pin.updateFramePlacement(model, data, fid)
+            P[n], R[n] = current.translation, current.rotation
+        R[-1] = pin.updateFramePlacement(model, data, self.torso_id).rotation
         e = self._e
-        return e, _task_errors(e, targets.com, com, P_t, P, R_t, R)
+        return e, _task_errors(e, com_target, com, self._positions_target, P, self._rotations_target, R)
 
     def _jacobian(self, q: np.ndarray) -> np.ndarray:
         """The stacked task Jacobian (3 + 6 n_feet + 3, nv) at q (world-aligned frames)."""
@@ -244,19 +269,28 @@ class WholeBodyIK:
         q = np.array(q, dtype=float)
         w = self.weights
         it = 0
-        e, res = self._errors(q, targets)
+        self._set_targets(targets)
+        com_target = np.asarray(targets.com, dtype=float)
+        e, res = self._errors_at(q, com_target)
         converged = max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance
+        box = self.qp_solver != "proxsuite"
         while not converged and it < self.max_iterations:
             J = self._jacobian(q)
             H, g, lb, ub = self._H, self._g, self._lb, self._ub
-            _normal_equations(J, e, self._task_weights, w.damping, w.posture, self.q_reference, q, self.lower,
-                              self.upper, H, g, lb, ub)
-            dv = self._step(H, g, lb, ub)
-            if dv is None:
-                break
+            if box:  # normal equations and box solve in one compiled call (as _step's box branch)
+                dv, ok = _ik_step(J, e, self._task_weights, w.damping, w.posture, self.q_reference, q, self.lower,
+                                  self.upper, H, g, lb, ub, self._zeros)
+                if not ok:
+                    break
+            else:
+                _normal_equations(J, e, self._task_weights, w.damping, w.posture, self.q_reference, q, self.lower,
+                                  self.upper, H, g, lb, ub)
+                dv = self._step(H, g, lb, ub)
+                if dv is None:
+                    break
             it += 1
             q = pin.integrate(self.model, q, dv)
             q[7:] = np.minimum(np.maximum(q[7:], self.lower), self.upper)  # round-off only: the QP kept the bounds
-            e, res = self._errors(q, targets)
+            e, res = self._errors_at(q, com_target)
             converged = max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance
         return IkResult(q, res[0], res[1], res[2], res[3], it, converged)

@@ -169,6 +169,12 @@ def move_towards(x, d, lb, ub, at_lb, at_ub):
     return True
 
 
+# The compiled solver itself, (x, z, iterations, converged) from (H, g, lb, ub, x0, max_iter, tol)
+# with contiguous float64 arrays, for compiled callers (the IK's step: crossing into a kernel
+# costs more than this solve on its 24 variables).
+solve_box_compiled = _solve_box
+
+
 @numba.njit(cache=True)
 def _solve_box_inverse(M, g, lb, ub, x0, cold, max_iter, tol):
     """``_solve_box`` with M = H^-1 given: the linear algebra runs on the active bounds (see the
