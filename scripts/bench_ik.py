@@ -4,7 +4,9 @@
 
 The trajectory: CoM sway of +-3 cm at 1 Hz, forward drift, alternating feet lifting 2 cm and
 landing 4 cm ahead; the IK is warm-started from the previous tick, as in the controller.
-Prints the median and p99 of one solve [us], iterations, and the worst residuals.
+Prints the median and p99 of one solve [us] (wall; the median also in the thread's CPU time),
+iterations, and the worst residuals (position: CoM and feet [mm]; orientation: feet and torso
+[mrad]).
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ from walksim.plants.robot import Robot
 
 
 def walk(robot: Robot, solver: str, rate: float, seconds: float):
-    """Solve times [us], iterations and the worst residual [m] along the walking trajectory."""
+    """Solve times [us] (wall and the thread's CPU), iterations, the worst position residual [m]
+    (CoM, feet) and the worst orientation residual [rad] (feet, torso) along the walking trajectory."""
     model = robot.pin_model
     q, _ = robot.mujoco_to_pinocchio(robot.home_qpos, np.zeros(robot.mj_model.nv))
     data = model.createData()
@@ -29,7 +32,7 @@ def walk(robot: Robot, solver: str, rate: float, seconds: float):
     feet0 = {f: data.oMf[model.getFrameId(f)].copy() for f in ("l_sole", "r_sole")}
     ik = WholeBodyIK(model, list(feet0), "torso", q, qp_solver=solver)
     dt = 1.0 / rate
-    times, iters, worst = [], [], 0.0
+    times, cpu, iters, worst, worst_rotation = [], [], [], 0.0, 0.0
     for k in range(int(seconds * rate)):
         t = k * dt
         step, phase = divmod(t / 0.5, 1.0)
@@ -39,13 +42,15 @@ def walk(robot: Robot, solver: str, rate: float, seconds: float):
             feet[f].translation = feet[f].translation + np.array([0.02 * step, 0.0, 0.0])
         feet[swing].translation = feet[swing].translation + np.array([0.04 * phase, 0.0, 0.02 * np.sin(np.pi * phase)])
         com = com0 + np.array([0.02 * step + 0.02 * phase, 0.03 * np.sin(np.pi * t / 0.5), 0.0])
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.thread_time()
         result = ik.solve(q, IkTargets(com, feet))
         times.append((time.perf_counter() - start) * 1e6)
+        cpu.append((time.thread_time() - start_cpu) * 1e6)
         iters.append(result.iterations)
         worst = max(worst, result.residual)
+        worst_rotation = max(worst_rotation, result.foot_orientation_error, result.torso_error)
         q = result.q
-    return times, iters, worst
+    return times, cpu, iters, worst, worst_rotation
 
 
 def main() -> None:
@@ -56,17 +61,19 @@ def main() -> None:
     args = parser.parse_args()
     robot = Robot.load()
     solvers = ("box", "proxsuite")  # the QP of each IK step: dedicated box solver, proxsuite's box QP
-    stats = {s: ([], [], 0.0) for s in solvers}
+    stats = {s: ([], [], [], 0.0, 0.0) for s in solvers}
     for _ in range(args.passes):
         for s in solvers:
-            t, it, worst = walk(robot, s, args.rate, args.seconds)
-            stats[s] = (stats[s][0] + t, stats[s][1] + it, max(stats[s][2], worst))
+            t, c, it, worst, worst_rotation = walk(robot, s, args.rate, args.seconds)
+            old = stats[s]
+            stats[s] = (old[0] + t, old[1] + c, old[2] + it, max(old[3], worst), max(old[4], worst_rotation))
     print(f"IK solve at {args.rate:.0f} Hz along {args.seconds:.0f} s of walking, {args.passes} alternating passes")
     base = float(np.median(stats["box"][0]))
-    for s, (t, it, worst) in stats.items():
+    for s, (t, c, it, worst, worst_rotation) in stats.items():
         med = float(np.median(t))
-        print(f"{s:<10} median {med:6.0f} us  p99 {np.percentile(t, 99):6.0f} us  x{med / base:4.2f}  "
-              f"iterations median {np.median(it):.0f} max {max(it)}  worst residual {worst * 1e3:.3f} mm")
+        print(f"{s:<10} median {med:6.0f} us (CPU {np.median(c):6.0f} us)  p99 {np.percentile(t, 99):6.0f} us  "
+              f"x{med / base:4.2f}  iterations median {np.median(it):.0f} max {max(it)}  "
+              f"worst residual {worst * 1e3:.3f} mm, {worst_rotation * 1e3:.3f} mrad")
 
 
 if __name__ == "__main__":
