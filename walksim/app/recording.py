@@ -96,6 +96,7 @@ class Recorder(Observer):
         self.pushing = False
         self.last_k = -1
         self.landed_logged: set[int] = set()
+        self._landed_state: tuple[int, int] | None = None  # (sample, touch-downs) at the last _landed
         self.foot_deviation = 0.0
         # Per-sample geometry, buffered: entity -> (times, per-row arrays).
         self.boxes: dict[str, tuple[list, list, list, list]] = {}
@@ -170,10 +171,13 @@ class Recorder(Observer):
             if k != self.last_k and plan.plan is not None:
                 self.last_k = k
                 self._per_sample(t, plan)
-            self._landed(t, plan.footholds, k)
+            landed_state = (k, len(plan.footholds.touchdown_pose))
+            if landed_state != self._landed_state:  # (what _landed logs can change only then)
+                self._landed_state = landed_state
+                self._landed(t, plan.footholds, k)
         self.times.append(t)
-        self.body_pos.append(data.xpos[self.bodies].copy())
-        self.body_quat.append(data.xquat[self.bodies].copy())
+        self.body_pos.append(data.xpos[1:].copy())  # self.bodies: 1 .. nbody - 1
+        self.body_quat.append(data.xquat[1:].copy())
         s = self.series
         com = data.subtree_com[1].copy()
         s["com_measured"].append(com)
@@ -228,8 +232,11 @@ class Recorder(Observer):
                 footholds.to_world(footholds.planned[future]), np.array([footholds.steps[m].yaw for m in future]),
                 [footholds.side(m) for m in future]))
         w = plan.window
-        dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
-        centres = footholds.to_world(w.centre + w.coef @ dF)
+        if w.coef.shape[1]:  # steps the plan moved (the robot's CoM plan moves none: its QP is not rebuilt)
+            dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
+            centres = footholds.to_world(w.centre + w.coef @ dF)
+        else:
+            centres = footholds.to_world(w.centre + 0.0)
         local = (w.lo + w.hi) / 2
         c, s = np.cos(w.yaw), np.sin(w.yaw)
         centres = centres + np.column_stack([c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1]])

@@ -60,14 +60,17 @@ class Plan:
     problem: Callable[[], tuple[Window, QP]] = field(repr=False, compare=False)
     xi_bound: float | None = None
     xi_bound_us: float = 0.0
+    window_builder: Callable[[], Window] | None = field(default=None, repr=False, compare=False)
 
     @cached_property
     def _problem(self) -> tuple[Window, QP]:
         return self.problem()
 
-    @property
+    @cached_property
     def window(self) -> Window:
-        return self._problem[0]
+        """The window it was solved on (a ``fixed`` iteration's is built on first use, without
+        its QP: a recording draws the window's ZMP boxes at every sample)."""
+        return self.window_builder() if self.window_builder is not None else self._problem[0]
 
     @property
     def qp(self) -> QP:
@@ -226,12 +229,15 @@ class PatternGenerator:
         self._last_k, self._last_x = k, x
         state = state.copy()
 
+        def window() -> Window:
+            return self._window(k, None, True, planned, touchdown)
+
         def problem() -> tuple[Window, QP]:
-            window = self._window(k, None, True, planned, touchdown)
-            return window, build_fixed(window, objective, state)
+            return plan.window, build_fixed(plan.window, objective, state)
 
         solution = Solution(True, x, _EMPTY, z, "BOX_SOLVED", int(iterations), False, elapsed)
-        return Plan(k, True, zmp, jerks, solution, 0.0, elapsed, problem)
+        plan = Plan(k, True, zmp, jerks, solution, 0.0, elapsed, problem, window_builder=window)
+        return plan
 
 
 _EMPTY = np.zeros(0)
