@@ -10,6 +10,7 @@ world); everything else here is in the world frame.
 
 from __future__ import annotations
 
+import math
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -144,7 +145,7 @@ class WalkingController:
 
     def _sample(self, t: float) -> int:
         """The MPC sample that time t [s] belongs to."""
-        return int(np.floor(t / self.lipm.T + 1e-9))
+        return math.floor(t / self.lipm.T + 1e-9)
 
     # -- footsteps --------------------------------------------------------------------------
     def land(self, step: int, sole_pose_in_world: np.ndarray, t: float, early: bool = False) -> None:
@@ -407,8 +408,10 @@ class WalkingController:
         soles = {side: pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, f[3]), f[:3]) for side, f in feet.items()}
         swing = self.swing_side(t)
         if swing is not None:
-            soles[swing] = self.swing_correction(swing, soles[swing])
-            feet[swing] = np.r_[soles[swing].translation, feet[swing][3]]  # a touch-down blends from here
+            corrected = self.swing_correction(swing, soles[swing])
+            if corrected is not soles[swing]:  # (else feet[swing] already holds its translation)
+                soles[swing] = corrected
+                feet[swing] = np.array([*corrected.translation, feet[swing][3]])  # a touch-down blends from here
         self.feet_commanded = feet
         yaw = sum(float(f[3]) for f in feet.values()) / len(feet)
         targets = IkTargets(com_ik, {SOLE_FRAMES[side]: pose for side, pose in soles.items()},

@@ -173,8 +173,13 @@ class Timeline:
 
     def phase(self, j: int) -> tuple[int, int, float]:
         """(kind, step, theta) of sample j; past the end, the final double support."""
-        j = min(j, len(self.kind) - 1)
-        return int(self.kind[j]), int(self.step[j]), float(self.theta[j])
+        phases = self._phases
+        return phases[min(j, len(phases) - 1)]
+
+    @cached_property
+    def _phases(self) -> list[tuple[int, int, float]]:
+        """``phase`` of every sample, as Python numbers (the controller asks several times a tick)."""
+        return [(int(k), int(i), float(th)) for k, i, th in zip(self.kind, self.step, self.theta)]
 
     def horizon_steps(self, k: int, N: int) -> list[int]:
         """The steps in contact at some sample of k..k+N (the support polygons a horizon offers)."""
