@@ -96,7 +96,9 @@ class Parts:
         for part, places in PARTS.items():
             for module_name, owner_name, attributes in places:
                 module = importlib.import_module(module_name)
-                owner = getattr(module, owner_name) if owner_name else module
+                owner = getattr(module, owner_name, None) if owner_name else module
+                if owner is None:
+                    continue
                 for attribute in attributes:
                     present = attribute in owner.__dict__ if isinstance(owner, type) else hasattr(owner, attribute)
                     if present:
