@@ -57,11 +57,14 @@ def log3(R):
 
 
 @numba.njit(cache=True)
-def _task_errors(e, com_target, com, positions_target, positions, rotations_target, rotations):
+def _task_errors(e, com_target, com, positions_target, rotations_target, frames):
     """Fill e = (com error, per foot: position error and log3(R_target R^T), torso log3) and return
-    the residuals (com, worst foot position, worst foot orientation, torso). The last row of
-    ``rotations*`` is the torso; ``positions*`` hold the feet only."""
-    n_feet = positions.shape[0]
+    the residuals (com, worst foot position, worst foot orientation, torso). ``frames`` (n_feet + 1,
+    4, 4): the homogeneous placements of the feet and, last, the torso; the last row of
+    ``rotations_target`` is the torso's; ``positions_target`` holds the feet only."""
+    n_feet = positions_target.shape[0]
+    positions = frames[:, :3, 3]
+    rotations = frames[:, :3, :3]
     for a in range(3):
         e[a] = com_target[a] - com[a]
     com_res = np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
@@ -86,17 +89,20 @@ def _normal_equations(J, e, task_weights, damping, posture, q_reference, q, lowe
     """Fill the step QP of the module docstring: H = J^T W J + damping I + posture on the joints,
     g = -J^T W e - posture (q_ref - q)_joints, and the joint-limit bounds on dv (free flyer: 6 free)."""
     n_tasks, nv = J.shape
+    # Row i of H's upper triangle summed over the tasks in order, each entry as (J_ti w_t) J_tj: the
+    # inner loop runs along a row of J (contiguous, independent entries) rather than down a column.
     for i in range(nv):
+        for j in range(i, nv):
+            H[i, j] = 0.0
         acc = 0.0
         for t in range(n_tasks):
-            acc -= J[t, i] * task_weights[t] * e[t]
+            wi = J[t, i] * task_weights[t]
+            acc -= wi * e[t]
+            for j in range(i, nv):
+                H[i, j] += wi * J[t, j]
         g[i] = acc
-        for j in range(i, nv):
-            acc = 0.0
-            for t in range(n_tasks):
-                acc += J[t, i] * task_weights[t] * J[t, j]
-            H[i, j] = acc
-            H[j, i] = acc
+        for j in range(i + 1, nv):
+            H[j, i] = H[i, j]
         H[i, i] += damping
     for i in range(6, nv):
         H[i, i] += posture
@@ -203,9 +209,10 @@ class WholeBodyIK:
         self._H = np.zeros((nv, nv))
         self._g = np.zeros(nv)
         n_feet = len(foot_frames)
-        self._positions, self._positions_target = np.zeros((n_feet, 3)), np.zeros((n_feet, 3))
-        self._rotations, self._rotations_target = np.zeros((n_feet + 1, 3, 3)), np.zeros((n_feet + 1, 3, 3))
-        self._foot_fids = list(self.foot_ids.values())
+        self._positions_target = np.zeros((n_feet, 3))
+        self._rotations_target = np.zeros((n_feet + 1, 3, 3))
+        self._frame_ids = [*self.foot_ids.values(), self.torso_id]
+        self._frames = np.zeros((n_feet + 1, 4, 4))  # homogeneous placements of the feet, then the torso
         self._zeros = np.zeros(nv)  # the box solver's start (it is not written)
 
     def _errors(self, q: np.ndarray, targets: IkTargets):
@@ -229,20 +236,18 @@ class WholeBodyIK:
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, q)
         com = pin.centerOfMass(model, data, pin.KinematicLevel.POSITION, False)
-        P, R = self._positions, self._rotations
-        for n, fid in enumerate(self._foot_fids):
-            current = pin.updateFramePlacement(model, data, fid)
-            P[n], R[n] = current.translation, current.rotation
-        R[-1] = pin.updateFramePlacement(model, data, self.torso_id).rotation
+        frames = self._frames
+        for n, fid in enumerate(self._frame_ids):
+            frames[n] = pin.updateFramePlacement(model, data, fid).homogeneous
         e = self._e
-        return e, _task_errors(e, com_target, com, self._positions_target, P, self._rotations_target, R)
+        return e, _task_errors(e, com_target, com, self._positions_target, self._rotations_target, frames)
 
     def _jacobian(self, q: np.ndarray) -> np.ndarray:
         """The stacked task Jacobian (3 + 6 n_feet + 3, nv) at q (world-aligned frames)."""
         model, data = self.model, self.data
         J = self._J
         pin.computeJointJacobians(model, data, q)
-        J[:3] = pin.jacobianCenterOfMass(model, data, q, False)
+        J[:3] = pin.jacobianCenterOfMass(model, data, False)  # from the joint Jacobians just computed
         row = 3
         for fid in self.foot_ids.values():
             J[row : row + 6] = pin.getFrameJacobian(model, data, fid, LWA)
