@@ -64,7 +64,7 @@ def _task_errors(e, com_target, com, positions_target, rotations_target, frames)
     ``rotations_target`` is the torso's; ``positions_target`` holds the feet only."""
     n_feet = positions_target.shape[0]
     positions = frames[:, :3, 3]
-    rotations = frames[:, :3, :3]
+    rotations = np.ascontiguousarray(frames[:, :3, :3])  # (each R[f].T then as in BLAS's product before)
     for a in range(3):
         e[a] = com_target[a] - com[a]
     com_res = np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
