@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 import proxsuite
 
-from ..qp.boxqp import solve_box_qp
+from ..qp.boxqp import BOX_MAX_ITER, BOX_TOL, solve_box_compiled, solve_box_qp
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -57,11 +57,14 @@ def log3(R):
 
 
 @numba.njit(cache=True)
-def _task_errors(e, com_target, com, positions_target, positions, rotations_target, rotations):
+def _task_errors(e, com_target, com, positions_target, rotations_target, frames):
     """Fill e = (com error, per foot: position error and log3(R_target R^T), torso log3) and return
-    the residuals (com, worst foot position, worst foot orientation, torso). The last row of
-    ``rotations*`` is the torso; ``positions*`` hold the feet only."""
-    n_feet = positions.shape[0]
+    the residuals (com, worst foot position, worst foot orientation, torso). ``frames`` (n_feet + 1,
+    4, 4): the homogeneous placements of the feet and, last, the torso; the last row of
+    ``rotations_target`` is the torso's; ``positions_target`` holds the feet only."""
+    n_feet = positions_target.shape[0]
+    positions = frames[:, :3, 3]
+    rotations = np.ascontiguousarray(frames[:, :3, :3])  # (each R[f].T then as in BLAS's product before)
     for a in range(3):
         e[a] = com_target[a] - com[a]
     com_res = np.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
@@ -86,23 +89,35 @@ def _normal_equations(J, e, task_weights, damping, posture, q_reference, q, lowe
     """Fill the step QP of the module docstring: H = J^T W J + damping I + posture on the joints,
     g = -J^T W e - posture (q_ref - q)_joints, and the joint-limit bounds on dv (free flyer: 6 free)."""
     n_tasks, nv = J.shape
+    # Row i of H's upper triangle summed over the tasks in order, each entry as (J_ti w_t) J_tj: the
+    # inner loop runs along a row of J (contiguous, independent entries) rather than down a column.
     for i in range(nv):
+        for j in range(i, nv):
+            H[i, j] = 0.0
         acc = 0.0
         for t in range(n_tasks):
-            acc -= J[t, i] * task_weights[t] * e[t]
+            wi = J[t, i] * task_weights[t]
+            acc -= wi * e[t]
+            for j in range(i, nv):
+                H[i, j] += wi * J[t, j]
         g[i] = acc
-        for j in range(i, nv):
-            acc = 0.0
-            for t in range(n_tasks):
-                acc += J[t, i] * task_weights[t] * J[t, j]
-            H[i, j] = acc
-            H[j, i] = acc
+        for j in range(i + 1, nv):
+            H[j, i] = H[i, j]
         H[i, i] += damping
     for i in range(6, nv):
         H[i, i] += posture
         g[i] -= posture * (q_reference[i + 1] - q[i + 1])
         lb[i] = min(lower[i - 6] - q[i + 1], 0.0)
         ub[i] = max(upper[i - 6] - q[i + 1], 0.0)
+
+
+@numba.njit(cache=True)
+def _ik_step(J, e, task_weights, damping, posture, q_reference, q, lower, upper, H, g, lb, ub, x0):
+    """The step QP of the module docstring (``_normal_equations``) solved by the box solver from
+    x0 (zeros), in one compiled call: (dv (nv,), converged)."""
+    _normal_equations(J, e, task_weights, damping, posture, q_reference, q, lower, upper, H, g, lb, ub)
+    x, _, _, ok = solve_box_compiled(H, g, lb, ub, x0, BOX_MAX_ITER, BOX_TOL)
+    return x, ok
 
 
 @dataclass(frozen=True)
@@ -194,30 +209,45 @@ class WholeBodyIK:
         self._H = np.zeros((nv, nv))
         self._g = np.zeros(nv)
         n_feet = len(foot_frames)
-        self._positions, self._positions_target = np.zeros((n_feet, 3)), np.zeros((n_feet, 3))
-        self._rotations, self._rotations_target = np.zeros((n_feet + 1, 3, 3)), np.zeros((n_feet + 1, 3, 3))
+        self._positions_target = np.zeros((n_feet, 3))
+        self._rotations_target = np.zeros((n_feet + 1, 3, 3))
+        self._frame_ids = [*self.foot_ids.values(), self.torso_id]
+        self._frames = np.zeros((n_feet + 1, 4, 4))  # homogeneous placements of the feet, then the torso
+        self._zeros = np.zeros(nv)  # the box solver's start (it is not written)
 
     def _errors(self, q: np.ndarray, targets: IkTargets):
         """Forward kinematics at q; the stacked task errors e (3 + 6 n_feet + 3,) and the residuals
         (com, worst foot position, worst foot orientation, torso)."""
-        model, data = self.model, self.data
-        pin.framesForwardKinematics(model, data, q)
-        com = pin.centerOfMass(model, data, pin.KinematicLevel.POSITION, False)
-        P, R, P_t, R_t = self._positions, self._rotations, self._positions_target, self._rotations_target
-        for n, (name, fid) in enumerate(self.foot_ids.items()):
-            current, target = data.oMf[fid], targets.feet[name]
-            P[n], R[n] = current.translation, current.rotation
+        self._set_targets(targets)
+        return self._errors_at(q, np.asarray(targets.com, dtype=float))
+
+    def _set_targets(self, targets: IkTargets) -> None:
+        """The feet's and the torso's targets into the arrays that ``_errors_at`` compares with."""
+        P_t, R_t = self._positions_target, self._rotations_target
+        feet = targets.feet
+        for n, name in enumerate(self.foot_ids):
+            target = feet[name]
             P_t[n], R_t[n] = target.translation, target.rotation
-        R[-1], R_t[-1] = data.oMf[self.torso_id].rotation, targets.torso_rotation
+        R_t[-1] = targets.torso_rotation
+
+    def _errors_at(self, q: np.ndarray, com_target: np.ndarray):
+        """``_errors`` against the targets last set (``_set_targets``): forward kinematics of the
+        joints at q and the placements of the task frames only (the Jacobians read those)."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q)
+        com = pin.centerOfMass(model, data, pin.KinematicLevel.POSITION, False)
+        frames = self._frames
+        for n, fid in enumerate(self._frame_ids):
+            frames[n] = pin.updateFramePlacement(model, data, fid).homogeneous
         e = self._e
-        return e, _task_errors(e, targets.com, com, P_t, P, R_t, R)
+        return e, _task_errors(e, com_target, com, self._positions_target, self._rotations_target, frames)
 
     def _jacobian(self, q: np.ndarray) -> np.ndarray:
         """The stacked task Jacobian (3 + 6 n_feet + 3, nv) at q (world-aligned frames)."""
         model, data = self.model, self.data
         J = self._J
         pin.computeJointJacobians(model, data, q)
-        J[:3] = pin.jacobianCenterOfMass(model, data, q, False)
+        J[:3] = pin.jacobianCenterOfMass(model, data, False)  # from the joint Jacobians just computed
         row = 3
         for fid in self.foot_ids.values():
             J[row : row + 6] = pin.getFrameJacobian(model, data, fid, LWA)
@@ -244,19 +274,28 @@ class WholeBodyIK:
         q = np.array(q, dtype=float)
         w = self.weights
         it = 0
-        e, res = self._errors(q, targets)
+        self._set_targets(targets)
+        com_target = np.asarray(targets.com, dtype=float)
+        e, res = self._errors_at(q, com_target)
         converged = max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance
+        box = self.qp_solver != "proxsuite"
         while not converged and it < self.max_iterations:
             J = self._jacobian(q)
             H, g, lb, ub = self._H, self._g, self._lb, self._ub
-            _normal_equations(J, e, self._task_weights, w.damping, w.posture, self.q_reference, q, self.lower,
-                              self.upper, H, g, lb, ub)
-            dv = self._step(H, g, lb, ub)
-            if dv is None:
-                break
+            if box:  # normal equations and box solve in one compiled call (as _step's box branch)
+                dv, ok = _ik_step(J, e, self._task_weights, w.damping, w.posture, self.q_reference, q, self.lower,
+                                  self.upper, H, g, lb, ub, self._zeros)
+                if not ok:
+                    break
+            else:
+                _normal_equations(J, e, self._task_weights, w.damping, w.posture, self.q_reference, q, self.lower,
+                                  self.upper, H, g, lb, ub)
+                dv = self._step(H, g, lb, ub)
+                if dv is None:
+                    break
             it += 1
             q = pin.integrate(self.model, q, dv)
             q[7:] = np.minimum(np.maximum(q[7:], self.lower), self.upper)  # round-off only: the QP kept the bounds
-            e, res = self._errors(q, targets)
+            e, res = self._errors_at(q, com_target)
             converged = max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance
         return IkResult(q, res[0], res[1], res[2], res[3], it, converged)
