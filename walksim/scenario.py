@@ -104,6 +104,10 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "safety_zone": Key("floats", [-0.08, 0.08, -0.02, 0.06], "Safety zone (13): next foot relative to its nominal offset (x_min, x_max, inward_min, outward_max); min < max on both axes.", "m", -0.5, 0.5, size=4, optional=True),
         "max_swing_speed": Key("float", 0.5, "Largest change of the swing foot's landing point per axis, per second.", "m/s", 1e-3, 100.0),
         "com_velocity_ref": Key("floats", [0.0, 0.0], "CoM velocity reference (Herdt et al. 2010).", "m/s", -2.0, 2.0, size=2),
+        "step_timing": Key("bool", False, "The controller also chooses when the swing foot lands: at each re-plan in single support the formulation's QP is solved for the touch-down shifted by whole periods T, earlier and later, within min_single_support, max_timing_shift and the swing sole's speed that the hip servos allow (control/sole_speed.py; none on the lipm plant), and the plan of lowest cost is kept; the later steps move with it (planning/timing.py)."),
+        "min_single_support": Key("float", 0.2, "With step_timing: the shortest single support.", "s", 0.001, 10.0),
+        "max_timing_shift": Key("int", 2, "With step_timing: the largest shift of a single support from its nominal length, either way, in periods T.", "", 0, 100),
+        "timing_hysteresis": Key("float", 0.5, "With step_timing: a new touch-down time is taken only if its plan costs at most (1 - this) times the present timing's (unpushed, the cost prefers a later touch-down by 0.2-1 %; a push that re-timing absorbs makes the present timing cost orders of magnitude more: planning/timing.py).", "", 0.0, 0.999),
         "double_support": Key("choice", "swept", "ZMP region of the F-F double support a window starts in (III-B.1): the first foot's box swept by a free theta in [0, theta_max], the convex hull of both feet's boxes, or the two-theta intersection.", choices=DOUBLE_SUPPORTS),
     },
     "formulations": {
@@ -384,7 +388,9 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
             ds_margin=m["ds_margin"], theta_max=m["theta_max"],
             safety_zone=None if m["safety_zone"] is None else tuple(m["safety_zone"]),
             max_swing_speed=m["max_swing_speed"], com_velocity_ref=tuple(m["com_velocity_ref"]),
-            double_support=m["double_support"],
+            double_support=m["double_support"], step_timing=m["step_timing"],
+            min_single_support=m["min_single_support"], max_timing_shift=m["max_timing_shift"],
+            timing_hysteresis=m["timing_hysteresis"],
         )
     except ConfigError as exc:
         raise ScenarioError(f"{path}: {exc}") from None

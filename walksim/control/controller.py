@@ -20,11 +20,13 @@ import pinocchio as pin
 from ..planning.footsteps import DS, SS
 from ..planning.lipm import propagate
 from ..planning.pattern_generator import Plan, PatternGenerator
+from ..planning.timing import TimingBounds
 from ..plants.base import Command, Measurement, PlanSummary
 from ..plants.robot import SOLE_FRAMES, Robot
 from ..scenario import Scenario
 from .ik import IkTargets, WholeBodyIK
 from .reach import LateralReach, lateral_reach
+from .sole_speed import swing_sole_speed
 from .swing import swing_pose
 
 
@@ -66,8 +68,11 @@ class WalkingController:
         pin.framesForwardKinematics(model, self.data, q0)
         feet = {side: self.data.oMf[model.getFrameId(f)].translation.copy() for side, f in SOLE_FRAMES.items()}
         origin = (feet["left"][:2] + feet["right"][:2]) / 2
-        self.pg = PatternGenerator(self.lipm, scenario.mpc, scenario.gains[formulation], scenario.gait,
-                                   origin_in_world=origin, xi_bound=scenario.sim.xi_bound)
+        mpc = scenario.mpc
+        timing = (TimingBounds(mpc.min_single_support, mpc.max_timing_shift, mpc.timing_hysteresis,
+                               swing_sole_speed(robot, q0)) if mpc.step_timing else None)
+        self.pg = PatternGenerator(self.lipm, mpc, scenario.gains[formulation], scenario.gait,
+                                   origin_in_world=origin, xi_bound=scenario.sim.xi_bound, timing=timing)
         self.footholds = self.pg.footholds
         self.com_height = float(pin.centerOfMass(model, self.data, q0)[2])
         self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0)
@@ -189,7 +194,6 @@ class WalkingController:
 
     def feet_targets(self, t: float) -> dict[str, np.ndarray]:
         """Target (x, y, z, yaw) in the world of each sole at time t."""
-        T = self.lipm.T
         k = self._sample(t)
         timeline = self.pg.timeline
         kind, i, _ = timeline.phase(k)
@@ -206,9 +210,7 @@ class WalkingController:
         elif kind == SS:
             swing = i + 1
             start = self.footholds.pose_in_world(i - 1)
-            t_lift = timeline.liftoff[i - 1] * T
-            t_land = timeline.touchdown[swing] * T
-            s = (t - t_lift) / (t_land - t_lift)
+            s = self.footholds.swing_fraction(swing, t)
             if s >= self.sim.landing_freeze:
                 target = self.frozen_target.setdefault(swing, self.footholds.pose_in_world(swing))
             else:
@@ -220,14 +222,12 @@ class WalkingController:
     def early_touchdown(self, t: float, forces_by_side: dict[str, float]) -> int | None:
         """The swing step, if its sole carries more than ``sim.touchdown_force`` of the weight in
         the second half of its swing (it touched down before the timeline says), else None."""
-        T = self.lipm.T
         k = self._sample(t)
         kind, i, _ = self.pg.timeline.phase(k)
         swing = i + 1
         if kind != SS or swing in self.footholds.landed_pose or swing >= len(self.footholds.steps):
             return None
-        t_lift, t_land = self.pg.timeline.liftoff[i - 1] * T, self.pg.timeline.touchdown[swing] * T
-        if (t - t_lift) / (t_land - t_lift) < 0.5 or forces_by_side.get(self.footholds.steps[swing].side, 0.0) < self.touchdown_force:
+        if self.footholds.swing_fraction(swing, t) < 0.5 or forces_by_side.get(self.footholds.steps[swing].side, 0.0) < self.touchdown_force:
             return None
         return swing
 
@@ -321,9 +321,16 @@ class WalkingController:
         predicted = self.predicted_state(t)
         interval = T if self.plan is None else t - self.plan_time
         us, failures, bound, bound_us = 0.0, 0, None, 0.0
+        reach = self.swing_reach(k, com, predicted)
+        if self.pg.timing is not None:  # the touch-down, from the formulation's QP at the footstep QP's state
+            start = time.perf_counter()
+            choice = self.pg.choose_timing(k, t, self._blend(predicted, measured, self.footstep_feedback, interval),
+                                           first_period, interval, reach)
+            us += (time.perf_counter() - start) * 1e6
+            failures += 0 if choice is None else choice.failures
         if self.pg.gains.formulation != "fixed":
             steps = self.pg.plan(k, self._blend(predicted, measured, self.footstep_feedback, interval), first_period,
-                                 interval, swing_reach=self.swing_reach(k, com, predicted))
+                                 interval, swing_reach=reach)
             us += steps.build_us + steps.solve_us
             failures += not steps.found  # the steps stay where the last plan put them
             bound, bound_us = steps.xi_bound, steps.xi_bound_us

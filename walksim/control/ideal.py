@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..planning.pattern_generator import Plan, PatternGenerator
+from ..planning.timing import TimingBounds
 from ..plants.base import Command, Measurement, PlanSummary
 from ..scenario import Scenario
 
@@ -25,7 +26,10 @@ class IdealPlantController:
         self.lipm = scenario.lipm
         self.mpc = scenario.mpc
         self.period = self.lipm.T
-        self.pg = PatternGenerator(self.lipm, scenario.mpc, scenario.gains[formulation], scenario.gait, xi_bound=True)
+        mpc = scenario.mpc
+        timing = TimingBounds(mpc.min_single_support, mpc.max_timing_shift, mpc.timing_hysteresis) if mpc.step_timing else None  # ideal feet
+        self.pg = PatternGenerator(self.lipm, mpc, scenario.gains[formulation], scenario.gait, xi_bound=True,
+                                   timing=timing)
         self.footholds = self.pg.footholds
         self.last_plan: Plan | None = None
         self._k = 0
@@ -35,6 +39,7 @@ class IdealPlantController:
         down over the horizon from the next sample (the ideal plant's fall criterion)."""
         k, self._k = self._k, self._k + 1
         pg = self.pg
+        choice = pg.choose_timing(k, k * self.lipm.T, measurement.com_state_in_world)
         plan = pg.plan(k, measurement.com_state_in_world)
         if plan.found:
             self.last_plan = plan
@@ -45,7 +50,8 @@ class IdealPlantController:
         feet = [(self.footholds.to_world(pg.planned[m]), pg.steps[m].yaw, self.mpc.zmp_box(pg.steps[m].side))
                 for m in pg.horizon_steps(k + 1)]
         summary = PlanSummary(replanned=True, found=plan.found, status=plan.solution.status,
-                              mpc_us=plan.build_us + plan.solve_us, failures=int(not plan.found),
+                              mpc_us=plan.build_us + plan.solve_us,
+                              failures=int(not plan.found) + (0 if choice is None else choice.failures),
                               plan=plan, footholds=self.footholds, xi_bound=plan.xi_bound,
                               xi_bound_us=plan.xi_bound_us)
         return Command(com_jerk=jerk, footholds_in_world=feet, plan=summary)

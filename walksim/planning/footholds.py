@@ -13,6 +13,7 @@ import numpy as np
 
 from ..result import FootstepRecord
 from .footsteps import Footstep, Timeline
+from .timing import swing_fraction
 
 
 class Footholds:
@@ -34,6 +35,8 @@ class Footholds:
         touchdown_time: step -> time [s] of an early touch-down.
         measured: whether steps land where a plant measures them (the robot) rather than where
             they are planned (the ideal plant).
+        swing_anchor: step -> (t0 [s], s0): the time and swing fraction of the latest re-timing of
+            its touch-down (``mpc.step_timing``; see ``timing.swing_fraction``).
     """
 
     def __init__(self, steps: list[Footstep], reference: np.ndarray, timeline: Timeline, T: float,
@@ -50,6 +53,7 @@ class Footholds:
         self.touchdown_pose: dict[int, np.ndarray] = {}
         self.touchdown_time: dict[int, float] = {}
         self.measured = False
+        self.swing_anchor: dict[int, tuple[float, float]] = {}
 
     def side(self, step: int) -> str:
         """"left" or "right"."""
@@ -110,6 +114,21 @@ class Footholds:
             self.touchdown_time[step] = t
             sample = int(np.floor(t / self.T + 1e-9))
         self.fix(step, pose_in_world, sample)
+
+    def swing_fraction(self, step: int, t: float) -> float:
+        """Fraction (not clipped) at time t [s] of the swing that lands step ``step``, by the
+        timeline (from the lift-off of step - 2 to the touch-down of ``step``) and any re-timing."""
+        return swing_fraction(t, self.timeline.liftoff[step - 2] * self.T, self.timeline.touchdown[step] * self.T,
+                              self.swing_anchor.get(step))
+
+    def retime(self, timeline: Timeline, step: int, shift: int, t: float, s_now: float) -> None:
+        """The touch-down of step ``step`` (in swing, not landed) and of every later step moves by
+        ``shift`` samples: ``timeline`` is the retimed one; the swing goes on from fraction
+        ``s_now`` at time t [s]."""
+        self.timeline = timeline
+        self.touchdown = self.touchdown.copy()
+        self.touchdown[step:] += shift
+        self.swing_anchor[step] = (t, s_now)
 
     def deviation(self) -> float:
         """Largest planar distance [m] of a planned step from its reference now."""

@@ -186,6 +186,32 @@ class Timeline:
                 steps.add(i + 1)
         return sorted(steps)
 
+    def retimed(self, support: int, shift: int) -> "Timeline":
+        """The timeline with the single support on step ``support`` lasting ``shift`` samples more
+        (fewer if negative): step ``support + 1`` lands ``shift`` samples later and every later
+        phase moves with it (the shift carries to the following steps). Samples are removed from,
+        or added at, the end of that single support, so the samples before it are unchanged.
+
+        Raises ValueError if step ``support`` has no single support or ``-shift`` is not less
+        than its length.
+        """
+        where = np.flatnonzero((self.kind == SS) & (self.step == support))
+        if len(where) == 0 or len(where) + shift < 1:
+            raise ValueError(f"step {support} has a single support of {len(where)} samples; cannot shift it by {shift}")
+        end = int(where[-1]) + 1  # the first sample after that single support
+        if shift < 0:
+            keep = np.r_[np.arange(end + shift), np.arange(end, len(self.kind))]
+            kind, step, theta = self.kind[keep], self.step[keep], self.theta[keep]
+        else:
+            kind = np.insert(self.kind, end, [SS] * shift)
+            step = np.insert(self.step, end, [support] * shift)
+            theta = np.insert(self.theta, end, [0.0] * shift)
+        touchdown, liftoff = self.touchdown.copy(), self.liftoff.copy()
+        touchdown[support + 1:] += shift
+        later = np.arange(len(liftoff)) >= support
+        liftoff[later & (liftoff >= 0)] += shift
+        return Timeline(kind, step, theta, touchdown, liftoff)
+
     @cached_property
     def duration_samples(self) -> int:
         """Number of samples in the timeline."""

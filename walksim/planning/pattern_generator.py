@@ -26,6 +26,7 @@ from .mpc.qp import QP, build_fixed, build_qp
 from ..qp.solve import Solution, Solver
 from .mpc.window import StepTable, Window, build_window
 from .mpc.xibound import xi_bound
+from .timing import TimingBounds, TimingChoice, choose_timing
 
 FIXED = Gains("fixed")
 
@@ -87,17 +88,22 @@ class PatternGenerator:
         xi_bound: for ``l1`` and ``linf``, compute the bound of Sec. V-E at every plan
             (``Plan.xi_bound``): one more fixed-feet QP per plan, about as long as the plan's own
             (scripts/bench_xi_bound.py), so off unless asked for.
+        timing: with bounds, ``choose_timing`` may move the swing step's touch-down
+            (``mpc.step_timing``, ``planning.timing``); None: the nominal timing throughout.
 
     The footsteps (reference, planned, landed) are kept by ``footholds``; ``planned`` and
     ``touchdown`` are its arrays, which the QPs read.
     """
 
     def __init__(self, lipm: Lipm, params: MpcParams, gains: Gains, gait: Gait, solver: Solver | None = None,
-                 origin_in_world: np.ndarray | None = None, xi_bound: bool = False):
+                 origin_in_world: np.ndarray | None = None, xi_bound: bool = False, timing: TimingBounds | None = None):
         self.lipm, self.params, self.gains, self.gait = lipm, params, gains, gait
         self.computes_xi_bound = xi_bound and gains.formulation in ("l1", "linf")
         self.steps: list[Footstep] = reference_footsteps(gait)
         self.timeline = Timeline.build(gait, len(self.steps), tail_samples=lipm.N)
+        self.nominal_timeline = self.timeline
+        self.timing = timing
+        self.timing_choices: list[TimingChoice] = []
         self.objective = Objective(lipm, params)
         self._objectives: dict[float, Objective] = {lipm.T: self.objective}  # by first period
         self.solver = solver or Solver()
@@ -160,6 +166,26 @@ class PatternGenerator:
             return None
         shifted, usable = shifted_start(self._last_x, k - self._last_k, self.lipm.N, qp.n)
         return shifted if usable else None
+
+    def choose_timing(self, k: int, t: float, state: np.ndarray, first_period: float | None = None,
+                      swing_interval: float | None = None, swing_reach: float | None = None) -> TimingChoice | None:
+        """With ``timing`` bounds: choose the swing step's touch-down at time t [s] (sample k) from
+        the CoM state (3, 2) of the formulation's QP and re-time the plan to it (``planning.timing``);
+        the choice is kept in ``timing_choices``. None without bounds, outside a single support,
+        or once the swing sole has landed."""
+        if self.timing is None:
+            return None
+        choice = choose_timing(self, k, t, state, first_period, swing_interval, swing_reach, self.timing)
+        if choice is not None:
+            self.timing_choices.append(choice)
+        return choice
+
+    def retime(self, support: int, shift: int, t: float, s_now: float) -> None:
+        """Move the touch-down of step support + 1 (in swing) and of every later step by ``shift``
+        samples (``Timeline.retimed``), the swing going on from fraction ``s_now`` at time t [s]."""
+        self.timeline = self.timeline.retimed(support, shift)
+        self.footholds.retime(self.timeline, support + 1, shift, t, s_now)
+        self._fused_static = {}  # they hold the timeline's arrays
 
     def horizon_steps(self, k: int) -> list[int]:
         """The steps in contact at some sample of k..k+N (support polygons the horizon offers)."""

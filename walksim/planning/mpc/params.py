@@ -37,6 +37,13 @@ class MpcParams:
             Fig. 6); "two_theta", the intersection of the first box moved by theta_1 and the
             second moved by theta_2 towards each other along F_{i+1} - F_i, both in [0, 1],
             without the margin.
+        step_timing: the controller also chooses when the swing foot lands (``planning.timing``),
+            every formulation.
+        min_single_support: with step_timing, the shortest single support [s].
+        max_timing_shift: with step_timing, the largest shift of a touch-down from its nominal
+            time, either way [samples T].
+        timing_hysteresis: with step_timing, the relative cost decrease a new touch-down time
+            must bring to replace the present one [1] (``planning.timing``).
     """
 
     alpha: float = 150.0
@@ -49,6 +56,10 @@ class MpcParams:
     max_swing_speed: float = 0.5
     com_velocity_ref: tuple[float, float] = (0.0, 0.0)
     double_support: str = "swept"
+    step_timing: bool = False
+    min_single_support: float = 0.2
+    max_timing_shift: int = 2
+    timing_hysteresis: float = 0.5
 
     def __post_init__(self) -> None:
         if min(self.alpha, self.beta, self.gamma) < 0 or self.gamma <= 0:
@@ -62,6 +73,11 @@ class MpcParams:
             raise ConfigError(f"theta_max must be in (0, 1], got {self.theta_max}")
         if not self.max_swing_speed > 0:
             raise ConfigError(f"max_swing_speed must be > 0 m/s, got {self.max_swing_speed}")
+        if not 0 <= self.timing_hysteresis < 1:
+            raise ConfigError(f"timing_hysteresis must be in [0, 1), got {self.timing_hysteresis}")
+        if not self.min_single_support > 0 or self.max_timing_shift < 0:
+            raise ConfigError(f"min_single_support must be > 0 s and max_timing_shift >= 0, got "
+                              f"{self.min_single_support}, {self.max_timing_shift}")
         if self.double_support not in DOUBLE_SUPPORTS:
             raise ConfigError(f"double_support must be one of {DOUBLE_SUPPORTS}, got {self.double_support!r}")
 

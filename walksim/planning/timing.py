@@ -1,0 +1,185 @@
+"""Step timing (``mpc.step_timing``): the controller also chooses when the swing foot lands.
+
+At a re-plan in single support, while the swing sole is in the air, the formulation's own QP
+(fixed, l2, l1 or linf, unchanged) is solved for the present timeline and for each shift of the
+swing step's touch-down by whole samples T, earlier and later (``Timeline.retimed``: the rest of
+the single support shortened or lengthened; the later steps move with it). A shift is a candidate
+only within bounds the legs can execute (``TimingBounds``):
+
+- the single support lasts at least ``min_single_support``;
+- the touch-down is at the end of the current sample or later;
+- the touch-down is at most ``max_shift`` samples from its nominal time, either way;
+- the swing sole, carried on along its minimum-jerk path from where it is to the landing point
+  the plan has now (``control.swing.swing_fraction``), peaks at no more than ``sole_speed``.
+
+The plan kept is the one of lowest cost (14) plus the formulation's footstep penalty, with its
+constant terms (``plan_cost``) so that plans over different timelines compare: the objective the
+paper's MPC already minimises over the ZMP and the feet, extended to one more variable, the
+touch-down time, over a finite set. It replaces the present timing only if it costs at most
+(1 - ``hysteresis``) times as much: with the paper's weights and a zero CoM velocity reference
+the cost prefers slower walking by a hair (on scenarios/paper.toml unpushed, J = 58 and a touch-down
+one sample later costs 0.1-0.6 less, 0.2-1 %, at the first sample of every single support), while
+a push that a re-timing absorbs raises the present timing's cost by orders of magnitude (the
+same scenario, 0.4 N s at 0.25 of the first right single support: 6.9e7 against 82 for one
+sample earlier). The default 0.5 (half the cost) lies between the two by two orders of magnitude
+each way. A failed candidate QP is recorded in the choice (and counted in the re-plan's failures),
+never taken.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from math import inf
+
+import numpy as np
+
+from .footsteps import SS
+from .mpc.qp import QP, build_qp
+from .mpc.window import build_window
+
+
+@dataclass(frozen=True)
+class TimingBounds:
+    """What the legs can execute when the touch-down moves.
+
+    Attributes:
+        min_single_support: shortest single support [s].
+        max_shift: largest shift of a touch-down from its nominal sample, either way [samples].
+        hysteresis: the timing changes only for a plan that costs at most (1 - hysteresis) times
+            the present timing's [1] (see the module docstring).
+        sole_speed: largest speed of the swing sole [m/s] (inf: ideal feet, the LIPM plant).
+    """
+
+    min_single_support: float
+    max_shift: int
+    hysteresis: float
+    sole_speed: float = inf
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One touch-down time tried at a re-plan.
+
+    Attributes:
+        shift: samples later (negative: earlier) than the present timeline's touch-down.
+        touchdown_sample: the candidate's touch-down sample.
+        sole_speed: the swing sole's peak speed over the rest of its swing [m/s].
+        feasible: within the bounds (the present timing, shift 0, is always tried).
+        found: whether its QP was solved (False if not tried).
+        cost: its plan's cost (``plan_cost``), inf if not solved.
+    """
+
+    shift: int
+    touchdown_sample: int
+    sole_speed: float
+    feasible: bool
+    found: bool = False
+    cost: float = inf
+
+
+@dataclass
+class TimingChoice:
+    """The outcome of one timing decision at sample k.
+
+    Attributes:
+        k: sample of the re-plan; step: the step in swing.
+        shift: the shift taken (0: the timing stays).
+        candidates: every shift considered, in increasing order.
+    """
+
+    k: int
+    step: int
+    shift: int
+    candidates: list[Candidate] = field(default_factory=list)
+
+    @property
+    def failures(self) -> int:
+        """Candidate QPs that were tried and not solved."""
+        return sum(c.feasible and not c.found for c in self.candidates)
+
+
+def swing_fraction(t: float, t_lift: float, t_land: float, anchor: tuple[float, float] | None = None) -> float:
+    """Swing fraction s at time t [s] of a swing from ``t_lift`` to ``t_land`` [s] (not clipped).
+
+    Linear in time from lift-off; after a re-timing of the touch-down the swing goes on from where
+    it was: ``anchor`` (t0 [s], s0) is the time of the latest re-timing and the fraction then, and
+    s runs linearly from s0 at t0 to 1 at ``t_land``, so that the sole's target (``control.swing``)
+    stays continuous and lands at the chosen time.
+    """
+    if anchor is None:
+        return (t - t_lift) / (t_land - t_lift)
+    t0, s0 = anchor
+    return s0 + (1.0 - s0) * (t - t0) / (t_land - t0)
+
+
+def peak_speed_factor(s0: float) -> float:
+    """max over s in [s0, 1] of the slope of the minimum-jerk profile (``control.swing.min_jerk``),
+    30 s^2 (1 - s)^2: the swing sole's peak speed over the rest of a swing is this times its
+    horizontal distance from lift-off to landing times ds/dt."""
+    s = min(max(s0, 0.5), 1.0)
+    return 30.0 * s * s * (1.0 - s) ** 2
+
+
+def plan_cost(qp: QP, x: np.ndarray, zmp_ref: np.ndarray, objective, state: np.ndarray) -> float:
+    """The cost (14) plus the footstep penalty of the plan x of ``qp`` from the CoM state (3, 2):
+    the QP's objective 1/2 x^T H x + g^T x is that cost scaled by ``qp.cost_scale`` less its
+    constant terms, beta / 2 |Z_ref|^2 (``zmp_ref`` (N, 2) [m], the window's) and the terms of the
+    state alone, which are added back, so that plans over different timelines compare and the
+    cost is >= 0. [cost units]"""
+    lipm, p = objective.lipm, objective.params
+    Pinv = lipm.P_zu_inv
+    velocity_from_state = lipm.P_vs - lipm.P_vu @ Pinv @ lipm.P_zs  # (N, 3): velocity at Z = 0
+    constant = 0.5 * p.beta * np.sum(zmp_ref ** 2)
+    constant += 0.5 * p.gamma * np.sum((Pinv @ lipm.P_zs @ state) ** 2)
+    constant += 0.5 * p.alpha * np.sum((velocity_from_state @ state - objective.velocity_ref) ** 2)
+    return float((0.5 * x @ qp.H @ x + qp.g @ x) / qp.cost_scale + constant)
+
+
+def choose_timing(pg, k: int, t: float, state: np.ndarray, first_period: float | None,
+                  swing_interval: float | None, swing_reach: float | None, bounds: TimingBounds) -> TimingChoice | None:
+    """Choose the swing step's touch-down at the re-plan of time t [s] (sample k) from the CoM
+    state (3, 2) of the formulation's QP, and apply it to ``pg`` (``PatternGenerator.retime``).
+
+    None outside a single support or once the swing sole has landed. ``first_period``,
+    ``swing_interval`` and ``swing_reach`` are those of ``PatternGenerator.plan``.
+    """
+    timeline, footholds, T = pg.timeline, pg.footholds, pg.lipm.T
+    kind, support, _ = timeline.phase(k)
+    swing = support + 1
+    if kind != SS or k >= timeline.duration_samples or swing >= len(pg.steps) - 1 or swing in footholds.landed_pose:
+        return None
+    ss_length = int(np.count_nonzero((timeline.kind == SS) & (timeline.step == support)))
+    touchdown = int(timeline.touchdown[swing])
+    from_nominal = ss_length - pg.gait.ss_samples  # the nominal single support (the later steps keep it)
+    s_now = min(max(footholds.swing_fraction(swing, t), 0.0), 1.0)
+    start = footholds.pose_in_world(support - 1)[:2]
+    distance = float(np.hypot(*(footholds.to_world(footholds.planned[swing]) - start)))
+    objective = pg.objective_for(first_period)
+    candidates = []
+    for shift in range(-bounds.max_shift - from_nominal, bounds.max_shift - from_nominal + 1):
+        landing = touchdown + shift
+        left = landing * T - t
+        speed = distance * peak_speed_factor(s_now) * (1.0 - s_now) / left if left > 0 else inf
+        feasible = shift == 0 or ((ss_length + shift) * T >= bounds.min_single_support - 1e-9
+                                  and landing >= k + 1 and speed <= bounds.sole_speed)
+        if not feasible:
+            candidates.append(Candidate(shift, landing, speed, False))
+            continue
+        candidate_timeline = timeline if shift == 0 else timeline.retimed(support, shift)
+        candidate_touchdown = pg.touchdown.copy()
+        candidate_touchdown[swing:] += shift
+        window = build_window(k, pg.lipm.N, candidate_timeline, pg.table, pg.planned, pg.params,
+                              pg.gains.formulation != "fixed", pg.gait.step_width,
+                              T if swing_interval is None else swing_interval, candidate_touchdown, swing_reach)
+        qp = build_qp(window, objective, state, pg.gains)
+        solution = pg.solver.solve(qp, None)
+        cost = plan_cost(qp, solution.x, window.zmp_ref, objective, state) if solution.found else inf
+        candidates.append(Candidate(shift, landing, speed, True, solution.found, cost))
+    present = next(c for c in candidates if c.shift == 0)
+    best = min((c for c in candidates if c.found), key=lambda c: (c.cost, abs(c.shift)), default=None)
+    shift = 0
+    if best is not None and (not present.found or best.cost < (1.0 - bounds.hysteresis) * present.cost):
+        shift = best.shift
+    if shift:
+        pg.retime(support, shift, t, s_now)
+    return TimingChoice(k, swing, shift, candidates)
