@@ -8,22 +8,26 @@ only within bounds the legs can execute (``TimingBounds``):
 
 - the single support lasts at least ``min_single_support``;
 - the touch-down is at the end of the current sample or later;
-- the touch-down is at most ``max_shift`` samples from its nominal time, either way;
+- the single support is at most ``max_shift`` samples longer or shorter than the nominal one;
 - the swing sole, carried on along its minimum-jerk path from where it is to the landing point
-  the plan has now (``control.swing.swing_fraction``), peaks at no more than ``sole_speed``.
+  the plan has now (``swing_fraction``), peaks at no more than ``sole_speed``.
 
 The plan kept is the one of lowest cost (14) plus the formulation's footstep penalty, with its
 constant terms (``plan_cost``) so that plans over different timelines compare: the objective the
 paper's MPC already minimises over the ZMP and the feet, extended to one more variable, the
 touch-down time, over a finite set. It replaces the present timing only if it costs at most
-(1 - ``hysteresis``) times as much: with the paper's weights and a zero CoM velocity reference
-the cost prefers slower walking by a hair (on scenarios/paper.toml unpushed, J = 58 and a touch-down
-one sample later costs 0.1-0.6 less, 0.2-1 %, at the first sample of every single support), while
-a push that a re-timing absorbs raises the present timing's cost by orders of magnitude (the
-same scenario, 0.4 N s at 0.25 of the first right single support: 6.9e7 against 82 for one
-sample earlier). The default 0.5 (half the cost) lies between the two by two orders of magnitude
-each way. A failed candidate QP is recorded in the choice (and counted in the re-plan's failures),
-never taken.
+(1 - ``hysteresis``) times as much, because unpushed the cost already prefers a later
+touch-down: on push_lateral (robot, fixed and l1, no push) the best other timing, two samples
+later at the first re-plan of a single support, costs 29 % less at every step and 37 % less once
+(the last step before the closing one); on paper.toml (ideal plant) 0.2 % less. Where a push
+needs a re-timing the present timing's plan costs about 5e5 times the best candidate's (paper.toml,
+`fixed`, 0.4 N s at 0.25 of the first right single support: 6.9e7 against 82; push_lateral,
+`fixed`, 3.2 N s: 6.7e7 against 125). The default 0.5 keeps the nominal timing unpushed on both
+(tests/test_step_timing.py), by a factor of only 1.26 in cost on push_lateral (0.63 against
+0.5), measured on these two scenarios alone. The closing step's touch-down is never moved: its
+window ends in the final double support, where the cost halves by landing later (push_lateral,
+l1, unpushed: 12.4 against 6.0). A failed candidate QP is recorded in the choice (and counted in
+the re-plan's failures), never taken.
 """
 
 from __future__ import annotations
