@@ -48,7 +48,7 @@ class TimingBounds:
 
     Attributes:
         min_single_support: shortest single support [s].
-        max_shift: largest shift of a touch-down from its nominal sample, either way [samples].
+        max_shift: largest change of a single support from its nominal length, either way [samples].
         hysteresis: the timing changes only for a plan that costs at most (1 - hysteresis) times
             the present timing's [1] (see the module docstring).
         sole_speed: largest speed of the swing sole [m/s] (inf: ideal feet, the LIPM plant).
