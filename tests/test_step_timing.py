@@ -147,10 +147,10 @@ def test_unpushed_walking_keeps_the_nominal_timing_and_its_plan(formulation):
 @pytest.mark.parametrize("formulation, impulse", [("fixed", 0.4), ("l1", 0.8)])
 def test_timing_absorbs_a_push_that_the_same_formulation_cannot_without_it(formulation, impulse):
     """The paper's +y push at 0.25 of the first right single support, between the limit of the
-    formulation without timing (fixed 0.2 N s, l1 0.6 N s on a 0.05 N s grid, falling at 0.25 and
-    0.65: scripts/lipm_push_limits.py) and what it survives with timing (fixed and l1 survive
-    every impulse up to 0.6 and 1.0 N s of a 0.1 N s grid): without timing it falls, with it it
-    walks on, and every chosen touch-down is within the bounds."""
+    formulation without timing and with it (on a 0.05 N s grid, scripts/lipm_push_limits.py with
+    and without --set mpc.step_timing=true: fixed survives 0.20 and falls at 0.25 without, survives
+    0.80 with; l1 0.60 and 0.65 without, 1.45 with): without timing it falls, with it it walks on,
+    and every chosen touch-down is within the bounds."""
     without, _ = _run(impulse, 0.25, formulation, False)
     assert without.fell
     result, pg = _run(impulse, 0.25, formulation, True)
