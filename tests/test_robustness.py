@@ -332,3 +332,11 @@ def test_a_sweep_cell_with_a_run_past_its_limit_reports_timeout(tmp_path):
     csv_file, json_file, _ = write_outputs(cells, str(tmp_path / "frontier"))
     assert json.loads(Path(json_file).read_text())[0]["impulse_max"] is None
     assert sorted(p.name for p in tmp_path.iterdir()) == ["frontier.csv", "frontier.json", "frontier.png"]
+
+
+def test_the_sweeps_warm_up_accepts_a_push_timed_after_its_short_run():
+    """``sweep --jobs 2 --steps 3,5`` compiles first in a 1 s unpushed run of the scenario: a push
+    at step 3 (1.9 s on push_lateral) must not make the loader refuse it."""
+    from walksim.app.warmup import warm_up
+
+    warm_up([(str(SCENARIOS / "push_lateral.toml"), "fixed")], ["pushes.0.step=3"])
