@@ -101,7 +101,6 @@ class PatternGenerator:
         self.computes_xi_bound = xi_bound and gains.formulation in ("l1", "linf")
         self.steps: list[Footstep] = reference_footsteps(gait)
         self.timeline = Timeline.build(gait, len(self.steps), tail_samples=lipm.N)
-        self.nominal_timeline = self.timeline
         self.timing = timing
         self.timing_choices: list[TimingChoice] = []
         self.objective = Objective(lipm, params)
