@@ -6,7 +6,7 @@ Cold: ``NUMBA_CACHE_DIR`` and ``XDG_CACHE_HOME`` point at empty temporary folder
 is compiled (what a user sees right after installing). Warm: the same command again on the
 cache the cold run filled. The two alternate ``--repeat`` times; medians are printed (CPU time is
 user + system of the subprocess, which a loaded machine inflates less than the wall time). Runs
-the walksim that ``python -c 'import walksim'`` finds (set PYTHONPATH for a checkout).
+the walksim that ``python -c 'import walksim'`` finds from another folder (set PYTHONPATH for a checkout).
 """
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ import tempfile
 import time
 
 
-def timed_run(command: list[str], env: dict[str, str]) -> tuple[float, float, str]:
-    """(wall [s], CPU [s], stderr) of one subprocess."""
+def timed_run(command: list[str], env: dict[str, str], cwd: str) -> tuple[float, float, str]:
+    """(wall [s], CPU [s], stderr) of one subprocess, run in ``cwd``."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    proc = subprocess.run(command, env=env, capture_output=True, text=True)
+    proc = subprocess.run(command, env=env, cwd=cwd, capture_output=True, text=True)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode not in (0, 1):  # 1: the outcome differs from the expectation, still a run
@@ -40,15 +40,18 @@ def main() -> None:
     ap.add_argument("--formulation", default="l1")
     ap.add_argument("--repeat", type=int, default=3, help="cold / warm pairs (default: 3)")
     args = ap.parse_args()
-    command = [sys.executable, "-m", "walksim", "run", args.scenario, "--formulation", args.formulation]
+    scenario = os.path.abspath(args.scenario) if os.path.exists(args.scenario) else args.scenario
+    command = [sys.executable, "-m", "walksim", "run", scenario, "--formulation", args.formulation]
     cold, warm = [], []
     for _ in range(args.repeat):
         with tempfile.TemporaryDirectory() as tmp:
             env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(tmp, "numba"), XDG_CACHE_HOME=os.path.join(tmp, "xdg"))
-            wall, cpu, err = timed_run(command, env)
+            # From the temporary folder: ``python -m`` puts the working directory first on sys.path,
+            # so run from a checkout it would measure that checkout, not PYTHONPATH's walksim.
+            wall, cpu, err = timed_run(command, env, tmp)
             cold.append((wall, cpu))
             said = [line for line in err.splitlines() if "compiling kernels" in line]
-            warm.append(timed_run(command, env)[:2])
+            warm.append(timed_run(command, env, tmp)[:2])
         print(f"cold {wall:6.2f} s wall {cpu:6.2f} s CPU | warm {warm[-1][0]:5.2f} s wall {warm[-1][1]:5.2f} s CPU"
               f" | {said[0] if said else 'no compile notice'}", flush=True)
     for name, runs in (("cold", cold), ("warm", warm)):
