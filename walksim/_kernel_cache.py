@@ -26,9 +26,9 @@ from pathlib import Path
 import numba
 
 UNUSED_FOR = 7 * 24 * 3600.0  # [s]
-# push_lateral l1 on an idle core: 27.8 s before the cuts of the kernels times the CPU-time ratio
-# after/before that scripts/bench_cold_start.py measured (0.63); said to the user only.
-COMPILE_SECONDS = 20
+# push_lateral l1 from an empty cache on an idle 2-core machine (2026-12-17, af7a98a): 48.6 s wall,
+# of which the run itself takes 3.9 s warm (scripts/bench_cold_start.py); said to the user only.
+COMPILE_SECONDS = 45
 _DEFINES_KERNEL = re.compile(rb"^\s*@(numba\.)?(njit|jit)\b", re.MULTILINE)
 
 
