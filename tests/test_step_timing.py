@@ -237,3 +237,38 @@ def test_swing_sole_speed_is_the_slowest_hip_servo_no_load_speed_times_its_lever
             speeds.append(torque / damping * lever)
     assert bound == pytest.approx(min(speeds), rel=1e-5)
     assert 0.5 < bound < 2.0  # NAO-scale legs: 4.1 rad/s at the hip roll, a lever of about 0.2 m
+
+
+
+@pytest.mark.slow
+def test_a_retimed_step_lands_at_its_chosen_time_on_the_robot():
+    """push_lateral's push (fixed, 3.5 s) makes the controller re-time steps; every step that
+    lands at its scheduled sample (not early, on its sole's force) lands at the sample the
+    timeline has for it then (the chosen one), not at its nominal one."""
+    scenario = load_scenario(str(Path(PAPER).with_name("push_lateral.toml")), ["mpc.step_timing=true", "duration=3.5"])
+    scheduled = {}  # step -> sample at which the scheduled path landed it
+
+    class Watch:
+        def start(self, scenario, plant, controller):
+            inner = controller._scheduled_touchdowns
+
+            def watched(k, t):
+                before = set(controller.footholds.landed_pose)
+                inner(k, t)
+                for m in set(controller.footholds.landed_pose) - before:
+                    scheduled[m] = k
+            controller._scheduled_touchdowns = watched
+            self.controller = controller
+
+        def __getattr__(self, name):
+            return lambda *args, **kwargs: None
+
+    watch = Watch()
+    simulate(scenario, "fixed", observers=[watch], push=True)
+    pg = watch.controller.pg
+    moved = {c.step for c in pg.timing_choices if c.shift != 0}
+    assert moved, "the push re-times no step: the test proves nothing"
+    assert scheduled, "no step landed at its scheduled sample"
+    assert moved & set(scheduled), "no re-timed step landed at its scheduled sample: the test proves nothing"
+    for m, k in scheduled.items():
+        assert k == pg.timeline.touchdown[m], (m, k, pg.timeline.touchdown[m])

@@ -101,10 +101,6 @@ class WalkingController:
         self._tick = 0
         self.q_measured: np.ndarray | None = None  # Pinocchio q of the last estimate (swing_correction)
         self._soles: dict[str, np.ndarray] | None = None  # sole_poses of the last estimate, once computed
-        # sample -> the steps (>= 2) that the timeline lands then, in step order
-        self._touchdowns_at: dict[int, list[int]] = {}
-        for m in range(2, len(self.pg.timeline.touchdown)):
-            self._touchdowns_at.setdefault(int(self.pg.timeline.touchdown[m]), []).append(m)
         _, _, soles = self.estimate(measurement)
         for m in (0, 1):
             self.land(m, soles[self.footholds.side(m)], 0.0)
@@ -325,7 +321,7 @@ class WalkingController:
     def _scheduled_touchdowns(self, k: int, t: float) -> None:
         """At sample k (time t [s]): the steps that the timeline lands now and that have not
         landed early land where their soles are measured."""
-        for m in self._touchdowns_at.get(k, ()):
+        for m in self.pg.timeline.landings_at.get(k, ()):  # the present timeline: step timing replaces it
             if m not in self.footholds.landed_pose:  # (an early touch-down already landed it)
                 self.land(m, self.sole_poses()[self.footholds.side(m)], t)
 

@@ -181,6 +181,14 @@ class Timeline:
         """``phase`` of every sample, as Python numbers (the controller asks several times a tick)."""
         return [(int(k), int(i), float(th)) for k, i, th in zip(self.kind, self.step, self.theta)]
 
+    @cached_property
+    def landings_at(self) -> dict[int, list[int]]:
+        """sample -> the walking steps (index >= 2) that land at it, in step order."""
+        out: dict[int, list[int]] = {}
+        for m in range(2, len(self.touchdown)):
+            out.setdefault(int(self.touchdown[m]), []).append(m)
+        return out
+
     def horizon_steps(self, k: int, N: int) -> list[int]:
         """The steps in contact at some sample of k..k+N (the support polygons a horizon offers)."""
         steps = set()
