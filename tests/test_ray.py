@@ -53,7 +53,8 @@ def test_ray_gives_the_cells_rows_and_runs_of_the_local_backend():
         assert [(c.outcome, c.detail, c.touchdown_error_max) for c in cells] == \
                [(c.outcome, c.detail, c.touchdown_error_max) for c in local_envelope]
         late = run_sweep(PAPER, ["fixed"], 1, [0.5], 0.1, 0.1, progress=None, backend="ray", timeout=1e-3)
-        assert late[0].status.startswith("timeout")
+        local_late = run_sweep(PAPER, ["fixed"], 1, [0.5], 0.1, 0.1, progress=None, timeout=1e-3)
+        assert late[0].status.startswith("timeout") and late[0].status == local_late[0].status
     finally:
         ray.shutdown()
 

@@ -192,8 +192,8 @@ class RayBackend:
             self._out.discard(ref)
             try:
                 out.append((ref, ray.get(ref)))
-            except ray.exceptions.RayTaskError as exc:  # the call raised: its own exception
-                out.append((ref, exc.as_instanceof_cause()))
+            except ray.exceptions.RayTaskError as exc:  # the call raised: its own exception, as locally
+                out.append((ref, exc.cause if isinstance(exc.cause, BaseException) else exc.as_instanceof_cause()))
             except (ray.exceptions.WorkerCrashedError, ray.exceptions.NodeDiedError, ray.exceptions.OutOfMemoryError,
                     ray.exceptions.RayError) as exc:
                 out.append((ref, WorkerDied(f"{type(exc).__name__} after {RETRIES} retries")))

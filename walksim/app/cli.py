@@ -147,7 +147,7 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--video-dir", metavar="DIR", help="keep, per cell, a video of the smallest impulse that fell")
     sw.add_argument("--plot-dir", metavar="DIR", help="keep, per cell, the figure of the smallest impulse that fell")
     sw.add_argument("--resume", action="store_true", help="go on with the interrupted sweep of OUT.cells.jsonl: skip its "
-                    "finished cells (crashed ones are run again); the other options must be the same")
+                    "finished cells (crashed ones are run again); the other options and walksim's code must be the same")
     _backend_options(sw)
 
     env = sub.add_parser(

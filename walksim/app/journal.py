@@ -1,7 +1,8 @@
 """A sweep's journal: STEM.cells.jsonl, one JSON line per finished cell, written as it finishes.
 
 Its first line holds what a cell's numbers depend on (the scenario and its text, the overrides,
-the push duration, the search's settings, the steps, the run limit); ``--resume`` refuses a
+the push duration, the search's settings, the steps, the run limit, and a digest of walksim's own
+code and shipped models, so that cells of two versions of the controller never mix); ``--resume`` refuses a
 journal written with other ones, reads the finished cells and skips them. Each line is flushed
 and synced when written, so an interrupt or a kill loses at most the cell being written, whose
 half line is ignored on reading.
@@ -15,6 +16,7 @@ import math
 import os
 from pathlib import Path
 
+from .. import resources
 from ..errors import ScenarioError
 from ..result import json_safe
 
@@ -25,13 +27,24 @@ def journal_path(stem: str) -> str:
     return f"{stem}.cells.jsonl"
 
 
+def code_digest() -> str:
+    """sha256 of walksim's Python sources and shipped model files (paths and contents)."""
+    digest = hashlib.sha256()
+    for root in (Path(__file__).resolve().parents[1], Path(resources.models_dir())):
+        for f in sorted(p for p in root.rglob("*") if p.is_file() and "__pycache__" not in p.parts):
+            if f.suffix == ".py" or root.name != "walksim":
+                digest.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes())
+    return digest.hexdigest()
+
+
 def settings(path: str, overrides: list[str], duration: float, resolution: float, scan: float, max_impulse: float,
              steps: list[int], seconds: float | None, search: str) -> dict:
     """What a cell's numbers depend on (its grid coordinates aside)."""
     text = Path(path).read_bytes()
     return {"walksim_sweep": VERSION, "scenario": os.path.abspath(path), "scenario_sha256": hashlib.sha256(text).hexdigest(),
             "overrides": list(overrides), "duration": duration, "resolution": resolution, "scan": scan,
-            "max_impulse": max_impulse, "steps": list(steps), "timeout": seconds, "search": search}
+            "max_impulse": max_impulse, "steps": list(steps), "timeout": seconds, "search": search,
+            "code_sha256": code_digest()}
 
 
 class Journal:
