@@ -11,6 +11,7 @@ many tasks, so the model and the compiled kernels load once per worker, as in a 
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import signal
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
@@ -26,6 +27,11 @@ BACKENDS = ("local", "ray")
 class WorkerDied(Exception):
     """A call's worker process died (killed, out of memory, a crash in compiled code) ``RETRIES``
     + 1 times."""
+
+
+# The workers are forked: they inherit the parent's compiled kernels (and, in the tests, its
+# monkeypatches); Python 3.14 no longer forks by default on Linux.
+_FORK = multiprocessing.get_context("fork")
 
 
 def _ignore_sigint() -> None:
@@ -56,7 +62,7 @@ class LocalBackend:
 
     def __init__(self, jobs: int | None = None):
         self.workers = jobs or os.cpu_count() or 1
-        self._pool = ProcessPoolExecutor(self.workers, initializer=_ignore_sigint)
+        self._pool = ProcessPoolExecutor(self.workers, mp_context=_FORK, initializer=_ignore_sigint)
         self._suspects: list[_Call] = []  # after a death: run one at a time, the first one running
         self._held: list[_Call] = []  # submitted while suspects run
 
@@ -110,7 +116,7 @@ class LocalBackend:
 
     def _recover(self, broken: list[_Call]) -> None:
         self._terminate()
-        self._pool = ProcessPoolExecutor(self.workers, initializer=_ignore_sigint)
+        self._pool = ProcessPoolExecutor(self.workers, mp_context=_FORK, initializer=_ignore_sigint)
         if self._suspects:  # the one running alone killed its worker
             culprit = self._suspects[0]
             culprit.deaths += 1

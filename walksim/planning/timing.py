@@ -15,7 +15,7 @@ only within bounds the legs can execute (``TimingBounds``):
 The plan kept is the one of lowest cost (14) plus the formulation's footstep penalty, with its
 constant terms (``plan_cost``) so that plans over different timelines compare: the objective the
 paper's MPC already minimises over the ZMP and the feet, extended to one more variable, the
-touch-down time, over a finite set. It replaces the present timing only if it costs at most
+touch-down time, over a finite set. It replaces the present timing only if it costs less than
 (1 - ``hysteresis``) times as much, because unpushed the cost already prefers a later
 touch-down: on push_lateral (robot, fixed and l1, no push) the best other timing, two samples
 later at the first re-plan of a single support, costs 29 % less at every step and 37 % less once
@@ -49,7 +49,7 @@ class TimingBounds:
     Attributes:
         min_single_support: shortest single support [s].
         max_shift: largest change of a single support from its nominal length, either way [samples].
-        hysteresis: the timing changes only for a plan that costs at most (1 - hysteresis) times
+        hysteresis: the timing changes only for a plan that costs less than (1 - hysteresis) times
             the present timing's [1] (see the module docstring).
         sole_speed: largest speed of the swing sole [m/s] (inf: ideal feet, the LIPM plant).
     """
