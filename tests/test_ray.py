@@ -16,11 +16,12 @@ import pytest
 
 ray = pytest.importorskip("ray")
 
+from walksim.resources import scenarios_dir
 from walksim.app.check import run_check  # noqa: E402
 from walksim.app.envelope import EnvelopeGait, run_envelope  # noqa: E402
 from walksim.app.sweep import run_sweep  # noqa: E402
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = scenarios_dir()  # the shipped ones: the tests also run against the installed wheel
 PAPER = str(SCENARIOS / "paper.toml")
 ROOT = Path(__file__).resolve().parents[1]
 

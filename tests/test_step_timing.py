@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from walksim.resources import scenarios_dir
 from walksim.control.swing import min_jerk
 from walksim.errors import ScenarioError
 from walksim.planning.footsteps import DS, SS, Gait, Timeline
@@ -17,7 +18,7 @@ from walksim.planning.timing import TimingBounds, peak_speed_factor, plan_cost, 
 from walksim.scenario import load_scenario
 from walksim.simulate import simulate
 
-PAPER = str(Path(__file__).resolve().parents[1] / "scenarios" / "paper.toml")
+PAPER = str(scenarios_dir() / "paper.toml")  # the shipped ones: the tests also run against the installed wheel
 
 
 def _phases(timeline: Timeline) -> list[tuple[int, int, int]]:

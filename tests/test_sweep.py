@@ -12,9 +12,10 @@ from pathlib import Path
 import pytest
 
 import walksim.app.sweep as sweep
+from walksim.resources import scenarios_dir
 from walksim.app.search import Found, bisection, run_search, scan
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = scenarios_dir()  # the shipped ones: the tests also run against the installed wheel
 PAPER = str(SCENARIOS / "paper.toml")
 
 
