@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 import proxsuite
 
-from ..qp.boxqp import BOX_MAX_ITER, BOX_TOL, solve_box_compiled, solve_box_qp
+from ..qp.boxqp import BOX_MAX_ITER, BOX_TOL, solve_box_compiled
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -255,19 +255,16 @@ class WholeBodyIK:
         J[row:] = pin.getFrameJacobian(model, data, self.torso_id, LWA)[3:]
         return J
 
-    def _step(self, H, g, lb, ub) -> np.ndarray | None:
-        """The QP step dv, or None if the solver failed."""
-        if self.qp_solver == "proxsuite":
-            qp = proxsuite.proxqp.dense.QP(self.nv, 0, 0, True)
-            qp.settings.eps_abs = 1e-9
-            qp.settings.verbose = False
-            qp.init(H, g, None, None, None, None, None, lb, ub)
-            qp.solve()
-            if qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
-                return None
-            return np.array(qp.results.x)
-        step = solve_box_qp(H, g, lb, ub)
-        return step.x if step.converged else None
+    def _proxsuite_step(self, H, g, lb, ub) -> np.ndarray | None:
+        """The QP step dv by proxsuite (the box solver's runs in ``_ik_step``), or None if it failed."""
+        qp = proxsuite.proxqp.dense.QP(self.nv, 0, 0, True)
+        qp.settings.eps_abs = 1e-9
+        qp.settings.verbose = False
+        qp.init(H, g, None, None, None, None, None, lb, ub)
+        qp.solve()
+        if qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+            return None
+        return np.array(qp.results.x)
 
     def solve(self, q: np.ndarray, targets: IkTargets) -> IkResult:
         """Iterate from q (warm start: the previous tick's solution) towards the targets."""
@@ -282,7 +279,7 @@ class WholeBodyIK:
         while not converged and it < self.max_iterations:
             J = self._jacobian(q)
             H, g, lb, ub = self._H, self._g, self._lb, self._ub
-            if box:  # normal equations and box solve in one compiled call (as _step's box branch)
+            if box:  # normal equations and box solve in one compiled call
                 dv, ok = _ik_step(J, e, self._task_weights, w.damping, w.posture, self.q_reference, q, self.lower,
                                   self.upper, H, g, lb, ub, self._zeros)
                 if not ok:
@@ -290,7 +287,7 @@ class WholeBodyIK:
             else:
                 _normal_equations(J, e, self._task_weights, w.damping, w.posture, self.q_reference, q, self.lower,
                                   self.upper, H, g, lb, ub)
-                dv = self._step(H, g, lb, ub)
+                dv = self._proxsuite_step(H, g, lb, ub)
                 if dv is None:
                     break
             it += 1
