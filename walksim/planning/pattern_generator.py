@@ -153,11 +153,13 @@ class PatternGenerator:
         ``swing_reach`` [m]: how far sideways from the stance sole the swing leg can land (see
         ``mpc.window.build_window``; None: only the safety zone bounds it).
         """
-        return self._window(k, swing_interval, feet_fixed, self.planned, self.touchdown, swing_reach)
+        return self.window_at(k, swing_interval, feet_fixed, self.planned, self.touchdown, swing_reach)
 
-    def _window(self, k, swing_interval, feet_fixed, planned, touchdown, swing_reach=None) -> Window:
+    def window_at(self, k, swing_interval, feet_fixed, planned, touchdown, swing_reach=None,
+                  timeline: Timeline | None = None) -> Window:
+        """The window at sample k (``window``'s arguments), over ``timeline`` (None: the present one)."""
         return build_window(
-            k, self.lipm.N, self.timeline, self.table, planned, self.params,
+            k, self.lipm.N, self.timeline if timeline is None else timeline, self.table, planned, self.params,
             self.gains.formulation != "fixed" and not feet_fixed, self.gait.step_width,
             self.lipm.T if swing_interval is None else swing_interval, touchdown, swing_reach,
         )
@@ -255,7 +257,7 @@ class PatternGenerator:
         state = state.copy()
 
         def window() -> Window:
-            return self._window(k, None, True, planned, touchdown)
+            return self.window_at(k, None, True, planned, touchdown)
 
         def problem() -> tuple[Window, QP]:
             return plan.window, build_fixed(plan.window, objective, state)

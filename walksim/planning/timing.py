@@ -39,7 +39,6 @@ import numpy as np
 
 from .footsteps import SS
 from .mpc.qp import QP, build_qp
-from .mpc.window import build_window
 
 
 @dataclass(frozen=True)
@@ -172,9 +171,7 @@ def choose_timing(pg, k: int, t: float, state: np.ndarray, first_period: float |
         candidate_timeline = timeline if shift == 0 else timeline.retimed(support, shift)
         candidate_touchdown = pg.touchdown.copy()
         candidate_touchdown[swing:] += shift
-        window = build_window(k, pg.lipm.N, candidate_timeline, pg.table, pg.planned, pg.params,
-                              pg.gains.formulation != "fixed", pg.gait.step_width,
-                              T if swing_interval is None else swing_interval, candidate_touchdown, swing_reach)
+        window = pg.window_at(k, swing_interval, False, pg.planned, candidate_touchdown, swing_reach, candidate_timeline)
         qp = build_qp(window, objective, state, pg.gains)
         solution = pg.solver.solve(qp, None)
         cost = plan_cost(qp, solution.x, window.zmp_ref, objective, state) if solution.found else inf
