@@ -2,6 +2,7 @@
 
     python scripts/bench_backends.py [--rounds 3] [--jobs 2] [SWEEP OPTIONS ...]
     python scripts/bench_backends.py --calls 400     # the fixed costs only: start-up and one empty call
+    python scripts/bench_backends.py --sims 40       # one simulation's cost inside a worker of each backend
 
 Each round runs ``walksim sweep`` once per backend (in a fresh subprocess, in alternating order
 so that a change in the machine's load hits both), Ray on an instance of ``--jobs`` CPUs started
@@ -44,23 +45,56 @@ def empty(x: int) -> tuple[int, int]:
     return x, os.getpid()
 
 
+def simulation(_: int) -> tuple[float, float, float, int]:
+    """One run of push_lateral with l1: (wall [s], CPU of the worker process [s], CPU of its
+    calling thread [s], the worker's niceness)."""
+    import os
+
+    from walksim.resources import scenario_path
+    from walksim.scenario import load_scenario
+    from walksim.simulate import simulate
+
+    wall, cpu, thread = time.perf_counter(), time.process_time(), time.thread_time()
+    simulate(load_scenario(scenario_path("push_lateral")), "l1")
+    return time.perf_counter() - wall, time.process_time() - cpu, time.thread_time() - thread, os.nice(0)
+
+
+def simulation_costs(sims: int, jobs: int, rounds: int) -> None:
+    """Per backend: medians of ``simulation``'s numbers over ``sims`` runs (after one run per
+    worker, not counted, that loads the model and the kernels), ``rounds`` rounds alternated."""
+    from walksim.app.backend import opened, run_all
+
+    costs: dict[str, list[tuple]] = {"local": [], "ray": []}
+    for r in range(rounds):
+        for name in (("local", "ray") if r % 2 == 0 else ("ray", "local")):
+            with opened(name, jobs) as backend:
+                run_all(backend, simulation, list(range(jobs)))
+                out = run_all(backend, simulation, list(range(sims)))
+            costs[name].extend(out)
+            print(f"round {r} {name:<5} per simulation: wall {statistics.median(o[0] for o in out):.3f} s, "
+                  f"process CPU {statistics.median(o[1] for o in out):.3f} s, thread CPU "
+                  f"{statistics.median(o[2] for o in out):.3f} s, nice {sorted({o[3] for o in out})}", flush=True)
+    local, ray = (statistics.median(o[0] for o in costs[n]) for n in ("local", "ray"))
+    print(f"median wall per simulation: local {local:.3f} s, ray {ray:.3f} s, ray / local - 1 = "
+          f"{(ray / local - 1) * 100:+.1f} % ({sims} simulations x {rounds} rounds each, {jobs} workers)")
+
+
 def fixed_costs(calls: int, jobs: int, rounds: int) -> None:
-    """Per backend: the start-up (make_backend to its first call's result) and the cost of one
+    """Per backend: the start-up (``opened`` to its first call's result) and the cost of one
     empty call through ``run_all`` (``calls`` of them), medians over ``rounds``, alternated."""
-    from walksim.app.backend import make_backend, run_all
+    from walksim.app.backend import opened, run_all
 
     costs: dict[str, list[tuple[float, float]]] = {"local": [], "ray": []}
     for r in range(rounds):
         for name in (("local", "ray") if r % 2 == 0 else ("ray", "local")):
             start = time.perf_counter()
-            backend = make_backend(name, jobs)
-            run_all(backend, empty, [0])
-            up = time.perf_counter() - start
-            start = time.perf_counter()
-            out = run_all(backend, empty, list(range(calls)))
-            per_call = (time.perf_counter() - start) / calls
+            with opened(name, jobs) as backend:
+                run_all(backend, empty, [0])
+                up = time.perf_counter() - start
+                start = time.perf_counter()
+                out = run_all(backend, empty, list(range(calls)))
+                per_call = (time.perf_counter() - start) / calls
             assert [x for x, _ in out] == list(range(calls))
-            backend.close()
             costs[name].append((up, per_call))
             print(f"round {r} {name:<5} start-up {up:6.2f} s, {per_call * 1e3:6.2f} ms per empty call, "
                   f"{len({pid for _, pid in out})} worker processes served them", flush=True)
@@ -74,9 +108,13 @@ def main() -> None:
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--calls", type=int, help="measure the fixed costs with this many empty calls instead of a sweep")
+    p.add_argument("--sims", type=int, help="measure one simulation's cost in a worker with this many runs instead of a sweep")
     args, sweep = p.parse_known_args()
     if args.calls:
         fixed_costs(args.calls, args.jobs, args.rounds)
+        return
+    if args.sims:
+        simulation_costs(args.sims, args.jobs, args.rounds)
         return
     sweep = sweep or [str(ROOT / "scenarios" / "push_lateral.toml"), "--formulations", "fixed,l1", "--directions", "4",
                       "--phases", "0.5"]

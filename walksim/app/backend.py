@@ -14,6 +14,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+from contextlib import contextmanager
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
 from concurrent.futures.process import BrokenProcessPool
@@ -216,15 +217,32 @@ class RayBackend:
             self._ray.shutdown()
 
 
-def make_backend(name: str = "local", jobs: int | None = None, address: str | None = None):
-    """The backend ``name`` (``BACKENDS``); ``address`` only with Ray."""
+def check_backend(name: str, address: str | None = None) -> None:
+    """Refuse (``ScenarioError``) an unknown backend, an address without Ray, or Ray not installed:
+    before any run, so that a sweep does not compile and warm up first."""
     if name not in BACKENDS:
         raise ScenarioError(f"--backend {name} (valid: {', '.join(BACKENDS)})")
-    if name == "local":
-        if address:
-            raise ScenarioError(f"--address {address}: only with --backend ray")
-        return LocalBackend(jobs)
-    return RayBackend(jobs, address)
+    if address and name != "ray":
+        raise ScenarioError(f"--address {address}: only with --backend ray")
+    if name == "ray":
+        import importlib.util
+
+        if importlib.util.find_spec("ray") is None:
+            raise ScenarioError("--backend ray: needs Ray: pip install 'walksim[ray]'")
+
+
+@contextmanager
+def opened(name: str = "local", jobs: int | None = None, address: str | None = None):
+    """The backend ``name`` (``BACKENDS``; ``address`` only with Ray), closed on leaving: its
+    running calls stopped first if the block raised (an interrupt included)."""
+    check_backend(name, address)
+    backend = LocalBackend(jobs) if name == "local" else RayBackend(jobs, address)
+    cancel = True
+    try:
+        yield backend
+        cancel = False
+    finally:
+        backend.close(cancel=cancel)
 
 
 def run_all(backend, fn, jobs: list, progress=None) -> list:

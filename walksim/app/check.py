@@ -12,7 +12,7 @@ from pathlib import Path
 from ..errors import ScenarioError
 from ..outputs import check_directory, write_text
 from ..scenario import load_scenario
-from .backend import make_backend, run_all
+from .backend import opened, run_all
 from .timeout import RunTimeout, default_limit, limit
 from .warmup import warm_up
 
@@ -97,7 +97,7 @@ def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = No
     (SCENARIO_FORMULATION.mp4, MuJoCo plant) and figure (.png). ``timeout``: the wall-clock limit
     of one run [s] (None: ``timeout.default_limit`` of the scenario's duration); a run past it is
     a row ``timeout``. ``backend``, ``jobs``, ``address``: where the runs happen
-    (``backend.make_backend``); a run whose worker died (after its retries) is a row ``error``.
+    (``backend.opened``); a run whose worker died (after its retries) is a row ``error``.
     An interrupt stops every run and propagates.
     """
     if rerun_dir is not None:
@@ -110,13 +110,8 @@ def run_check(paths: list[str], overrides: list[str] = (), jobs: int | None = No
             work.append((str(f), sc.name, formulation, list(overrides), rerun_dir, seconds, video_dir, plot_dir))
     if (backend != "local" or (jobs or os.cpu_count() or 1) > 1) and len(work) > 1:
         warm_up([(w[0], w[2]) for w in work], list(overrides))  # compile here once, not in every worker
-    pool = make_backend(backend, jobs, address)
-    cancel = True
-    try:
+    with opened(backend, jobs, address) as pool:
         results = run_all(pool, _run_one, work)
-        cancel = False
-    finally:
-        pool.close(cancel=cancel)
     return [r if isinstance(r, CheckRow) else
             CheckRow(w[1], w[0], w[2], load_scenario(w[0], w[3]).expect[w[2]], "error", None, str(r), 0.0)
             for w, r in zip(work, results)]

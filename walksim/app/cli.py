@@ -396,14 +396,10 @@ def _cmd_list(args) -> int:
 
 
 def _address(args) -> str | None:
-    """``--address``, refused without ``--backend ray``; ``auto`` is Ray's own (RAY_ADDRESS first)."""
-    if args.address and args.backend != "ray":
-        raise ScenarioError(f"--address {args.address}: only with --backend ray")
-    if args.backend == "ray":
-        import importlib.util
+    """``--address`` (``auto`` is Ray's own, RAY_ADDRESS first), with the backend checked before any run."""
+    from .backend import check_backend
 
-        if importlib.util.find_spec("ray") is None:  # before any run, not after the warm-up
-            raise ScenarioError("--backend ray: needs Ray: pip install 'walksim[ray]'")
+    check_backend(args.backend, args.address)
     return args.address
 
 

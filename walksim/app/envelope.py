@@ -149,12 +149,12 @@ def run_envelope(grid: list[EnvelopeGait], formulations: list[str], base: str | 
 
     ``base``: a scenario file whose other keys the gaits override (None: the schema's defaults);
     it is validated first, so that bad input fails before any run. ``backend``, ``jobs``,
-    ``address``: where the runs happen (``backend.make_backend``); a run whose worker died (after
+    ``address``: where the runs happen (``backend.opened``); a run whose worker died (after
     its retries) is a cell ``error``. An interrupt stops every run and propagates.
     """
     from tqdm import tqdm
 
-    from .backend import make_backend, run_all
+    from .backend import opened, run_all
 
     from ..scenario import load_scenario, scenario_from_dict
 
@@ -164,15 +164,12 @@ def run_envelope(grid: list[EnvelopeGait], formulations: list[str], base: str | 
     scenario = load_scenario(base, list(overrides)) if base else scenario_from_dict(_apply(list(overrides)), "--set")
     base = os.path.abspath(base) if base else None
     work = [(g, f, base, list(overrides), n_steps, scenario.lipm.T) for g in grid for f in formulations]
-    pool = make_backend(backend, jobs, address)
     bar = tqdm(total=len(work), desc="envelope", unit="run", file=progress, disable=progress is None, dynamic_ncols=True)
-    cancel = True
-    try:
-        results = run_all(pool, _cell, work, lambda done: bar.update(1))
-        cancel = False
-    finally:
-        bar.close()
-        pool.close(cancel=cancel)
+    with opened(backend, jobs, address) as pool:
+        try:
+            results = run_all(pool, _cell, work, lambda done: bar.update(1))
+        finally:
+            bar.close()
     ss = [g.ss_samples * scenario.lipm.T for g, *_ in work]
     return [r if isinstance(r, EnvelopeCell) else
             EnvelopeCell(g.step_length, g.step_lateral, g.yaw_per_step, t, f, "error", None, 0, None, None, None, None,

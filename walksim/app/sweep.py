@@ -178,7 +178,7 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
     scenario's duration); a cell with a run past it reports status ``timeout``, one whose run
     crashed ``error``. ``journal``: the JSON-lines file each finished cell is appended to;
     ``resume``: skip the cells it already holds (except crashed ones). ``backend``, ``jobs``,
-    ``address``: where the runs happen (``backend.make_backend``). An interrupt stops every run
+    ``address``: where the runs happen (``backend.opened``). An interrupt stops every run
     and raises ``SweepInterrupted``.
     """
     from .search import bisection

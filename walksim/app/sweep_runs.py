@@ -15,7 +15,7 @@ import sys
 from dataclasses import dataclass, field, replace
 from statistics import median
 
-from .backend import WorkerDied, make_backend
+from .backend import WorkerDied, opened
 from .timeout import RunTimeout
 
 
@@ -95,66 +95,63 @@ def drive(cells: list[Cell], total: int, already: int, backend: str, jobs: int |
         from .warmup import warm_up
 
         warm_up(warm, overrides)  # compile here once, not in every worker
-    pool = make_backend(backend, jobs, address)
-    bar = _bar(total, already, progress)
-    ready: list[tuple[int, int, float]] = []
-    inflight: dict = {}
+    with opened(backend, jobs, address) as pool:
+        bar = _bar(total, already, progress)
+        ready: list[tuple[int, int, float]] = []
+        inflight: dict = {}
 
-    def ask(cell: Cell, s: int, outcomes: dict | None) -> None:
+        def ask(cell: Cell, s: int, outcomes: dict | None) -> None:
+            try:
+                batch = next(cell.searches[s]) if outcomes is None else cell.searches[s].send(outcomes)
+            except StopIteration as stop:
+                cell.found[s] = stop.value
+                return
+            cell.waiting[s], cell.batch[s] = set(batch), {}
+            for x in batch:
+                heapq.heappush(ready, (cell.index, s, x))
+
+        by_index = {c.index: c for c in cells}
+        for cell in cells:
+            for s in range(len(cell.searches)):
+                ask(cell, s, None)
         try:
-            batch = next(cell.searches[s]) if outcomes is None else cell.searches[s].send(outcomes)
-        except StopIteration as stop:
-            cell.found[s] = stop.value
-            return
-        cell.waiting[s], cell.batch[s] = set(batch), {}
-        for x in batch:
-            heapq.heappush(ready, (cell.index, s, x))
-
-    by_index = {c.index: c for c in cells}
-    for cell in cells:
-        for s in range(len(cell.searches)):
-            ask(cell, s, None)
-    cancel = True
-    try:
-        pending = len(cells)
-        while pending or inflight:
-            while ready and len(inflight) < pool.capacity:
-                i, s, x = heapq.heappop(ready)
-                cell = by_index[i]
-                if cell.status == "ok":
-                    inflight[pool.submit(push_run, replace(cell.runs_by_step[s], impulse=x))] = (cell, s, x)
-            for handle, value in pool.wait(inflight):
-                item = inflight.pop(handle)
-                if item[0] == "media":
-                    for problem in value if isinstance(value, list) else [_failure(value)]:
-                        bar.write(f"walksim sweep: {problem}", file=sys.stderr)
-                    continue
-                cell, s, x = item
-                if cell.done:  # a run of a cell that already failed
-                    continue
-                cell.runs += 1
-                if isinstance(value, BaseException):
-                    cell.status = _failure(value)
-                else:
-                    cell.tried[s][x] = cell.batch[s][x] = bool(value)
-                    cell.waiting[s].discard(x)
-                    if not cell.waiting[s]:
-                        ask(cell, s, cell.batch[s])
-                if cell.done:
-                    pending -= 1
-                    bar.set_postfix_str(f"{sum(c.runs for c in cells)} runs", refresh=False)
-                    bar.update(1)
-                    yield cell
-                    fall = cell.smallest_fall() if media is not None and cell.status == "ok" else None
-                    if fall is not None:
-                        stem = f"{cell.formulation}_{cell.direction:g}deg_phase{cell.phase:g}_fall"
-                        rrd = os.path.join(media.rerun_dir, f"{stem}.rrd") if media.rerun_dir else None
-                        job = (fall, rrd, media.video_dir, media.plot_dir, stem)
-                        inflight[pool.submit(push_media, job)] = ("media", cell, 0)
-        cancel = False
-    finally:
-        bar.close()
-        pool.close(cancel=cancel)
+            pending = len(cells)
+            while pending or inflight:
+                while ready and len(inflight) < pool.capacity:
+                    i, s, x = heapq.heappop(ready)
+                    cell = by_index[i]
+                    if cell.status == "ok":
+                        inflight[pool.submit(push_run, replace(cell.runs_by_step[s], impulse=x))] = (cell, s, x)
+                for handle, value in pool.wait(inflight):
+                    item = inflight.pop(handle)
+                    if item[0] == "media":
+                        for problem in value if isinstance(value, list) else [_failure(value)]:
+                            bar.write(f"walksim sweep: {problem}", file=sys.stderr)
+                        continue
+                    cell, s, x = item
+                    if cell.done:  # a run of a cell that already failed
+                        continue
+                    cell.runs += 1
+                    if isinstance(value, BaseException):
+                        cell.status = _failure(value)
+                    else:
+                        cell.tried[s][x] = cell.batch[s][x] = bool(value)
+                        cell.waiting[s].discard(x)
+                        if not cell.waiting[s]:
+                            ask(cell, s, cell.batch[s])
+                    if cell.done:
+                        pending -= 1
+                        bar.set_postfix_str(f"{sum(c.runs for c in cells)} runs", refresh=False)
+                        bar.update(1)
+                        yield cell
+                        fall = cell.smallest_fall() if media is not None and cell.status == "ok" else None
+                        if fall is not None:
+                            stem = f"{cell.formulation}_{cell.direction:g}deg_phase{cell.phase:g}_fall"
+                            rrd = os.path.join(media.rerun_dir, f"{stem}.rrd") if media.rerun_dir else None
+                            job = (fall, rrd, media.video_dir, media.plot_dir, stem)
+                            inflight[pool.submit(push_media, job)] = ("media", cell, 0)
+        finally:
+            bar.close()
 
 
 def _bar(total: int, already: int, out):
