@@ -119,7 +119,10 @@ def test_an_interrupt_stops_the_sweep_at_once_keeps_the_finished_cells_and_resum
     out = tmp_path / "frontier"
     argv = [sys.executable, "-m", "walksim", "sweep", PAPER, "--formulations", "fixed,l2,l1,linf", "--directions", "8",
             "--jobs", "2", "--out", str(out)]
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # As a terminal's Ctrl-C finds it: a job started in the background of a non-interactive shell
+    # (as a CI script may start this suite) inherits SIGINT ignored, and Python then keeps it so.
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     journal = Path(f"{out}.cells.jsonl")
     while proc.poll() is None and not (journal.exists() and len(journal.read_text().splitlines()) >= 2):
         time.sleep(0.2)
