@@ -156,10 +156,8 @@ class RayBackend:
     name = "ray"
 
     def __init__(self, jobs: int | None = None, address: str | None = None):
-        try:
-            import ray
-        except ImportError:
-            raise ScenarioError("--backend ray: needs Ray: pip install 'walksim[ray]'") from None
+        import ray  # (``opened`` has checked that it is installed: ``check_backend``)
+
         self._ray = ray
         self._started = not ray.is_initialized()
         address = address or os.environ.get("RAY_ADDRESS") or None  # Ray's own rule, made explicit
