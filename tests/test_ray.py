@@ -60,6 +60,16 @@ def test_ray_gives_the_cells_rows_and_runs_of_the_local_backend():
         ray.shutdown()
 
 
+@pytest.mark.slow
+def test_a_ray_instance_started_by_walksim_runs_its_workers_at_the_callers_priority():
+    """Ray's own default is nice 15: its workers would then yield to every other process of a
+    shared machine, which local workers (forked, at the caller's priority) do not."""
+    from walksim.app.backend import opened, run_all
+
+    with opened("ray", 1) as backend:
+        assert run_all(backend, lambda _: os.nice(0), [0, 1]) == [os.nice(0)] * 2  # (a lambda travels by value)
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

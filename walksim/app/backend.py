@@ -165,9 +165,9 @@ class RayBackend:
             try:
                 if address:
                     ray.init(address=address, include_dashboard=False, log_to_driver=False, logging_level="ERROR")
-                else:
+                else:  # workers at the driver's priority, as local workers (Ray's default is nice 15)
                     ray.init(num_cpus=jobs or os.cpu_count() or 1, include_dashboard=False, log_to_driver=False,
-                             logging_level="ERROR")
+                             logging_level="ERROR", _system_config={"worker_niceness": os.nice(0)})
             except ConnectionError as exc:
                 raise ScenarioError(f"--address {address}: no Ray cluster there ({str(exc).splitlines()[0]}); "
                                     "valid: auto, or the head's HOST:PORT") from None
