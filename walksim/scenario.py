@@ -127,10 +127,12 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
     "sim": {
         "control_rate": Key("float", 100.0, "Rate of the controller (swing feet, IK, joint targets) on the MuJoCo plant: its period a whole number of the model's physics steps (0.002 s for nao_scale: 500, 250, 166.67, 125, 100, ... Hz), lipm.T a whole number of its periods.", "Hz", 20.0, 1000.0),
         "swing_height": Key("float", 0.02, "Apex height of the swing foot.", "m", 0.0, 0.2),
+        "landing_speed": Key("float", 0.0, "Vertical speed of the swing sole's target as it reaches the floor (0: a tangential landing, whose time a sole a millimetre low moves by tens of ms).", "m/s", 0.0, 1.0),
         "replan_rate": Key("float", 50.0, "Rate of the MPC re-planning; above 1 / lipm.T the first period of the window is shortened. A whole number of control periods per re-plan, a whole number of re-plans per lipm.T.", "Hz", 1.0, 1000.0),
         "state_feedback": Key("float", 0.3, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state, per lipm.T (1: measured only); re-planning n times per T applies 1 - (1 - w)^(1/n) each time.", "", 0.0, 1.0),
         "footstep_feedback": Key("bool", True, "The footstep QP (l2, l1, linf) starts from the measured state (false: from the plan's prediction); the CoM plan then comes from the fixed-feet QP at those steps from the state of state_feedback."),
         "velocity_feedforward": Key("bool", True, "The servos lead the IK's joint targets by (damping / kp) times its joint velocity, which cancels the lag of a position servo on a damped joint (false: position targets only)."),
+        "load_feedforward": Key("bool", False, "The servos also take the joint torques that carry the plan's contact force (the LIPM's, through the plan's ZMP, on the stance sole; shared in double support) and the links' weight in the IK's configuration, as a target offset torque / kp: a position servo under load deflects by that much (docs/gait_envelope.md)."),
         "command_ramp": Key("bool", True, "Between two control ticks the actuator commands move on at the IK's joint velocity, physics step by physics step (false: held for the whole control period)."),
         "com_feedback": Key("float", 2.0, "Gain of the CoM tracking-error correction added to the IK's CoM target.", "", 0.0, 20.0),
         "early_touchdown": Key("bool", True, "A swing sole carrying sim.touchdown_force of the weight in the second half of its swing has landed early: it is held there and fixed in the MPC (false: steps land at their scheduled time only)."),
@@ -172,10 +174,12 @@ class SimParams:
 
     control_rate: float = 100.0
     swing_height: float = 0.02
+    landing_speed: float = 0.0
     replan_rate: float = 50.0
     state_feedback: float = 0.3
     footstep_feedback: bool = True
     velocity_feedforward: bool = True
+    load_feedforward: bool = False
     command_ramp: bool = True
     com_feedback: float = 2.0
     early_touchdown: bool = True

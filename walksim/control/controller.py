@@ -26,6 +26,7 @@ from ..plants.base import Command, Measurement, PlanSummary
 from ..plants.robot import SOLE_FRAMES, Robot
 from ..scenario import Scenario
 from .ik import IkTargets, WholeBodyIK
+from .load import ContactLoads, weight_shares
 from .reach import LateralReach, lateral_reach
 from .sole_speed import swing_sole_speed
 from .swing import swing_pose
@@ -42,6 +43,7 @@ class ControlOutput:
     feet_targets_in_world: dict[str, np.ndarray]  # side -> (4,) x, y, z, yaw
     ik_residual: float  # [m]
     ik_us: float
+    joint_torques: np.ndarray | None = None  # (nu,) [N m] that carry the planned contact force (sim.load_feedforward)
 
 
 class WalkingController:
@@ -80,6 +82,7 @@ class WalkingController:
         self.q_ik = q0
         sim = scenario.sim
         self.sim = sim
+        self.loads = ContactLoads(model, self.sole_frame_ids, robot.pin_v_index) if sim.load_feedforward else None
         self.control_period = 1.0 / sim.control_rate
         self.ticks_per_sample = int(round(self.lipm.T / period))
         self.replan_ticks = int(round(sim.control_rate / sim.replan_rate))  # whole: checked by the loader
@@ -232,7 +235,9 @@ class WalkingController:
                 target = self.frozen_target.setdefault(swing, self.footholds.pose_in_world(swing))
             else:
                 target = self.footholds.pose_in_world(swing)
-            xyz, yaw = swing_pose(start[:2], start[2], target[:2], target[2], s, self.sim.swing_height)
+            timeline = self.footholds.timeline
+            descent = self.sim.landing_speed * (timeline.touchdown[swing] - timeline.liftoff[swing - 2]) * self.lipm.T
+            xyz, yaw = swing_pose(start[:2], start[2], target[:2], target[2], s, self.sim.swing_height, descent)
             targets[self.footholds.steps[swing].side] = np.array([xyz[0], xyz[1], xyz[2], yaw])
         return targets
 
@@ -316,7 +321,8 @@ class WalkingController:
         out = self.control(t, com)
         summary.com_in_world, summary.zmp_in_world = out.com_target_in_world, out.zmp_target_in_world
         summary.ik_us, summary.ik_residual = out.ik_us, out.ik_residual
-        return Command(joint_targets=out.joint_targets, joint_velocities=out.joint_velocities, plan=summary)
+        return Command(joint_targets=out.joint_targets, joint_velocities=out.joint_velocities,
+                       joint_torques=out.joint_torques, plan=summary)
 
     def _scheduled_touchdowns(self, k: int, t: float) -> None:
         """At sample k (time t [s]): the steps that the timeline lands now and that have not
@@ -429,4 +435,8 @@ class WalkingController:
         velocities = (targets - self.q_history[0]) / (len(self.q_history) * self.control_period)
         self.q_history.append(targets)
         self.q_ik = result.q
-        return ControlOutput(targets, velocities, com, zmp, feet, result.residual, ik_us)
+        torques = None
+        if self.loads is not None:
+            stance = None if swing is None else ("right" if swing == "left" else "left")
+            torques = self.loads.torques(result.q, zmp, planned[2], weight_shares(zmp, feet, stance))
+        return ControlOutput(targets, velocities, com, zmp, feet, result.residual, ik_us, torques)

@@ -13,15 +13,16 @@ def min_jerk(s: float) -> float:
 
 
 def swing_pose(start_xy: np.ndarray, start_yaw: float, target_xy: np.ndarray, target_yaw: float,
-               s: float, height: float) -> tuple[np.ndarray, float]:
+               s: float, height: float, descent: float = 0.0) -> tuple[np.ndarray, float]:
     """Sole position (3,) in the world [m] and yaw [rad] at swing fraction s in [0, 1].
 
     Horizontal motion and yaw follow a minimum-jerk profile from the lift-off pose to the target;
-    the height is ``height * 16 s^2 (1 - s)^2`` (zero vertical velocity at lift-off and landing),
-    so the sole lands flat on the target.
+    the height is ``height * 16 s^2 (1 - s)^2 + descent * s^2 (1 - s)``: zero vertical velocity
+    at lift-off, and at landing ``descent`` [m] per unit of s downwards (0: a tangential landing,
+    whose time a sole a millimetre low moves by tens of ms), so the sole lands flat on the target.
     """
     p = min_jerk(s)
     xy = (1 - p) * np.asarray(start_xy) + p * np.asarray(target_xy)
     s = min(max(s, 0.0), 1.0)
-    z = height * 16 * s * s * (1 - s) ** 2
+    z = height * 16 * s * s * (1 - s) ** 2 + descent * s * s * (1 - s)
     return np.array([xy[0], xy[1], z]), (1 - p) * start_yaw + p * target_yaw

@@ -101,6 +101,8 @@ class Command:
         joint_targets: (nu,) position targets [rad] of the actuated joints, in actuator order.
         joint_velocities: (nu,) [rad/s] the targets' rate of change: the servos lead by it (their
             damping over their gain) and, between two ticks, the targets move on at it.
+        joint_torques: (nu,) [N m] feed-forward torques of the actuated joints (None: none); a
+            position servo takes them as a target offset torque / kp.
         com_jerk: (2,) [m/s^3] the CoM jerk over the period (ideal LIPM plant).
         footholds_in_world: the feet the plan puts on the floor over its horizon, as
             (centre (2,) [m], yaw [rad], ZMP box (x_min, x_max, y_min, y_max) [m]) (ideal plant:
@@ -110,6 +112,7 @@ class Command:
 
     joint_targets: np.ndarray | None = None
     joint_velocities: np.ndarray | None = None
+    joint_torques: np.ndarray | None = None
     com_jerk: np.ndarray | None = None
     footholds_in_world: list[tuple[np.ndarray, float, np.ndarray]] = field(default_factory=list)
     plan: PlanSummary | None = None

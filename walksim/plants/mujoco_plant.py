@@ -3,8 +3,10 @@
 ``step`` runs the physics from the current time to the next tick's, physics step by physics
 step while a push acts or the commands ramp. The servos take the command's joint targets led by
 (damping / kp) times its joint velocities (``sim.velocity_feedforward``: a position servo on a
-joint with damping b lags a moving target by (b / kp) qdot), and between two ticks the targets
-move on at those velocities (``sim.command_ramp``). Pushes are external forces on their bodies;
+joint with damping b lags a moving target by (b / kp) qdot) and by the command's feed-forward
+torques over kp (``Command.joint_torques``: a position servo delivers torque tau only tau / kp
+away from its target), and between two ticks the targets move on at those velocities
+(``sim.command_ramp``). Pushes are external forces on their bodies;
 no controller sees them.
 """
 
@@ -48,6 +50,7 @@ class MujocoPlant:
         dofs = mj.jnt_dofadr[mj.actuator_trnid[:, 0]]
         self.servo_lead = (mj.dof_damping[dofs] / mj.actuator_gainprm[:, 0] if velocity_feedforward
                            else np.zeros(mj.nu))  # (nu,) [s]
+        self.compliance = 1.0 / mj.actuator_gainprm[:, 0]  # (nu,) [rad / (N m)]
         self.floor = mj.geom("floor").id
         self.sole_geoms = {side: mj.geom(SOLE_FRAMES[side]).id for side in SOLE_FRAMES}
         self.is_sole = np.zeros(mj.ngeom, dtype=bool)  # mask over the geoms: True for a sole
@@ -72,6 +75,8 @@ class MujocoPlant:
         t, h = self.time, self.timestep
         substeps = max(1, int(round((until - t) / h)))
         actuator_targets = command.joint_targets + self.servo_lead * command.joint_velocities
+        if command.joint_torques is not None:
+            actuator_targets += self.compliance * command.joint_torques
         ctrl = data.ctrl
         ctrl[:] = actuator_targets
         ramp = self.command_ramp and substeps > 1

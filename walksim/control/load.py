@@ -1,0 +1,69 @@
+"""The joint torques that carry the planned contact wrench in a configuration.
+
+A position servo of stiffness kp deflects by torque / kp under load: in single support the stance
+leg of nao_scale gives by 7-11 mrad, which lowers and rolls the trunk against the IK's own
+floating base, so the swing sole lands early and inside (docs/gait_envelope.md). The plant turns
+these torques into a target offset torque / kp (``Command.joint_torques``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+
+class ContactLoads:
+    """Joint torques (nu,) [N m], in actuator order: each link's weight, plus the soles' share of
+    the pendulum's contact force, applied at the plan's ZMP.
+
+    The contact force is the LIPM's, m (c_ddot_x, c_ddot_y, g), through the ZMP: all of it on the
+    stance sole in single support; in double support each sole carries its share, its centre of
+    pressure offset from its centre as the ZMP is from the shares' mean of the two centres. The
+    links' own inertia is left out (the swing leg's accelerations are small next to the weight).
+
+    Args:
+        model: the Pinocchio model (free-flyer root).
+        sole_frame_ids: side -> frame id of the sole.
+        v_index: (nu,) the actuated joints' indices in the tangent space, in actuator order.
+    """
+
+    def __init__(self, model: pin.Model, sole_frame_ids: dict[str, int], v_index: np.ndarray):
+        self.model = model
+        self.data = model.createData()
+        self.sole_frame_ids = sole_frame_ids
+        self.v_index = np.asarray(v_index)
+        self.mass = float(pin.computeTotalMass(model))
+        self.gravity = float(np.linalg.norm(model.gravity.linear))
+
+    def torques(self, q: np.ndarray, zmp_in_world: np.ndarray, com_acceleration: np.ndarray,
+                shares: dict[str, float]) -> np.ndarray:
+        """(nu,) [N m] at Pinocchio configuration ``q``; ``zmp_in_world`` (2,) [m] and the CoM's
+        horizontal acceleration (2,) [m/s^2] of the plan; ``shares``: side -> its share of the
+        contact force (summing to 1; ``weight_shares``)."""
+        model, data = self.model, self.data
+        torques = pin.computeGeneralizedGravity(model, data, q)[self.v_index]  # (nu,) the links' weight
+        pin.computeJointJacobians(model, data, q)
+        force = self.mass * np.array([com_acceleration[0], com_acceleration[1], self.gravity])
+        soles = {side: data.oMi[model.frames[f].parentJoint] * model.frames[f].placement
+                 for side, f in self.sole_frame_ids.items()}
+        mean = sum(share * soles[side].translation[:2] for side, share in shares.items())
+        for side, share in shares.items():
+            if share <= 0.0:
+                continue
+            sole = soles[side].translation
+            pressure = np.array([*(sole[:2] + zmp_in_world - mean), sole[2]])  # its centre of pressure
+            wrench = share * np.concatenate([force, np.cross(pressure - sole, force)])  # at the sole, world axes
+            jacobian = pin.getFrameJacobian(model, data, self.sole_frame_ids[side], pin.LOCAL_WORLD_ALIGNED)
+            torques -= (jacobian.T @ wrench)[self.v_index]
+        return torques
+
+
+def weight_shares(zmp_in_world: np.ndarray, soles_in_world: dict[str, np.ndarray], stance: str | None) -> dict[str, float]:
+    """Each sole's share of the contact force: all on ``stance`` in single support; else split by
+    where the ZMP (2,) [m] lies on the segment between the two soles' centres (x, y first) [m]."""
+    if stance is not None:
+        return {stance: 1.0}
+    left, right = soles_in_world["left"][:2], soles_in_world["right"][:2]
+    across = left - right
+    share_left = float(np.clip((zmp_in_world - right) @ across / (across @ across), 0.0, 1.0))
+    return {"left": share_left, "right": 1.0 - share_left}
