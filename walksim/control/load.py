@@ -19,7 +19,7 @@ class ContactLoads:
     The contact force is the LIPM's, m (c_ddot_x, c_ddot_y, g), through the ZMP: all of it on the
     stance sole in single support; in double support each sole carries its share, its centre of
     pressure offset from its centre as the ZMP is from the shares' mean of the two centres. The
-    links' own inertia is left out (the swing leg's accelerations are small next to the weight).
+    links' own inertia is left out (what remains of the pitch joints' load: docs/gait_envelope.md).
 
     Args:
         model: the Pinocchio model (free-flyer root).
