@@ -8,12 +8,12 @@
 #   ray down docs/ray_cluster.yaml
 #
 # Fill in the addresses and the SSH user. Every node gets the same walksim (this checkout, copied
-# by file_mounts, installed with the extra ray into ~/walksim-venv) and compiles its kernels once
-# at setup (the `walksim run` line), so that no sweep task waits for a compile. The sweep runs on
+# by file_mounts, installed with the extra ray into ~/walksim-venv; the install compiles its kernels
+# ahead of time, and the `walksim run` line checks that the node runs one scenario). The sweep runs on
 # the head: its journal and outputs are written there; --rerun-dir/--video-dir/--plot-dir are
 # written by the node that ran the kept run, so point them at a directory every node shares.
 # A cloud provider (aws, gcp, azure) or KubeRay works the same way: what walksim needs is the
-# install and the compile of setup_commands on every node. This file follows Ray's cluster
+# install of setup_commands on every node. This file follows Ray's cluster
 # launcher reference (ray 2.61); it was not run against real machines here (no SSH hosts): the
 # two-node cluster of tests/test_ray.py is started by hand with the same ray start commands.
 cluster_name: walksim
@@ -38,7 +38,7 @@ file_mounts:
 setup_commands:
   - python3 -m venv ~/walksim-venv
   - ~/walksim-venv/bin/pip install --quiet -e '~/walksim[ray]'
-  - ~/walksim-venv/bin/walksim run push_lateral --formulation l1 > /dev/null  # compile the kernels once per node
+  - ~/walksim-venv/bin/walksim run push_lateral --formulation l1 > /dev/null  # the node runs a scenario
   - grep -q walksim-venv ~/.bashrc || echo 'export PATH=~/walksim-venv/bin:$PATH' >> ~/.bashrc
 
 head_start_ray_commands:

@@ -5,7 +5,7 @@ import time
 from pathlib import Path
 
 import walksim
-from walksim._kernel_cache import UNUSED_FOR, cache_directory, kernel_sources, prune
+from walksim._kernel_cache import UNUSED_FOR, cache_directory, kernel_digest, kernel_sources, prune
 
 
 def test_the_directory_follows_the_kernel_sources_and_nothing_else(tmp_path):
@@ -19,15 +19,15 @@ def test_the_directory_follows_the_kernel_sources_and_nothing_else(tmp_path):
     (package / "constants.py").write_text("K = 1\n")
     (package / "cli.py").write_text("from .caller import g\n")
     assert [p.relative_to(package).as_posix() for p in kernel_sources(package)] == ["caller.py", "constants.py", "sub/callee.py"]
-    first = cache_directory(package, tmp_path / "cache")
+    first = cache_directory(kernel_digest(package), tmp_path / "cache")
     (package / "cli.py").write_text("from .caller import g  # an edit\n")
-    assert cache_directory(package, tmp_path / "cache") == first
+    assert cache_directory(kernel_digest(package), tmp_path / "cache") == first
     for name, text in (("sub/callee.py", "from ..constants import K\n\ndef f():\n    return -K\n"), ("constants.py", "K = 2\n")):
         old = (package / name).read_text()
         (package / name).write_text(text)
-        assert cache_directory(package, tmp_path / "cache") != first
+        assert cache_directory(kernel_digest(package), tmp_path / "cache") != first
         (package / name).write_text(old)
-    assert cache_directory(package, tmp_path / "cache") == first
+    assert cache_directory(kernel_digest(package), tmp_path / "cache") == first
     assert first.parent == tmp_path / "cache" and first.name.startswith("numba-")
 
 

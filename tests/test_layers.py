@@ -7,7 +7,7 @@ import walksim
 
 PACKAGE = Path(walksim.__file__).resolve().parent
 # Lower rank: lower layer. A module may import its own layer or lower ones, never a higher one.
-RANK = {"errors": 0, "result": 0, "outputs": 0, "resources": 0, "_kernel_cache": 0, "_version": 0, "qp": 1, "planning": 2, "plants": 3, "scenario": 4,
+RANK = {"errors": 0, "result": 0, "outputs": 0, "resources": 0, "_kernel_cache": 0, "_aot": 0, "_version": 0, "qp": 1, "planning": 2, "plants": 3, "scenario": 4,
         "control": 5, "simulate": 6, "app": 7, "__init__": 8, "__main__": 8}
 
 

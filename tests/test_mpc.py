@@ -116,8 +116,8 @@ def test_a_fused_iteration_that_does_not_converge_falls_back_and_says_so(monkeyp
     pg = PatternGenerator(lipm, MpcParams(), Gains("fixed"), Gait(n_steps=4))
     state = np.array([[0.0, 0.01], [0.05, 0.0], [0.0, 0.0]])
     expected = pg.plan(10, state)
-    real = module.solve_fixed
-    monkeypatch.setattr(module, "solve_fixed", lambda *args: (*real(*args)[:5], False))
+    real = module._call_solve_fixed  # what the pattern generator calls (walksim._aot)
+    monkeypatch.setattr(module, "_call_solve_fixed", lambda *args: (*real(*args)[:5], False))
     pg2 = PatternGenerator(lipm, MpcParams(), Gains("fixed"), Gait(n_steps=4))
     plan = pg2.plan(10, state)
     assert plan.found and plan.solution.retried and not expected.solution.retried

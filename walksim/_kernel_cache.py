@@ -9,7 +9,9 @@ every module that defines a kernel and every walksim module such a module import
 to any other file (``cli.py``, ``scenario.py``, ``log.py``, ...) keeps the compiled kernels. The
 directory is under ``$XDG_CACHE_HOME/walksim`` (default ``~/.cache/walksim``, about 5 MB a
 version); a version's directory that no process has used for a week is removed (two checkouts
-side by side keep theirs). ``NUMBA_CACHE_DIR``, if set, is left as the user set it.
+side by side keep theirs). ``NUMBA_CACHE_DIR``, if set, is left as the user set it. An installed
+walksim calls the ahead-of-time compiled kernels of ``walksim._kernels`` (``_aot``) and compiles
+nothing here; the cache serves a checkout without that extension, or edited since its build.
 """
 
 from __future__ import annotations
@@ -80,14 +82,31 @@ def kernel_sources(package: Path) -> list[Path]:
     return sorted(modules[m] for m in seen)
 
 
-def cache_directory(package: Path, root: Path) -> Path:
-    """``root / numba-<hash>``, the hash of the relative path and contents of the kernel sources
-    (``kernel_sources``) under ``package``."""
+def kernel_digest(package: Path) -> str:
+    """The sha1 (hex) of the relative path and contents of the kernel sources (``kernel_sources``)
+    under ``package`` and of its ``_aot.py`` (the entry points' signatures), if any."""
     digest = hashlib.sha1()
-    for path in kernel_sources(package):
+    aot = [package / "_aot.py"] if (package / "_aot.py").exists() else []
+    for path in sorted({*kernel_sources(package), *aot}):
         digest.update(str(path.relative_to(package)).encode())
         digest.update(path.read_bytes())
-    return root / f"numba-{digest.hexdigest()[:16]}"
+    return digest.hexdigest()
+
+
+_PACKAGE_DIGEST: list[str] = []
+
+
+def package_digest() -> str:
+    """``kernel_digest`` of this walksim, computed once per process (about 0.1 s)."""
+    if not _PACKAGE_DIGEST:
+        _PACKAGE_DIGEST.append(kernel_digest(Path(__file__).resolve().parent))
+    return _PACKAGE_DIGEST[0]
+
+
+def cache_directory(digest: str, root: Path) -> Path:
+    """``root / numba-<start of digest>``: the kernel cache of the kernel sources with that
+    ``kernel_digest``."""
+    return root / f"numba-{digest[:16]}"
 
 
 def prune(root: Path, current: Path, now: float) -> None:
@@ -152,7 +171,7 @@ def configure() -> None:
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
     root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "walksim"
-    current = cache_directory(Path(__file__).resolve().parent, root)
+    current = cache_directory(package_digest(), root)
     try:
         current.mkdir(parents=True, exist_ok=True)
         os.utime(current)  # last used now

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .._aot import compiled
 from ..planning.footsteps import DS, SS
 from ..planning.lipm import propagate
 from ..planning.pattern_generator import Plan, PatternGenerator
@@ -30,6 +31,8 @@ from .load import ContactLoads, weight_shares
 from .reach import LateralReach, lateral_reach
 from .sole_speed import swing_sole_speed
 from .swing import swing_pose
+
+_call_propagate = compiled(propagate)
 
 
 @dataclass
@@ -299,7 +302,7 @@ class WalkingController:
         """CoM state (3, 2) in the plan frame that the current plan predicts at time t."""
         if self.plan is None:
             return None
-        return propagate(self.plan_state, self.plan.jerks, self.plan_first_period, self.lipm.T, t - self.plan_time)
+        return _call_propagate(self.plan_state, self.plan.jerks, self.plan_first_period, self.lipm.T, t - self.plan_time)
 
     def step(self, measurement: Measurement) -> Command:
         """One control tick at ``measurement.time``: touch-downs, re-localised supports, a re-plan

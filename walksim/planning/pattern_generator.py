@@ -16,6 +16,7 @@ from typing import Callable
 
 import numpy as np
 
+from .._aot import compiled
 from .footholds import Footholds
 from .footsteps import Footstep, Gait, Timeline, reference_footsteps
 from .lipm import Lipm
@@ -29,6 +30,8 @@ from .mpc.xibound import xi_bound
 from .timing import TimingBounds, TimingChoice, choose_timing
 
 FIXED = Gains("fixed")
+
+_call_solve_fixed = compiled(solve_fixed)
 
 
 @dataclass
@@ -249,7 +252,7 @@ class PatternGenerator:
             self._fused_static[objective.lipm.first_period] = static
         last_x = self._last_x if self._last_x is not None else _EMPTY
         planned, touchdown = self.footholds.planned, self.footholds.touchdown  # never written in place
-        x, z, zmp, jerks, iterations, ok = solve_fixed(*static, touchdown, planned, state, last_x, k - self._last_k, k)
+        x, z, zmp, jerks, iterations, ok = _call_solve_fixed(*static, touchdown, planned, state, last_x, k - self._last_k, k)
         elapsed = (time.perf_counter() - start) * 1e6
         if not ok:
             return None

@@ -17,10 +17,14 @@ import math
 import mujoco
 import numpy as np
 
+from .._aot import compiled
 from .base import Command, FallCriteria, Measurement
+from .contact_kernels import floor_touch
 from .pushes import Push
 from .robot import SOLE_FRAMES, Robot
-from .sensing import SoleSensing, SoleSensor, floor_touch
+from .sensing import SoleSensing, SoleSensor
+
+_call_floor_touch = compiled(floor_touch)
 
 
 class MujocoPlant:
@@ -107,7 +111,7 @@ class MujocoPlant:
         model, data = self.model, self.data
         if not np.isfinite(data.qpos).all():
             return "non-finite state"
-        g = floor_touch(data.contact.geom, self.floor, self.is_sole)
+        g = _call_floor_touch(data.contact.geom, self.floor, self.is_sole)
         if g >= 0:
             geom_name = model.geom(g).name or f"#{g}"
             return f"geom {geom_name} of body '{model.body(model.geom_bodyid[g]).name}' touched the floor"

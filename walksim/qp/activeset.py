@@ -22,6 +22,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from .._aot import compiled
+
 SOLVED, INFEASIBLE, MAX_ITER, NOT_CONVEX = 0, 1, 2, 3
 STATUS = ("SOLVED", "PRIMAL_INFEASIBLE", "MAX_ITER_REACHED", "NOT_POSITIVE_DEFINITE")
 
@@ -66,12 +68,12 @@ def solve_qp(
     if max_iter <= 0:
         max_iter = 10 * (n + len(C)) + 10
     if factor is None:
-        factor = inverse_factor(np.ascontiguousarray(H, dtype=np.float64))
+        factor = _call_inverse_factor(np.ascontiguousarray(H, dtype=np.float64))
         if factor.shape[0] != n:
             return QpSolution(np.full(n, np.nan), np.zeros(len(C)), np.zeros(n), 0, STATUS[NOT_CONVEX])
     else:
         factor = np.array(factor, dtype=np.float64)  # the solver rotates it in place
-    x, y, z, it, status = _solve(
+    x, y, z, it, status = _call_solve(
         factor, np.ascontiguousarray(g, dtype=np.float64),
         np.ascontiguousarray(C, dtype=np.float64), np.asarray(l, dtype=np.float64),
         np.asarray(u, dtype=np.float64), np.asarray(lb, dtype=np.float64),
@@ -349,3 +351,8 @@ def _solve(Jt, g, C, l, u, lb, ub, tol, max_iter):
         else:
             y[i - 2 * n - m] += mult[j]
     return x, y, zb, it, 0
+
+
+# What Python calls: the ahead-of-time compiled kernels where built (``walksim._aot``).
+_call_inverse_factor = compiled(inverse_factor)
+_call_solve = compiled(_solve)

@@ -13,6 +13,7 @@ from functools import cached_property
 import numba
 import numpy as np
 
+from ..._aot import compiled
 from ..lipm import Lipm
 from ...qp.activeset import inverse_factor
 from .params import MpcParams
@@ -70,7 +71,7 @@ class Objective:
             state: (3, 2) CoM position, velocity, acceleration per axis (columns x, y).
             zmp_ref: (N, 2) ZMP reference in the world [m].
         """
-        return gradient_z(self.P_c, self.velocity_gradient, self.velocity_ref, self.params.beta, state, zmp_ref)
+        return _call_gradient_z(self.P_c, self.velocity_gradient, self.velocity_ref, self.params.beta, state, zmp_ref)
 
     @cached_property
     def velocity_ref(self) -> np.ndarray:
@@ -99,7 +100,7 @@ class Objective:
 
     def jerks_from_zmp(self, state: np.ndarray, Z: np.ndarray) -> np.ndarray:
         """U = P_zu^-1 (Z - P_zs c_hat), shape (N, 2) [m/s^3]."""
-        return jerks_from_zmp(self.lipm.P_zu_inv, self.lipm.P_zs, state, np.ascontiguousarray(Z).reshape(-1, 2))
+        return _call_jerks_from_zmp(self.lipm.P_zu_inv, self.lipm.P_zs, state, np.ascontiguousarray(Z).reshape(-1, 2))
 
     @cached_property
     def cost_scale(self) -> float:
@@ -117,7 +118,7 @@ class Objective:
     def factor(self) -> np.ndarray:
         """L^-1 of the scaled Z-space Hessian cost_scale * H, shape (2N, 2N) (for the active-set
         solver, which needs J = L^-T; H is the same in every window)."""
-        return inverse_factor(self.cost_scale * self.H)
+        return _call_inverse_factor(self.cost_scale * self.H)
 
     @cached_property
     def jerk_scale(self) -> float:
@@ -127,7 +128,7 @@ class Objective:
     @cached_property
     def factor_jerk(self) -> np.ndarray:
         """L^-1 of jerk_scale * H_jerk, shape (2N, 2N)."""
-        return inverse_factor(self.jerk_scale * self.H_jerk)
+        return _call_inverse_factor(self.jerk_scale * self.H_jerk)
 
     @cached_property
     def Z_map_identity(self) -> np.ndarray:
@@ -170,3 +171,9 @@ def jerks_from_zmp(P_zu_inv, P_zs, state, zmp):
                 acc += P_zu_inv[i, j] * rel[j, a]
             jerks[i, a] = acc
     return jerks
+
+
+# What Python calls: the ahead-of-time compiled kernels where built (``walksim._aot``).
+_call_gradient_z = compiled(gradient_z)
+_call_jerks_from_zmp = compiled(jerks_from_zmp)
+_call_inverse_factor = compiled(inverse_factor)

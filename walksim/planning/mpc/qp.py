@@ -29,6 +29,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..._aot import compiled
 from ...qp.problem import QP
 from .objective import Objective, gradient_z
 from .params import Gains
@@ -148,7 +149,7 @@ def build_general(
     # The swing step's box on dF = S dV: rows unless S = I (then bounds on dV itself).
     swing_rows = form == "l1" or (form == "linf" and not np.array_equal(S, np.eye(2)))
     coef = window.coef if feet else window.coef[:, :0]
-    H, g, C, l, u, lb, ub, Z_map, dF_map, factor, ok = _general_qp(
+    H, g, C, l, u, lb, ub, Z_map, dF_map, factor, ok = _call_general_qp(
         scale * H_block, scale * g_block, factor_block, Z_block, Z_offset, window.samples, coef, window.ff,
         window.swing if feet else -1, window.swing_box, window.zone_table, S, scale * gains.mu, scale * gains.xi,
         scale * gains.nu, form == "l1", form == "linf", swing_rows,
@@ -307,3 +308,7 @@ def build_qp(window: Window, objective: Objective, state: np.ndarray, gains: Gai
             return build_general(window, objective, state, gains)
         return build_fixed(window, objective, state)
     return build_general(window, objective, state, gains)
+
+
+# What Python calls: the ahead-of-time compiled kernels where built (``walksim._aot``).
+_call_general_qp = compiled(_general_qp)

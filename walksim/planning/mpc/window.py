@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
+from ..._aot import compiled
 from ..footsteps import DS, SS, Footstep, Timeline, rotation
 from .params import MpcParams
 
@@ -225,7 +226,7 @@ def build_window(
             point may move in this plan (``max_swing_speed * T``), so the QP stays feasible.
     """
     zone = params.safety_zone
-    out = window_arrays(
+    out = _call_window_arrays(
         k, N, timeline.kind, timeline.step, timeline.theta, timeline.touchdown if touchdown is None else touchdown,
         timeline.liftoff,
         table.reference, table.yaw, table.left, table.box, table.box_centre_offset, planned,
@@ -526,3 +527,7 @@ def zmp_violation(window: Window, zmp: np.ndarray, dF: np.ndarray) -> float:
     rows = window.ff_rows
     polygon = np.max(np.einsum("ij,ij->i", rows[:, 1:3], zmp[rows[:, 0].astype(int)]) - rows[:, 3], initial=0.0)
     return float(max(np.max(window.hull_lo - local), np.max(local - window.hull_hi), slab.max(), polygon, 0.0))
+
+
+# What Python calls: the ahead-of-time compiled kernels where built (``walksim._aot``).
+_call_window_arrays = compiled(window_arrays)

@@ -1,0 +1,173 @@
+"""The kernels that Python calls, compiled ahead of time into the extension ``walksim._kernels``.
+
+Building the wheel (``setup.py``, or ``pip install`` of the source) compiles the entry points
+below with numba's ahead-of-time compiler into one extension module, with their signatures, so
+that an installed walksim runs its first simulation without compiling anything. ``compiled``
+gives Python call sites the extension's function, or the numba dispatcher when the extension is
+missing (numba without ``numba.pycc``, a build that skipped it), was built from other kernel
+sources than the ones loaded (an edited checkout: its digest is that of the kernel sources,
+``_kernel_cache.kernel_digest``, so a stale extension is never used), or ``WALKSIM_AOT=0`` is set.
+The dispatcher then compiles on the first call into the kernel cache, as without the extension.
+
+Kernels call one another as numba dispatchers; only the calls from Python go through here.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+EXTENSION = "_kernels"
+_DIGEST_BITS = 60  # of the kernel sources' sha1, exported as an int64
+
+# "module:function" -> argument types. Arrays are C-contiguous (``::1``) where every caller passes
+# one; MuJoCo's contact fields are strided views, hence ``sense``'s any-layout arrays.
+ENTRY_POINTS = {
+    "walksim.control.ik_kernels:task_errors":
+        "(float64[::1], float64[::1], float64[::1], float64[:, ::1], float64[:, :, ::1], float64[:, :, ::1])",
+    "walksim.control.ik_kernels:ik_step":
+        "(float64[:, ::1], float64[::1], float64[::1], float64, float64, float64[::1], float64[::1], float64[::1],"
+        " float64[::1], float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1])",
+    "walksim.planning.lipm:propagate": "(float64[:, ::1], float64[:, ::1], float64, float64, float64)",
+    "walksim.planning.mpc.fused:solve_fixed":
+        "(int64[:, ::1], float64[::1], int64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1], int64[::1],"
+        " float64[:, ::1], float64[:, ::1], float64[::1], int64, int64)",
+    "walksim.planning.mpc.objective:gradient_z":
+        "(float64[:, ::1], float64[::1], float64[::1], float64, float64[:, ::1], float64[:, :])",
+    "walksim.planning.mpc.objective:jerks_from_zmp":
+        "(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])",
+    "walksim.planning.mpc.qp:_general_qp":
+        "(float64[:, ::1], float64[::1], float64[:, ::1], float64[:, ::1], float64[::1], float64[:, ::1],"
+        " float64[:, ::1], boolean[::1], int64, float64[:, ::1], float64[:, ::1], float64[:, ::1], float64, float64,"
+        " float64, boolean, boolean, boolean)",
+    "walksim.planning.mpc.window:window_arrays":
+        "(int64, int64, int64[::1], int64[::1], float64[::1], int64[::1], int64[::1], float64[:, ::1], float64[::1],"
+        " boolean[::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], float64, float64, boolean, float64,"
+        " float64, boolean, float64[::1])",
+    "walksim.plants.contact_kernels:sense":
+        "(int32[:, :], float64[:, :], int32[:], int32[:], float64[:, :], float64[:, :], float64[:], boolean,"
+        " int64[:], float64[:, :], float64[:, :], float64[:, :])",
+    "walksim.plants.contact_kernels:floor_touch": "(int32[:, :], int64, boolean[::1])",
+    "walksim.qp.activeset:inverse_factor": "(float64[:, ::1],)",
+    "walksim.qp.activeset:_solve":
+        "(float64[:, ::1], float64[::1], float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1],"
+        " float64, int64)",
+}
+
+
+def exported_name(entry: str) -> str:
+    """The extension's name of an entry point ``module:function``."""
+    module, function = entry.split(":")
+    return module.removeprefix("walksim.").replace(".", "_") + "__" + function
+
+
+def digest_value(digest: str) -> int:
+    """The kernel sources' hex digest as the int64 the extension exports."""
+    return int(digest, 16) >> (4 * len(digest) - _DIGEST_BITS)
+
+
+_loaded: object | None | bool = False  # False: not looked for yet
+
+
+def _extension():
+    """The extension module if it was built from the kernel sources loaded now and
+    ``WALKSIM_AOT`` is not ``0``, else None."""
+    global _loaded
+    if _loaded is False:
+        from ._kernel_cache import package_digest
+
+        module = None
+        if os.environ.get("WALKSIM_AOT", "1") != "0":
+            try:
+                module = importlib.import_module(f"walksim.{EXTENSION}")
+            except ImportError:
+                pass
+        if module is not None and module.digest() != digest_value(package_digest()):
+            module = None
+        _loaded = module
+    return _loaded
+
+
+class _FirstCall:
+    """A dispatcher that compiles (or loads from the cache) its entry point's signature on the
+    first call, not at import, and then no other (as numba's ``njit(signature)`` does): a strided
+    and a contiguous array would otherwise compile ``sense`` twice."""
+
+    def __init__(self, dispatcher, signature: str):
+        self._call, self._dispatcher, self._signature = self._first, dispatcher, signature
+
+    def _first(self, *args):
+        from numba.core import sigutils
+
+        if tuple(sigutils.normalize_signature(self._signature)[0]) not in self._dispatcher.signatures:
+            self._dispatcher.compile(self._signature)
+            self._dispatcher.disable_compile()
+        self._call = self._dispatcher
+        return self._dispatcher(*args)
+
+    def __call__(self, *args):
+        return self._call(*args)
+
+
+_FIRST_CALLS: dict[str, _FirstCall] = {}
+
+
+def _checked(function: Callable, entry: str, signature: str) -> Callable:
+    """``function`` (an extension's) behind a check of every argument against ``signature``.
+
+    The extension's wrappers trust their callers as C code does: a float32 array where float64
+    is declared crashes the process, a strided one where ``::1`` is declared reads wrong values.
+    The check costs microseconds a call, so it runs where ``WALKSIM_AOT_CHECK=1`` (the tests)."""
+    from numba.core import sigutils, types
+    from numba.np.numpy_support import as_dtype
+
+    declared, _ = sigutils.normalize_signature(signature)
+    scalars = {"int64": (int, np.integer), "float64": (float, int, np.floating, np.integer), "bool": (bool, np.bool_)}
+
+    def check(*args):
+        for i, (arg, t) in enumerate(zip(args, declared, strict=True)):
+            if isinstance(t, types.Array):
+                ok = (isinstance(arg, np.ndarray) and arg.dtype == as_dtype(t.dtype) and arg.ndim == t.ndim
+                      and (t.layout != "C" or arg.flags.c_contiguous))
+                what = f"{getattr(arg, 'dtype', type(arg).__name__)} {getattr(arg, 'ndim', '')}-d"
+            else:
+                ok, what = isinstance(arg, scalars[str(t)]), type(arg).__name__
+            if not ok:
+                raise TypeError(f"{entry}: argument {i} is {what}, the signature declares {t}")
+        return function(*args)
+
+    return check
+
+
+def compiled(dispatcher) -> Callable:
+    """The function Python should call for the numba kernel ``dispatcher`` (an entry point): the
+    extension's, or the dispatcher compiling its entry point's signature."""
+    entry = f"{dispatcher.py_func.__module__}:{dispatcher.py_func.__name__}"
+    signature = ENTRY_POINTS[entry]
+    module = _extension()
+    if module is None:  # one per entry point: two modules call inverse_factor
+        return _FIRST_CALLS.setdefault(entry, _FirstCall(dispatcher, signature))
+    function = getattr(module, exported_name(entry))
+    return _checked(function, entry, signature) if os.environ.get("WALKSIM_AOT_CHECK") == "1" else function
+
+
+def build(output: Path, digest: str) -> None:
+    """Compile every entry point into the extension file ``output``, with ``digest`` (the kernel
+    sources', hex) as its ``digest()``. Needs only numba and numpy."""
+    import numba
+    from numba.pycc import CC
+
+    cc = CC(EXTENSION)
+    cc.output_dir = str(output.parent)
+    cc.output_file = output.name
+    for entry, signature in ENTRY_POINTS.items():
+        module, function = entry.split(":")
+        dispatcher = getattr(importlib.import_module(module), function)
+        cc.export(exported_name(entry), signature)(dispatcher.py_func)
+    value = numba.int64(digest_value(digest))
+    cc.export("digest", "int64()")(lambda: value)
+    cc.compile()
