@@ -14,6 +14,7 @@ Kernels call one another as numba dispatchers; only the calls from Python go thr
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import os
 from collections.abc import Callable
@@ -155,6 +156,49 @@ def compiled(dispatcher) -> Callable:
     return _checked(function, entry, signature) if os.environ.get("WALKSIM_AOT_CHECK") == "1" else function
 
 
+@contextlib.contextmanager
+def _array_type_from_environment():
+    """While compiling: box returned arrays with ``ndarray`` read from the function's environment.
+
+    numba's boxing of an array embeds its Python type pickled and unpickles it at every call;
+    under pycc that is a ``pickle.loads`` per returned array (about 2 us; numba's JIT memoises
+    it), which doubled the cost of the kernels that return several arrays. The dtype is already
+    read from the environment's constants; the type is read the same way here. Without numba's
+    expected internals nothing is changed (the extension is then only slower)."""
+    try:
+        from llvmlite import ir
+        from numba.core import boxing, cgutils, pythonapi, types
+        from numba.np import numpy_support
+
+        boxers = pythonapi._boxers.functions
+        original = boxers[types.Array]
+        assert original is boxing.box_array
+    except (ImportError, AttributeError, KeyError, AssertionError):
+        yield
+        return
+
+    def box_array(typ, val, c):
+        if not c.context.enable_nrt or c.env_manager is None:
+            return original(typ, val, c)
+        dtype = c.env_manager.read_const(c.env_manager.add_const(numpy_support.as_dtype(typ.dtype)))
+        pytype = c.env_manager.read_const(c.env_manager.add_const(typ.box_type))
+        api = c.pyapi
+        fnty = ir.FunctionType(api.pyobj, [api.voidptr, api.pyobj, ir.IntType(32), ir.IntType(32), api.pyobj])
+        adapt = api._get_function(fnty, name="NRT_adapt_ndarray_to_python_acqref")
+        ndim = c.context.get_constant(types.int32, typ.ndim)
+        writable = c.context.get_constant(types.int32, int(typ.mutable))
+        pointer = cgutils.alloca_once_value(c.builder, val)
+        boxed = c.builder.call(adapt, [c.builder.bitcast(pointer, api.voidptr), pytype, ndim, writable, dtype])
+        c.context.nrt.decref(c.builder, typ, val)  # the new array holds the reference now
+        return boxed
+
+    boxers[types.Array] = box_array
+    try:
+        yield
+    finally:
+        boxers[types.Array] = original
+
+
 def build(output: Path, digest: str) -> None:
     """Compile every entry point into the extension file ``output``, with ``digest`` (the kernel
     sources', hex) as its ``digest()``. Needs only numba and numpy."""
@@ -170,4 +214,5 @@ def build(output: Path, digest: str) -> None:
         cc.export(exported_name(entry), signature)(dispatcher.py_func)
     value = numba.int64(digest_value(digest))
     cc.export("digest", "int64()")(lambda: value)
-    cc.compile()
+    with _array_type_from_environment():
+        cc.compile()
