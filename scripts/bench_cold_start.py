@@ -36,6 +36,11 @@ def timed_run(command: list[str], env: dict[str, str], cwd: str) -> tuple[float,
     return wall, cpu, proc.stderr
 
 
+def empty_caches(tmp: str, **extra: str) -> dict[str, str]:
+    """This process's environment with numba's and walksim's kernel caches in the empty folder ``tmp``."""
+    return dict(os.environ, NUMBA_CACHE_DIR=os.path.join(tmp, "numba"), XDG_CACHE_HOME=os.path.join(tmp, "xdg"), **extra)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scenario", default="push_lateral", help="scenario file or shipped name (default: push_lateral)")
@@ -51,7 +56,7 @@ def main() -> None:
     cold, warm, jit = [], [], []
     for _ in range(args.repeat):
         with tempfile.TemporaryDirectory() as tmp:
-            env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(tmp, "numba"), XDG_CACHE_HOME=os.path.join(tmp, "xdg"))
+            env = empty_caches(tmp)
             # From the temporary folder: ``python -m`` puts the working directory first on sys.path,
             # so run from a checkout it would measure that checkout, not PYTHONPATH's walksim.
             wall, cpu, err = timed_run(command, env, tmp)
@@ -62,8 +67,7 @@ def main() -> None:
                 f" | {said[0] if said else 'no compile notice'}")
         if args.jit:
             with tempfile.TemporaryDirectory() as tmp:
-                env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(tmp, "numba"), XDG_CACHE_HOME=os.path.join(tmp, "xdg"),
-                           WALKSIM_AOT="0")
+                env = empty_caches(tmp, WALKSIM_AOT="0")
                 jit.append(timed_run(command, env, tmp)[:2])
             line += f" | cold without the extension {jit[-1][0]:6.2f} s wall {jit[-1][1]:6.2f} s CPU"
         print(line, flush=True)
