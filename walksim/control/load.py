@@ -43,16 +43,18 @@ class ContactLoads:
         model, data = self.model, self.data
         torques = pin.computeGeneralizedGravity(model, data, q)[self.v_index]  # (nu,) the links' weight
         pin.computeJointJacobians(model, data, q)
-        force = self.mass * np.array([com_acceleration[0], com_acceleration[1], self.gravity])
-        soles = {side: data.oMi[model.frames[f].parentJoint] * model.frames[f].placement
-                 for side, f in self.sole_frame_ids.items()}
-        mean = sum(share * soles[side].translation[:2] for side, share in shares.items())
+        fx, fy, fz = self.mass * com_acceleration[0], self.mass * com_acceleration[1], self.mass * self.gravity
+        soles = {side: pin.updateFramePlacement(model, data, f).translation for side, f in self.sole_frame_ids.items()}
+        mean = sum(share * soles[side][:2] for side, share in shares.items())
         for side, share in shares.items():
             if share <= 0.0:
                 continue
-            sole = soles[side].translation
-            pressure = np.array([*(sole[:2] + zmp_in_world - mean), sole[2]])  # its centre of pressure
-            wrench = share * np.concatenate([force, np.cross(pressure - sole, force)])  # at the sole, world axes
+            sole = soles[side]
+            # its centre of pressure, relative to the sole's centre (in the sole's plane)
+            rx = (sole[0] + zmp_in_world[0] - mean[0]) - sole[0]
+            ry = (sole[1] + zmp_in_world[1] - mean[1]) - sole[1]
+            wrench = np.array([share * fx, share * fy, share * fz,
+                               share * (ry * fz), share * -(rx * fz), share * (rx * fy - ry * fx)])  # at the sole, world axes
             jacobian = pin.getFrameJacobian(model, data, self.sole_frame_ids[side], pin.LOCAL_WORLD_ALIGNED)
             torques -= (jacobian.T @ wrench)[self.v_index]
         return torques
