@@ -97,24 +97,31 @@ class EnvelopeCell:
     cpu_time: float
 
 
+def cell_scenario(gait: EnvelopeGait, base: str | None, overrides: list[str], n_steps: int):
+    """The scenario of one gait of the grid: ``base`` (a scenario file; None: the schema's
+    defaults) with ``overrides`` and the gait's keys, lasting its ``n_steps`` steps and 1 s more.
+    Raises ScenarioError when the loader refuses the gait."""
+    from dataclasses import replace
+
+    from ..scenario import load_scenario, scenario_from_dict
+
+    every = [*overrides, *gait.overrides(n_steps)]
+    scenario = load_scenario(base, every) if base else scenario_from_dict(_apply(every), "<envelope>")
+    g = scenario.gait
+    period = (g.ss_samples + g.ds_samples) * scenario.lipm.T
+    return replace(scenario, duration=(g.initial_ds_samples + 1) * scenario.lipm.T + (n_steps + 1) * period + 1.0)
+
+
 def _cell(job) -> EnvelopeCell:
     import time
 
     from ..simulate import simulate
-    from ..scenario import load_scenario, scenario_from_dict
 
     gait, formulation, base, overrides, n_steps, T = job
     start, start_cpu = time.perf_counter(), time.process_time()
     ss_time = gait.ss_samples * T
     try:
-        every = [*overrides, *gait.overrides(n_steps)]
-        scenario = load_scenario(base, every) if base else scenario_from_dict(_apply(every), "<envelope>")
-        g = scenario.gait
-        period = (g.ss_samples + g.ds_samples) * scenario.lipm.T
-        duration = (g.initial_ds_samples + 1) * scenario.lipm.T + (n_steps + 1) * period + 1.0
-        from dataclasses import replace
-
-        scenario = replace(scenario, duration=duration)
+        scenario = cell_scenario(gait, base, overrides, n_steps)
     except ScenarioError as exc:
         return EnvelopeCell(gait.step_length, gait.step_lateral, gait.yaw_per_step, ss_time, formulation,
                             "refused", None, 0, None, None, None, None, None, str(exc), 0.0, 0.0)
