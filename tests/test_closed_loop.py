@@ -312,6 +312,7 @@ class _Ticks(Observer):
 
     def start(self, scenario, plant, controller):
         self.servo_lead = plant.servo_lead
+        self.compliance = plant.compliance
 
     def tick(self, record):
         self.outputs.append(record.command)
@@ -331,8 +332,8 @@ def _walk_physics_steps(monkeypatch, overrides):
 
 def test_actuator_commands_between_two_ticks(monkeypatch):
     """The joint velocity of a tick is the IK's joint motion over the last re-plan interval; the
-    actuator commands are the IK's joint targets plus the servos' damping lead on that velocity,
-    and between two ticks they move on at it, physics step by physics step (``sim.command_ramp``;
+    actuator commands are the IK's joint targets plus the servos' damping lead on that velocity
+    and the load feed-forward's torque over kp (``sim.load_feedforward``), and between two ticks they move on at it, physics step by physics step (``sim.command_ramp``;
     false: held)."""
     for ramp in (1.0, 0.0):
         steps, ticks, scenario = _walk_physics_steps(monkeypatch, [f"sim.command_ramp={'true' if ramp else 'false'}"])
@@ -347,6 +348,8 @@ def test_actuator_commands_between_two_ticks(monkeypatch):
                                        atol=1e-9)
             for j in range(substeps):
                 actuator_targets = out.joint_targets + ticks.servo_lead * out.joint_velocities
+                if out.joint_torques is not None:
+                    actuator_targets = actuator_targets + ticks.compliance * out.joint_torques
                 np.testing.assert_allclose(steps.ctrl[n * substeps + j],
                                            actuator_targets + ramp * j * dt * out.joint_velocities, atol=1e-12)
 

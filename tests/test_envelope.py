@@ -37,6 +37,19 @@ def test_cells_report_outcome_timing_and_a_refused_gait(tmp_path):
     assert len(json.load(open(paths[1]))) == 4
 
 
+def test_on_the_ideal_plant_l1_and_linf_keep_every_step_of_the_envelope():
+    """Unpushed, on the ideal plant, over the default grid with the schema's defaults, l1 (20) and
+    linf (21) leave every step on its reference (the paper's exact zero displacement of an
+    unperturbed walk; to round-off), while l2 (18), whose penalty has no dead band, moves them."""
+    cells = run_envelope(default_grid(), ["l2", "l1", "linf"], overrides=["plant='lipm'"], n_steps=8, jobs=2,
+                         progress=None)
+    assert all(c.outcome == "no_fall" for c in cells), [c for c in cells if c.outcome != "no_fall"]
+    for c in cells:
+        if c.formulation != "l2":
+            assert c.step_moved_max <= 1e-9, c
+    assert max(c.step_moved_max for c in cells if c.formulation == "l2") > 1e-4
+
+
 def test_cli_refuses_bad_input_with_status_2(capsys):
     assert main(["envelope", "--formulations", "l3"]) == 2
     assert "--formulations" in capsys.readouterr().err

@@ -90,7 +90,7 @@ def test_sole_penetration_is_the_overlap_depth():
 @pytest.mark.parametrize(
     "gait,mpc,key,needles",
     [
-        ({"step_length": 0.10}, {}, "gait.step_length", ["0.1:", "x_max 0.08"]),
+        ({"step_length": 0.10}, {}, "gait.step_length", ["0.1:", "x_max 0.09"]),
         ({"step_length": 0.08}, {"safety_zone": [-0.06, 0.06, -0.005, 0.06]}, "gait.step_length", ["0.08:", "x_max 0.06"]),
         ({"step_lateral": 0.07}, {}, "gait.step_lateral", ["0.07:", "outward_max 0.06"]),
         ({"step_width": 0.06}, {"safety_zone": False}, "gait.step_width", ["0.06:", "overlap by 16.0 mm"]),

@@ -74,11 +74,14 @@ def test_the_swing_sole_lands_on_its_target_at_the_descent_asked():
 @pytest.mark.slow
 def test_with_both_the_soles_touch_down_on_time_and_on_target():
     """Unpushed, 20 steps of 0.04 m at 0.4 s single support on the robot, with
-    ``sim.load_feedforward`` and ``sim.landing_speed = 0.05``: every touch-down within 15 ms of its
-    schedule and every landing within 3 mm of the plan (issue 19's targets), fixed and l1."""
-    cells = run_envelope([EnvelopeGait(0.04, 0.0, 0.0, 4)], ["fixed", "l1"],
-                         overrides=["sim.load_feedforward=true", "sim.landing_speed=0.05"], n_steps=20, jobs=2,
-                         progress=None)
-    for c in cells:
+    ``sim.load_feedforward`` and ``sim.landing_speed = 0.05`` (the defaults, set here so that the
+    test keeps them): every touch-down within 15 ms of its schedule and every landing within 3 mm
+    of the plan (issue 19's targets), fixed and l1; with neither, the touch-downs are early."""
+    both = ["sim.load_feedforward=true", "sim.landing_speed=0.05"]
+    neither = ["sim.load_feedforward=false", "sim.landing_speed=0.0"]
+    gait = [EnvelopeGait(0.04, 0.0, 0.0, 4)]
+    for c in run_envelope(gait, ["fixed", "l1"], overrides=both, n_steps=20, jobs=2, progress=None):
         assert c.outcome == "no_fall", c
         assert abs(c.touchdown_error_max) <= 0.015 and c.landing_error_max <= 0.003, c
+    for c in run_envelope(gait, ["fixed"], overrides=neither, n_steps=20, jobs=1, progress=None):
+        assert c.outcome == "no_fall" and c.touchdown_error_median < -0.015, c

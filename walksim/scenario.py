@@ -101,7 +101,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "zmp_box_left": Key("floats", _PAPER_BOX, "ZMP box of the left foot (x_min, x_max, y_min, y_max) around the ankle; right mirrored. Min < max; on the MuJoCo plant inside the model's sole outline (the l_sole geom).", "m", -0.5, 0.5, size=4),
         "ds_margin": Key("float", 0.003, "Double-support boxes are this much tighter on every side (11).", "m", 0.0, 0.1),
         "theta_max": Key("float", 0.85, "Bound of the free theta of an F-F double support.", "", 0.01, 1.0),
-        "safety_zone": Key("floats", [-0.08, 0.08, -0.02, 0.06], "Safety zone (13): next foot relative to its nominal offset (x_min, x_max, inward_min, outward_max); min < max on both axes.", "m", -0.5, 0.5, size=4, optional=True),
+        "safety_zone": Key("floats", [-0.09, 0.09, -0.02, 0.06], "Safety zone (13): next foot relative to its nominal offset (x_min, x_max, inward_min, outward_max); min < max on both axes. The default holds NAO's longest step (0.08 m) with a centimetre to spare, so that a foot landing a few mm off does not push the next reference outside the zone (docs/gait_envelope.md).", "m", -0.5, 0.5, size=4, optional=True),
         "max_swing_speed": Key("float", 0.5, "Largest change of the swing foot's landing point per axis, per second.", "m/s", 1e-3, 100.0),
         "com_velocity_ref": Key("floats", [0.0, 0.0], "CoM velocity reference (Herdt et al. 2010).", "m/s", -2.0, 2.0, size=2),
         "step_timing": Key("bool", False, "The controller also chooses when the swing foot lands: at each re-plan in single support the formulation's QP is solved for the touch-down shifted by whole periods T, earlier and later, within min_single_support, max_timing_shift and the swing sole's speed that the hip servos allow (control/sole_speed.py; none on the lipm plant), and the plan of lowest cost is kept if it is cheap enough (timing_hysteresis); the later steps move with it, and the closing step keeps its time (planning/timing.py)."),
@@ -119,7 +119,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         },
         "linf": {
             "mu": Key("float", 1000.0, "Weight of |dV|^2 in (21).", "", 0.0, 1e15),
-            "xi": Key("float", 4000.0, "Weight of w in (21).", "", 0.0, 1e15),
+            "xi": Key("float", 8000.0, "Weight of w in (21) (the paper's Fig. 5: 4000, as in scenarios/paper.toml). One w bounds every coordinate of the window, so the plan stays on the references while the l1 norm of the cost's gradient over them is below xi, against each coordinate's below xi for l1: with 4000 the unpushed gaits of the walk envelope move steps by up to 10 mm on the ideal plant, with 8000 by none (docs/gait_envelope.md).", "", 0.0, 1e15),
             "nu": Key("float", 0.001, "Weight of w^2 in (21).", "", 0.0, 1e15),
             "directions": Key("directions", [[1, 0], [0, 1]], "Columns of S in (21) (the paper: S = I; more directions shape other norms).", size=2),
         },
@@ -127,12 +127,12 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
     "sim": {
         "control_rate": Key("float", 100.0, "Rate of the controller (swing feet, IK, joint targets) on the MuJoCo plant: its period a whole number of the model's physics steps (0.002 s for nao_scale: 500, 250, 166.67, 125, 100, ... Hz), lipm.T a whole number of its periods.", "Hz", 20.0, 1000.0),
         "swing_height": Key("float", 0.02, "Apex height of the swing foot.", "m", 0.0, 0.2),
-        "landing_speed": Key("float", 0.0, "Vertical speed of the swing sole's target as it reaches the floor (0: a tangential landing, whose time a sole a millimetre low moves by tens of ms).", "m/s", 0.0, 1.0),
+        "landing_speed": Key("float", 0.05, "Vertical speed of the swing sole's target as it reaches the floor (0: a tangential landing, whose time a sole a millimetre low moves by tens of ms).", "m/s", 0.0, 1.0),
         "replan_rate": Key("float", 50.0, "Rate of the MPC re-planning; above 1 / lipm.T the first period of the window is shortened. A whole number of control periods per re-plan, a whole number of re-plans per lipm.T.", "Hz", 1.0, 1000.0),
         "state_feedback": Key("float", 0.3, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state, per lipm.T (1: measured only); re-planning n times per T applies 1 - (1 - w)^(1/n) each time.", "", 0.0, 1.0),
         "footstep_feedback": Key("bool", True, "The footstep QP (l2, l1, linf) starts from the measured state (false: from the plan's prediction); the CoM plan then comes from the fixed-feet QP at those steps from the state of state_feedback."),
         "velocity_feedforward": Key("bool", True, "The servos lead the IK's joint targets by (damping / kp) times its joint velocity, which cancels the lag of a position servo on a damped joint (false: position targets only)."),
-        "load_feedforward": Key("bool", False, "The servos also take the joint torques that carry the plan's contact force (the LIPM's, through the plan's ZMP, on the stance sole; shared in double support) and the links' weight in the IK's configuration, as a target offset torque / kp: a position servo under load deflects by that much (docs/gait_envelope.md)."),
+        "load_feedforward": Key("bool", True, "The servos also take the joint torques that carry the plan's contact force (the LIPM's, through the plan's ZMP, on the stance sole; shared in double support) and the links' weight in the IK's configuration, as a target offset torque / kp: a position servo under load deflects by that much (docs/gait_envelope.md)."),
         "command_ramp": Key("bool", True, "Between two control ticks the actuator commands move on at the IK's joint velocity, physics step by physics step (false: held for the whole control period)."),
         "com_feedback": Key("float", 2.0, "Gain of the CoM tracking-error correction added to the IK's CoM target.", "", 0.0, 20.0),
         "early_touchdown": Key("bool", True, "A swing sole carrying sim.touchdown_force of the weight in the second half of its swing has landed early: it is held there and fixed in the MPC (false: steps land at their scheduled time only)."),
@@ -174,12 +174,12 @@ class SimParams:
 
     control_rate: float = 100.0
     swing_height: float = 0.02
-    landing_speed: float = 0.0
+    landing_speed: float = 0.05
     replan_rate: float = 50.0
     state_feedback: float = 0.3
     footstep_feedback: bool = True
     velocity_feedforward: bool = True
-    load_feedforward: bool = False
+    load_feedforward: bool = True
     command_ramp: bool = True
     com_feedback: float = 2.0
     early_touchdown: bool = True

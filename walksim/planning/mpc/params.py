@@ -52,7 +52,7 @@ class MpcParams:
     zmp_box_left: tuple[float, float, float, float] = (-0.02, 0.04, -0.015, 0.015)
     ds_margin: float = 0.003
     theta_max: float = 0.85
-    safety_zone: tuple[float, float, float, float] | None = (-0.08, 0.08, -0.02, 0.06)
+    safety_zone: tuple[float, float, float, float] | None = (-0.09, 0.09, -0.02, 0.06)
     max_swing_speed: float = 0.5
     com_velocity_ref: tuple[float, float] = (0.0, 0.0)
     double_support: str = "swept"
