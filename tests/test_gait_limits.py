@@ -11,7 +11,7 @@ from walksim.planning.footsteps import Gait, reference_footsteps, rotation
 from walksim.plants.gait_limits import ENVELOPE, _corners, gait_problem, leg_geometry, sole_penetration
 from walksim.scenario import scenario_from_dict
 
-ZONE = (-0.08, 0.08, -0.02, 0.06)  # the schema's default safety zone [m]
+ZONE = (-0.08, 0.08, -0.02, 0.06)  # a safety zone [m] (the schema's default until 2026-12-18)
 
 
 def _in_support_frame(steps):
