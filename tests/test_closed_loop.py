@@ -333,8 +333,8 @@ def _walk_physics_steps(monkeypatch, overrides):
 def test_actuator_commands_between_two_ticks(monkeypatch):
     """The joint velocity of a tick is the IK's joint motion over the last re-plan interval; the
     actuator commands are the IK's joint targets plus the servos' damping lead on that velocity
-    and the load feed-forward's torque over kp (``sim.load_feedforward``), and between two ticks they move on at it, physics step by physics step (``sim.command_ramp``;
-    false: held)."""
+    and the load feed-forward's torque over kp (``sim.load_feedforward``), and between two ticks
+    they move on at it, physics step by physics step (``sim.command_ramp``; false: held)."""
     for ramp in (1.0, 0.0):
         steps, ticks, scenario = _walk_physics_steps(monkeypatch, [f"sim.command_ramp={'true' if ramp else 'false'}"])
         window = int(round(scenario.sim.control_rate / scenario.sim.replan_rate))

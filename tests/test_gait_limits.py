@@ -11,7 +11,7 @@ from walksim.planning.footsteps import Gait, reference_footsteps, rotation
 from walksim.plants.gait_limits import ENVELOPE, _corners, gait_problem, leg_geometry, sole_penetration
 from walksim.scenario import scenario_from_dict
 
-ZONE = (-0.08, 0.08, -0.02, 0.06)  # a safety zone [m] (the schema's default until 2026-12-18)
+ZONE = (-0.08, 0.08, -0.02, 0.06)  # a safety zone [m] tighter than the default: NAO's longest step on its edge
 
 
 def _in_support_frame(steps):
@@ -57,7 +57,8 @@ def test_turning_the_turning_side_foot_opens_the_other_closes_and_they_never_cro
 
 def test_the_whole_envelope_passes_the_loader_checks():
     """Every corner of the walk envelope and its forward x turning / forward x sideways combinations
-    are reference gaits the loader accepts with the default safety zone and step width."""
+    are reference gaits the loader accepts with the default step width, even in a safety zone
+    tighter than the default (ZONE: 0.08 m forward against 0.09)."""
     geometry = leg_geometry()
     lengths, laterals, yaws = ENVELOPE["step_length"], ENVELOPE["step_lateral"], ENVELOPE["yaw_per_step"]
     cases = [dict(step_length=x, yaw_per_step=t) for x, t in itertools.product([*lengths, 0.0], [*yaws, 0.0])]
