@@ -43,16 +43,24 @@ class ContactLoads:
         model, data = self.model, self.data
         torques = pin.computeGeneralizedGravity(model, data, q)[self.v_index]  # (nu,) the links' weight
         pin.computeJointJacobians(model, data, q)
-        fx, fy, fz = self.mass * com_acceleration[0], self.mass * com_acceleration[1], self.mass * self.gravity
-        soles = {side: pin.updateFramePlacement(model, data, f).translation for side, f in self.sole_frame_ids.items()}
-        mean = sum(share * soles[side][:2] for side, share in shares.items())
+        # Python floats from here to the wrench (the same IEEE operations as on numpy scalars, at a
+        # fraction of their cost)
+        mass = self.mass
+        ax, ay = com_acceleration.tolist()
+        zx, zy = zmp_in_world.tolist()
+        fx, fy, fz = mass * ax, mass * ay, mass * self.gravity
+        soles = {side: pin.updateFramePlacement(model, data, f).translation.tolist() for side, f in self.sole_frame_ids.items()}
+        mean_x = mean_y = 0  # the shares' mean of the soles' centres, summed in the order of ``shares``
+        for side, share in shares.items():
+            mean_x += share * soles[side][0]
+            mean_y += share * soles[side][1]
         for side, share in shares.items():
             if share <= 0.0:
                 continue
-            sole = soles[side]
+            sx, sy, _ = soles[side]
             # its centre of pressure, relative to the sole's centre (in the sole's plane)
-            rx = (sole[0] + zmp_in_world[0] - mean[0]) - sole[0]
-            ry = (sole[1] + zmp_in_world[1] - mean[1]) - sole[1]
+            rx = (sx + zx - mean_x) - sx
+            ry = (sy + zy - mean_y) - sy
             wrench = np.array([share * fx, share * fy, share * fz,
                                share * (ry * fz), share * -(rx * fz), share * (rx * fy - ry * fx)])  # at the sole, world axes
             jacobian = pin.getFrameJacobian(model, data, self.sole_frame_ids[side], pin.LOCAL_WORLD_ALIGNED)
@@ -67,5 +75,5 @@ def weight_shares(zmp_in_world: np.ndarray, soles_in_world: dict[str, np.ndarray
         return {stance: 1.0}
     left, right = soles_in_world["left"][:2], soles_in_world["right"][:2]
     across = left - right
-    share_left = float(np.clip((zmp_in_world - right) @ across / (across @ across), 0.0, 1.0))
+    share_left = min(max(float((zmp_in_world - right) @ across / (across @ across)), 0.0), 1.0)  # (np.clip: 8 us on a scalar)
     return {"left": share_left, "right": 1.0 - share_left}
