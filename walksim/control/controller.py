@@ -107,6 +107,7 @@ class WalkingController:
         self._tick = 0
         self.q_measured: np.ndarray | None = None  # Pinocchio q of the last estimate (swing_correction)
         self._soles: dict[str, np.ndarray] | None = None  # sole_poses of the last estimate, once computed
+        self._sole_targets: dict[str, tuple[bytes, pin.SE3]] = {}  # side -> (its target's bytes, its SE3): _sole_target
         _, _, soles = self.estimate(measurement)
         for m in (0, 1):
             self.land(m, soles[self.footholds.side(m)], 0.0)
@@ -141,13 +142,12 @@ class WalkingController:
         once per estimate, when first asked for)."""
         if self._soles is None:
             model, data = self.robot.pin_model, self.data
-            soles = {}
-            for side, frame in self.sole_frame_ids.items():
-                placement = pin.updateFramePlacement(model, data, frame)
-                R = placement.rotation
-                t = placement.translation
-                soles[side] = np.array([t[0], t[1], np.arctan2(R[1, 0], R[0, 0])])
-            self._soles = soles
+            placements = [pin.updateFramePlacement(model, data, frame) for frame in self.sole_frame_ids.values()]
+            rotations = [p.rotation for p in placements]
+            # one call for all soles (numpy's arctan2, not math.atan2: they differ in the last bit)
+            yaws = np.arctan2([R[1, 0] for R in rotations], [R[0, 0] for R in rotations]).tolist()
+            self._soles = {side: np.array([*p.translation[:2].tolist(), yaw])
+                           for side, p, yaw in zip(self.sole_frame_ids, placements, yaws)}
         return self._soles
 
     def _sample(self, t: float) -> int:
@@ -235,11 +235,14 @@ class WalkingController:
             start = self.footholds.pose_in_world(i - 1)
             s = self.footholds.swing_fraction(swing, t)
             if s >= self.sim.landing_freeze:
-                target = self.frozen_target.setdefault(swing, self.footholds.pose_in_world(swing))
+                target = self.frozen_target.get(swing)
+                if target is None:
+                    target = self.frozen_target[swing] = self.footholds.pose_in_world(swing)
             else:
                 target = self.footholds.pose_in_world(swing)
             timeline = self.footholds.timeline
-            descent = self.sim.landing_speed * (timeline.touchdown[swing] - timeline.liftoff[swing - 2]) * self.lipm.T
+            samples = int(timeline.touchdown[swing]) - int(timeline.liftoff[swing - 2])  # (numpy's int64 times a float: us)
+            descent = self.sim.landing_speed * samples * self.lipm.T
             xyz, yaw = swing_pose(start[:2], start[2], target[:2], target[2], s, self.sim.swing_height, descent)
             targets[self.footholds.steps[swing].side] = np.array([xyz[0], xyz[1], xyz[2], yaw])
         return targets
@@ -403,6 +406,17 @@ class WalkingController:
         state[:2] += (1.0 - (1.0 - weight_per_T) ** (interval / self.lipm.T)) * (measured - predicted[:2])
         return state
 
+    def _sole_target(self, side: str, target: np.ndarray) -> pin.SE3:
+        """The SE3 in the world of a sole's (x, y, z, yaw) target (4,): the last one of that side
+        while its target is the same to the last bit (a support sole's stays for many ticks)."""
+        key = target.tobytes()
+        kept = self._sole_targets.get(side)
+        if kept is not None and kept[0] == key:
+            return kept[1]
+        pose = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, target[3]), target[:3])
+        self._sole_targets[side] = (key, pose)
+        return pose
+
     def control(self, t: float, com_measured: np.ndarray | None = None) -> ControlOutput:
         """Joint targets at time t (after ``replan`` at the sample that t belongs to).
 
@@ -410,14 +424,21 @@ class WalkingController:
         error to the IK's CoM target (the position-controlled joints lag behind the plan).
         """
         planned = self.predicted_state(t)  # plan frame
-        origin = self.footholds.origin_in_world
-        com = np.array([planned[0][0] + origin[0], planned[0][1] + origin[1], self.com_height])
-        zmp = planned[0] - self.lipm.com_height / self.lipm.gravity * planned[2] + origin  # c - (h / g) c_ddot
-        com_ik = com.copy()
+        # Python floats, elementwise the same operations as numpy's on the (2,) rows
+        (px, py), _, (ax, ay) = planned.tolist()
+        ox, oy = self.footholds.origin_in_world.tolist()
+        cx, cy = px + ox, py + oy
+        com = np.array([cx, cy, self.com_height])
+        h_over_g = self.lipm.com_height / self.lipm.gravity
+        zmp = np.array([px - h_over_g * ax + ox, py - h_over_g * ay + oy])  # c - (h / g) c_ddot
         if com_measured is not None:
-            com_ik[:2] += self.sim.com_feedback * (com[:2] - com_measured[:2])
+            mx, my = com_measured[:2].tolist()
+            feedback = self.sim.com_feedback
+            com_ik = np.array([cx + feedback * (cx - mx), cy + feedback * (cy - my), self.com_height])
+        else:
+            com_ik = com.copy()
         feet = self.feet_targets(t)
-        soles = {side: pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, f[3]), f[:3]) for side, f in feet.items()}
+        soles = {side: self._sole_target(side, f) for side, f in feet.items()}
         swing = self.swing_side(t)
         if swing is not None:
             corrected = self.swing_correction(swing, soles[swing])

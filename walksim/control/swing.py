@@ -21,8 +21,9 @@ def swing_pose(start_xy: np.ndarray, start_yaw: float, target_xy: np.ndarray, ta
     at lift-off, and at landing ``descent`` [m] per unit of s downwards (0: a tangential landing,
     whose time a sole a millimetre low moves by tens of ms), so the sole lands flat on the target.
     """
+    s = float(s)  # (Python floats: the same operations as numpy's scalars, at a fraction of their cost)
     p = min_jerk(s)
-    xy = (1 - p) * np.asarray(start_xy) + p * np.asarray(target_xy)
+    (x0, y0), (x1, y1) = np.asarray(start_xy).tolist(), np.asarray(target_xy).tolist()
     s = min(max(s, 0.0), 1.0)
     z = height * 16 * s * s * (1 - s) ** 2 + descent * s * s * (1 - s)
-    return np.array([xy[0], xy[1], z]), (1 - p) * start_yaw + p * target_yaw
+    return np.array([(1 - p) * x0 + p * x1, (1 - p) * y0 + p * y1, z]), (1 - p) * float(start_yaw) + p * float(target_yaw)

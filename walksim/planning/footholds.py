@@ -118,7 +118,8 @@ class Footholds:
     def swing_fraction(self, step: int, t: float) -> float:
         """Fraction (not clipped) at time t [s] of the swing that lands step ``step``, by the
         timeline (from the lift-off of step - 2 to the touch-down of ``step``) and any re-timing."""
-        return swing_fraction(t, self.timeline.liftoff[step - 2] * self.T, self.timeline.touchdown[step] * self.T,
+        timeline = self.timeline  # (Python ints: numpy's int64 times a float costs microseconds)
+        return swing_fraction(t, int(timeline.liftoff[step - 2]) * self.T, int(timeline.touchdown[step]) * self.T,
                               self.swing_anchor.get(step))
 
     def retime(self, timeline: Timeline, step: int, shift: int, t: float, s_now: float) -> None:
