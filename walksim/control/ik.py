@@ -123,6 +123,8 @@ class WholeBodyIK:
         self._frame_ids = [*self.foot_ids.values(), self.torso_id]
         self._frames = np.zeros((n_feet + 1, 4, 4))  # homogeneous placements of the feet, then the torso
         self._zeros = np.zeros(nv)  # the box solver's start (it is not written)
+        self._evaluated = b""  # bytes of the q whose kinematics self.data, self._frames and self._com hold
+        self._com = np.zeros(3)
 
     def _errors(self, q: np.ndarray, targets: IkTargets):
         """Forward kinematics at q; the stacked task errors e (3 + 6 n_feet + 3,) and the residuals
@@ -141,21 +143,28 @@ class WholeBodyIK:
 
     def _errors_at(self, q: np.ndarray, com_target: np.ndarray):
         """``_errors`` against the targets last set (``_set_targets``): forward kinematics of the
-        joints at q and the placements of the task frames only (the Jacobians read those)."""
+        joints at q and the placements of the task frames only (the Jacobians read those). At the
+        q of the last call (a warm start from the last solve), its kinematics are kept."""
         model, data = self.model, self.data
-        pin.forwardKinematics(model, data, q)
-        com = pin.centerOfMass(model, data, pin.KinematicLevel.POSITION, False)
-        frames = self._frames
-        for n, fid in enumerate(self._frame_ids):
-            frames[n] = pin.updateFramePlacement(model, data, fid).homogeneous
+        key = q.tobytes()
+        if key != self._evaluated:
+            pin.forwardKinematics(model, data, q)
+            self._com = pin.centerOfMass(model, data, pin.KinematicLevel.POSITION, False).copy()
+            frames = self._frames
+            for n, fid in enumerate(self._frame_ids):
+                frames[n] = pin.updateFramePlacement(model, data, fid).homogeneous
+            self._evaluated = key
         e = self._e
-        return e, _call_task_errors(e, com_target, com, self._positions_target, self._rotations_target, frames)
+        return e, _call_task_errors(e, com_target, self._com, self._positions_target, self._rotations_target, self._frames)
 
     def _jacobian(self, q: np.ndarray) -> np.ndarray:
         """The stacked task Jacobian (3 + 6 n_feet + 3, nv) at q (world-aligned frames)."""
         model, data = self.model, self.data
         J = self._J
-        pin.computeJointJacobians(model, data, q)
+        if q.tobytes() == self._evaluated:  # the joint placements of q are in data (_errors_at): the same Jacobians
+            pin.computeJointJacobians(model, data)
+        else:
+            pin.computeJointJacobians(model, data, q)
         J[:3] = pin.jacobianCenterOfMass(model, data, False)  # from the joint Jacobians just computed
         row = 3
         for fid in self.foot_ids.values():
