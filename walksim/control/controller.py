@@ -134,8 +134,8 @@ class WalkingController:
                                           m.joint_positions, m.joint_velocities)
         self.q_measured = q
         self._soles = None
-        pin.centerOfMass(self.robot.pin_model, self.data, q, v)
-        return self.data.com[0].copy(), self.data.vcom[0].copy()
+        com = pin.centerOfMass(self.robot.pin_model, self.data, q, v)  # (a copy of data.com[0])
+        return com, self.data.vcom[0].copy()
 
     def sole_poses(self) -> dict[str, np.ndarray]:
         """Each sole's pose (x, y, yaw) in the world of the state of the last estimate (computed
@@ -395,7 +395,7 @@ class WalkingController:
         com_ik = com_plan + self.sim.com_feedback * (com_plan - com[:2])
         towards_swing = 1.0 if self.footholds.side(swing) == "left" else -1.0
         lateral = towards_swing * np.array([-np.sin(stance[2]), np.cos(stance[2])])
-        return self.reach(float(lateral @ (com_ik - stance[:2])))
+        return self.reach(float(lateral.dot(com_ik - stance[:2])))  # (ndarray.dot: the same BLAS call as @, at less cost)
 
     def _blend(self, predicted: np.ndarray | None, measured: np.ndarray, weight_per_T: float, interval: float) -> np.ndarray:
         """(3, 2) state: ``predicted`` with its position and velocity moved towards ``measured``

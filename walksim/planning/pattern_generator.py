@@ -225,9 +225,9 @@ class PatternGenerator:
         solution.retried |= fused_failed  # the fused iteration's solver did not converge
         self._last_k = k
         if solution.found:
-            zmp = (qp.Z_map @ solution.x + qp.Z_offset).reshape(-1, 2)
+            zmp = (qp.Z_map.dot(solution.x) + qp.Z_offset).reshape(-1, 2)  # (ndarray.dot: the same BLAS call as @, at less cost)
             jerks = objective.jerks_from_zmp(state, zmp)
-            dF = (qp.dF_map @ solution.x).reshape(-1, 2)
+            dF = qp.dF_map.dot(solution.x).reshape(-1, 2)
             self.footholds.move(window.variable_steps,
                                 [self.steps[m].position_in_world + dF[n] for n, m in enumerate(window.variable_steps)])
             self._last_x = solution.x

@@ -109,7 +109,7 @@ class MujocoPlant:
     def fallen(self) -> str | None:
         """The first fall criterion met now (``scenario.fall``), or None."""
         model, data = self.model, self.data
-        if not np.isfinite(data.qpos).all():
+        if not np.logical_and.reduce(np.isfinite(data.qpos)):  # (ndarray.all's Python wrapper costs more than the test)
             return "non-finite state"
         g = _call_floor_touch(data.contact.geom, self.floor, self.is_sole)
         if g >= 0:
@@ -142,15 +142,16 @@ class MujocoPlant:
         return [(p, self.data.xipos[body].copy()) for p, body in zip(self.pushes, self.push_bodies) if p.active(t)]
 
     def _measure(self) -> Measurement:
-        data, robot = self.data, self.robot
+        robot = self.robot
+        qpos, qvel = self.data.qpos, self.data.qvel  # (each MjData attribute access builds a new view)
         return Measurement(
             time=self.time,
-            base_position_in_world=data.qpos[:3].copy(),
-            base_quaternion_in_world=data.qpos[3:7].copy(),
-            base_linear_velocity_in_world=data.qvel[:3].copy(),
-            base_angular_velocity_in_base=data.qvel[3:6].copy(),
-            joint_positions=data.qpos[robot.mj_qpos_index],
-            joint_velocities=data.qvel[robot.mj_qvel_index],
+            base_position_in_world=qpos[:3].copy(),
+            base_quaternion_in_world=qpos[3:7].copy(),
+            base_linear_velocity_in_world=qvel[:3].copy(),
+            base_angular_velocity_in_base=qvel[3:6].copy(),
+            joint_positions=qpos[robot.mj_qpos_index],
+            joint_velocities=qvel[robot.mj_qvel_index],
             sole_force=dict(self.sensed.force_by_side),
         )
 
