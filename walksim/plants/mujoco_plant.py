@@ -64,6 +64,7 @@ class MujocoPlant:
         self.time = 0.0
         self.sensed: SoleSensing | None = None
         self.nominal_com_height = 0.0
+        self._ramp_offsets: dict[int, np.ndarray] = {}  # substeps -> (substeps, 1) times of the ramp's physics steps [s]
 
     # -- the Plant interface ----------------------------------------------------------------
     def reset(self) -> Measurement:
@@ -87,7 +88,10 @@ class MujocoPlant:
         pushed = any(p.start < until and p.end > t for p in self.pushes)
         if pushed or ramp:
             if ramp:  # row sub: the targets moved on by sub steps (sub * h exactly as a scalar would)
-                ramped = actuator_targets + np.multiply.outer(np.arange(substeps) * h, command.joint_velocities)
+                offsets = self._ramp_offsets.get(substeps)
+                if offsets is None:
+                    offsets = self._ramp_offsets[substeps] = (np.arange(substeps) * h)[:, None]  # (substeps, 1) [s]
+                ramped = actuator_targets + offsets * command.joint_velocities
             for sub in range(substeps):  # the commands (and the forces of a push) physics step by physics step
                 if ramp:
                     ctrl[:] = ramped[sub]

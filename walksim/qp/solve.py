@@ -98,14 +98,14 @@ class Solver:
         retried = False
         if n_in == 0 and self.box_solver:
             box = solve_box_qp(problem.H, problem.g, problem.lb, problem.ub, x0, inverse=problem.inverse)
-            if box.converged and np.isfinite(box.x).all():
+            if box.converged and np.logical_and.reduce(np.isfinite(box.x)):
                 elapsed = (time.perf_counter() - start) * 1e6
                 return Solution(True, box.x, np.zeros(0), box.z, "BOX_SOLVED", box.iterations, False, elapsed)
             retried = True
         elif self.backend == "activeset":
             dual = solve_qp(problem.H, problem.g, problem.C, problem.l, problem.u, problem.lb, problem.ub,
                             factor=problem.factor)
-            if dual.solved and np.isfinite(dual.x).all():
+            if dual.solved and np.logical_and.reduce(np.isfinite(dual.x)):
                 elapsed = (time.perf_counter() - start) * 1e6
                 return Solution(True, dual.x, dual.y, dual.z, dual.status, dual.iterations, False, elapsed)
             retried = True
