@@ -241,7 +241,8 @@ class WalkingController:
             else:
                 target = self.footholds.pose_in_world(swing)
             timeline = self.footholds.timeline
-            samples = int(timeline.touchdown[swing]) - int(timeline.liftoff[swing - 2])  # (numpy's int64 times a float: us)
+            # (Python ints: numpy's int64 times a float costs microseconds)
+            samples = int(timeline.touchdown[swing]) - int(timeline.liftoff[swing - 2])
             descent = self.sim.landing_speed * samples * self.lipm.T
             xyz, yaw = swing_pose(start[:2], start[2], target[:2], target[2], s, self.sim.swing_height, descent)
             targets[self.footholds.steps[swing].side] = np.array([xyz[0], xyz[1], xyz[2], yaw])
@@ -395,7 +396,7 @@ class WalkingController:
         com_ik = com_plan + self.sim.com_feedback * (com_plan - com[:2])
         towards_swing = 1.0 if self.footholds.side(swing) == "left" else -1.0
         lateral = towards_swing * np.array([-np.sin(stance[2]), np.cos(stance[2])])
-        return self.reach(float(lateral.dot(com_ik - stance[:2])))  # (ndarray.dot: the same BLAS call as @, at less cost)
+        return self.reach(float(lateral.dot(com_ik - stance[:2])))  # (ndarray.dot: @'s BLAS call, at less cost)
 
     def _blend(self, predicted: np.ndarray | None, measured: np.ndarray, weight_per_T: float, interval: float) -> np.ndarray:
         """(3, 2) state: ``predicted`` with its position and velocity moved towards ``measured``
@@ -408,7 +409,8 @@ class WalkingController:
 
     def _sole_target(self, side: str, target: np.ndarray) -> pin.SE3:
         """The SE3 in the world of a sole's (x, y, z, yaw) target (4,): the last one of that side
-        while its target is the same to the last bit (a support sole's stays for many ticks)."""
+        while its target is the same to the last bit (a support sole's stays for many ticks; the
+        SE3 is therefore shared between ticks, and not to be changed in place)."""
         key = target.tobytes()
         kept = self._sole_targets.get(side)
         if kept is not None and kept[0] == key:

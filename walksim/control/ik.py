@@ -155,7 +155,8 @@ class WholeBodyIK:
                 frames[n] = pin.updateFramePlacement(model, data, fid).homogeneous
             self._evaluated = key
         e = self._e
-        return e, _call_task_errors(e, com_target, self._com, self._positions_target, self._rotations_target, self._frames)
+        return e, _call_task_errors(e, com_target, self._com, self._positions_target, self._rotations_target,
+                                    self._frames)
 
     def _jacobian(self, q: np.ndarray) -> np.ndarray:
         """The stacked task Jacobian (3 + 6 n_feet + 3, nv) at q (world-aligned frames)."""

@@ -49,7 +49,8 @@ class ContactLoads:
         ax, ay = com_acceleration.tolist()
         zx, zy = zmp_in_world.tolist()
         fx, fy, fz = mass * ax, mass * ay, mass * self.gravity
-        soles = {side: pin.updateFramePlacement(model, data, f).translation.tolist() for side, f in self.sole_frame_ids.items()}
+        soles = {side: pin.updateFramePlacement(model, data, f).translation.tolist()
+                 for side, f in self.sole_frame_ids.items()}
         mean_x = mean_y = 0  # the shares' mean of the soles' centres, summed in the order of ``shares``
         for side, share in shares.items():
             mean_x += share * soles[side][0]
@@ -64,7 +65,7 @@ class ContactLoads:
             wrench = np.array([share * fx, share * fy, share * fz,
                                share * (ry * fz), share * -(rx * fz), share * (rx * fy - ry * fx)])  # at the sole, world axes
             jacobian = pin.getFrameJacobian(model, data, self.sole_frame_ids[side], pin.LOCAL_WORLD_ALIGNED)
-            torques -= jacobian.T.dot(wrench)[self.v_index]  # (ndarray.dot: the same BLAS call as @, a third of its cost)
+            torques -= jacobian.T.dot(wrench)[self.v_index]  # (ndarray.dot: @'s BLAS call, at a third of its cost)
         return torques
 
 
@@ -75,6 +76,6 @@ def weight_shares(zmp_in_world: np.ndarray, soles_in_world: dict[str, np.ndarray
         return {stance: 1.0}
     left, right = soles_in_world["left"][:2], soles_in_world["right"][:2]
     across = left - right
-    # (ndarray.dot: the same BLAS call as @, at less cost; min and max: np.clip costs microseconds on a scalar)
+    # (ndarray.dot: @'s BLAS call, at less cost; min and max: np.clip costs microseconds on a scalar)
     share_left = min(max(float((zmp_in_world - right).dot(across) / across.dot(across)), 0.0), 1.0)
     return {"left": share_left, "right": 1.0 - share_left}

@@ -26,4 +26,5 @@ def swing_pose(start_xy: np.ndarray, start_yaw: float, target_xy: np.ndarray, ta
     (x0, y0), (x1, y1) = np.asarray(start_xy).tolist(), np.asarray(target_xy).tolist()
     s = min(max(s, 0.0), 1.0)
     z = height * 16 * s * s * (1 - s) ** 2 + descent * s * s * (1 - s)
-    return np.array([(1 - p) * x0 + p * x1, (1 - p) * y0 + p * y1, z]), (1 - p) * float(start_yaw) + p * float(target_yaw)
+    yaw = (1 - p) * float(start_yaw) + p * float(target_yaw)
+    return np.array([(1 - p) * x0 + p * x1, (1 - p) * y0 + p * y1, z]), yaw

@@ -225,7 +225,7 @@ class PatternGenerator:
         solution.retried |= fused_failed  # the fused iteration's solver did not converge
         self._last_k = k
         if solution.found:
-            zmp = (qp.Z_map.dot(solution.x) + qp.Z_offset).reshape(-1, 2)  # (ndarray.dot: the same BLAS call as @, at less cost)
+            zmp = (qp.Z_map.dot(solution.x) + qp.Z_offset).reshape(-1, 2)  # (ndarray.dot: @'s BLAS call, at less cost)
             jerks = objective.jerks_from_zmp(state, zmp)
             dF = qp.dF_map.dot(solution.x).reshape(-1, 2)
             self.footholds.move(window.variable_steps,

@@ -64,7 +64,7 @@ class MujocoPlant:
         self.time = 0.0
         self.sensed: SoleSensing | None = None
         self.nominal_com_height = 0.0
-        self._ramp_offsets: dict[int, np.ndarray] = {}  # substeps -> (substeps, 1) times of the ramp's physics steps [s]
+        self._ramp_offsets: dict[int, np.ndarray] = {}  # substeps -> (substeps, 1) the ramp's step times [s]
 
     # -- the Plant interface ----------------------------------------------------------------
     def reset(self) -> Measurement:

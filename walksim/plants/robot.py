@@ -115,7 +115,7 @@ class Robot:
         q[3:6] = base_quaternion_in_world[1:4]
         q[6] = base_quaternion_in_world[0]
         rotation_base_to_world = pin.Quaternion(q[3:7]).normalized().toRotationMatrix()  # from (x, y, z, w)
-        v[:3] = rotation_base_to_world.T.dot(base_linear_velocity_in_world)  # (the same BLAS call as @, at less cost)
+        v[:3] = rotation_base_to_world.T.dot(base_linear_velocity_in_world)  # (@'s BLAS call, at less cost)
         v[3:6] = base_angular_velocity_in_base
         q[self.pin_q_index] = joint_positions
         v[self.pin_v_index] = joint_velocities
