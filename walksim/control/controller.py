@@ -142,12 +142,13 @@ class WalkingController:
         once per estimate, when first asked for)."""
         if self._soles is None:
             model, data = self.robot.pin_model, self.data
-            placements = [pin.updateFramePlacement(model, data, frame) for frame in self.sole_frame_ids.values()]
-            rotations = [p.rotation for p in placements]
-            # one call for all soles (numpy's arctan2, not math.atan2: they differ in the last bit)
-            yaws = np.arctan2([R[1, 0] for R in rotations], [R[0, 0] for R in rotations]).tolist()
-            self._soles = {side: np.array([*p.translation[:2].tolist(), yaw])
-                           for side, p, yaw in zip(self.sole_frame_ids, placements, yaws)}
+            soles = {}
+            for side, frame in self.sole_frame_ids.items():
+                placement = pin.updateFramePlacement(model, data, frame)
+                R = placement.rotation
+                t = placement.translation
+                soles[side] = np.array([t[0], t[1], np.arctan2(R[1, 0], R[0, 0])])
+            self._soles = soles
         return self._soles
 
     def _sample(self, t: float) -> int:
