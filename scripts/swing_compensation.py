@@ -43,11 +43,11 @@ def compensated(mode: str, gain: float, axes: str, leg: float, tilt: bool):
     class Compensated(WalkingController):
         name = f"{mode}"
 
-        def swing_correction(self, side, target):
+        def swing_correction(self, swing, target, planned):
             if mode == "shipped" or self.q_measured is None:
-                return super().swing_correction(side, target)
+                return super().swing_correction(swing, target, planned)
             model, data = self.robot.pin_model, self.data
-            frame = self.sole_frame_ids[side]
+            frame = self.sole_frame_ids[self.footholds.side(swing)]
 
             def sole(q):
                 pin.framesForwardKinematics(model, data, q)

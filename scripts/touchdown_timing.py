@@ -2,7 +2,7 @@
 
     python scripts/touchdown_timing.py scenarios/walk_forward.toml --formulation fixed [--set KEY=VALUE ...]
 
-(``--set sim.swing_trunk_correction=true --set sim.swing_leg_correction=0.5``: with the swing
+(``--set sim.swing_trunk_correction=full --set sim.swing_correction_gate=10 --set sim.swing_leg_correction=0.5``: with the swing
 target's corrections.)
 
 For every swing, at the control tick where the swing sole first touches the floor (any contact

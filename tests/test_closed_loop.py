@@ -374,26 +374,38 @@ def test_command_ramp_smooths_the_measured_zmp(monkeypatch):
     assert ramped < 0.5 * held, (ramped, held)
 
 
+def _correction_controller(sets):
+    """A controller of walk_forward with ``sets``, its swing step on the left, and a plan state
+    (3, 2) whose capture point is the measured one (the gate's weight 1)."""
+    from walksim.simulate import make_controller, make_plant
+
+    scenario = load_scenario(SCENARIOS / "walk_forward.toml", sets)
+    plant = make_plant(scenario)
+    ctrl = make_controller(scenario, "fixed", plant, plant.reset())
+    swing = next(m for m in range(2, len(ctrl.footholds.steps)) if ctrl.footholds.side(m) == "left")
+    omega = np.sqrt(ctrl.lipm.gravity / ctrl.lipm.com_height)
+    planned = np.zeros((3, 2))
+    planned[0] = ctrl.footholds.from_world(ctrl.com_measured[:2]) + ctrl.com_velocity_measured[:2] / omega
+    return plant, ctrl, swing, planned
+
+
 @pytest.mark.parametrize("roll", [0.0, 0.02])
 def test_the_swing_target_moves_against_the_trunk_error(roll):
-    """With ``sim.swing_trunk_correction``, a measured trunk displaced by a rigid motion E of the
-    IK's (joints at the IK's targets) moves the swing sole's target to where E's inverse would
-    put the sole: translation by sole - E sole, rotation by E's inverse; with the trunk where the
-    IK has it, or the correction off, the target is unchanged. ``sim.swing_leg_correction`` g
+    """With ``sim.swing_trunk_correction = "full"``, a measured trunk displaced by a rigid motion E
+    of the IK's (joints at the IK's targets) moves the swing sole's target to where E's inverse
+    would put the sole: translation by sole - E sole, rotation by E's inverse; with the trunk where
+    the IK has it, or the correction off, the target is unchanged. ``sim.swing_leg_correction`` g
     adds g times the swing leg's own height error (joints at targets minus measured)."""
     import pinocchio as pin
     from walksim.simulate import make_controller, make_plant
 
-    sets = ["sim.swing_trunk_correction=true", "sim.swing_leg_correction=0.5"]
-    scenario = load_scenario(SCENARIOS / "walk_forward.toml", sets)
-    plant = make_plant(scenario)
-    ctrl = make_controller(scenario, "fixed", plant, plant.reset())
+    plant, ctrl, swing, planned = _correction_controller(["sim.swing_trunk_correction=full", "sim.swing_leg_correction=0.5"])
     model, data = plant.robot.pin_model, ctrl.data
     side = "left"
     frame = ctrl.sole_frame_ids[side]
     target = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.1), np.array([0.05, 0.05, 0.01]))
     ctrl.q_measured = ctrl.q_ik.copy()
-    same = ctrl.swing_correction(side, target)
+    same = ctrl.swing_correction(swing, target, planned)
     assert same.isApprox(target, 1e-12)
 
     error = pin.SE3(pin.rpy.rpyToMatrix(roll, 0.0, 0.0), np.array([0.001, -0.002, -0.003]))
@@ -402,7 +414,7 @@ def test_the_swing_target_moves_against_the_trunk_error(roll):
     ctrl.q_measured[:7] = pin.SE3ToXYZQUAT(error * base)
     pin.framesForwardKinematics(model, data, ctrl.q_ik)
     sole = data.oMf[frame].copy()
-    moved = ctrl.swing_correction(side, target)
+    moved = ctrl.swing_correction(swing, target, planned)
     np.testing.assert_allclose(moved.translation, target.translation + sole.translation - (error * sole).translation,
                                atol=1e-12)
     np.testing.assert_allclose(moved.rotation, error.rotation.T @ target.rotation, atol=1e-12)
@@ -414,10 +426,57 @@ def test_the_swing_target_moves_against_the_trunk_error(roll):
     at_targets = data.oMf[frame].translation[2]
     pin.framesForwardKinematics(model, data, ctrl.q_measured)
     measured = data.oMf[frame].translation[2]
-    leg = ctrl.swing_correction(side, target)
+    leg = ctrl.swing_correction(swing, target, planned)
     np.testing.assert_allclose(leg.translation, target.translation + [0, 0, 0.5 * (at_targets - measured)], atol=1e-12)
 
-    off = load_scenario(SCENARIOS / "walk_forward.toml")
+    off = load_scenario(SCENARIOS / "walk_forward.toml", ["sim.swing_trunk_correction=off"])
     ctrl_off = make_controller(off, "fixed", make_plant(off), make_plant(off).reset())
     ctrl_off.q_measured = ctrl.q_measured
-    assert ctrl_off.swing_correction(side, target).isApprox(target, 1e-12)
+    assert ctrl_off.swing_correction(swing, target, planned).isApprox(target, 1e-12)
+
+
+def test_the_sagittal_trunk_correction_is_the_full_one_without_roll_or_sideways():
+    """``sim.swing_trunk_correction = "sagittal"``: a trunk error in the heading's sagittal plane
+    (pitch about the base's y, displacement forwards and up) moves the target as ``full`` does;
+    a roll about the base's x or a sideways displacement alone leaves it where it was."""
+    import pinocchio as pin
+
+    _, full, swing, planned = _correction_controller(["sim.swing_trunk_correction=full"])
+    _, sagittal, _, _ = _correction_controller(["sim.swing_trunk_correction=sagittal"])
+    target = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.1), np.array([0.05, 0.05, 0.01]))
+    R_ik = pin.Quaternion(full.q_ik[3:7]).toRotationMatrix()
+    yaw = np.arctan2(R_ik[1, 0], R_ik[0, 0])
+    forward, lateral = np.array([np.cos(yaw), np.sin(yaw), 0.0]), np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+
+    def measured(rotation_in_base, displacement):
+        q = full.q_ik.copy()
+        q[:3] += displacement
+        q[3:7] = pin.Quaternion(R_ik @ rotation_in_base).coeffs()
+        return q
+
+    in_plane = measured(pin.exp3(np.array([0.0, 0.03, 0.0])), 0.004 * forward + [0.0, 0.0, -0.003])
+    out_of_plane = measured(pin.exp3(np.array([0.02, 0.0, 0.0])), 0.002 * lateral)
+    for q, same_as_full in ((in_plane, True), (out_of_plane, False)):
+        full.q_measured, sagittal.q_measured = q, q.copy()
+        by_full, by_sagittal = full.swing_correction(swing, target, planned), sagittal.swing_correction(swing, target, planned)
+        assert not by_full.isApprox(target, 1e-6)
+        assert by_sagittal.isApprox(by_full if same_as_full else target, 1e-12)
+
+
+def test_the_swing_corrections_fade_once_the_capture_point_leaves_the_plan():
+    """The corrections' weight is 1 with the measured capture point within ``sim.swing_correction_gate``
+    of the plan's, 0 beyond twice that, linear between, and never rises again within one swing."""
+    _, ctrl, swing, planned = _correction_controller(["sim.swing_trunk_correction=sagittal", "sim.swing_correction_gate=0.01"])
+    omega = np.sqrt(ctrl.lipm.gravity / ctrl.lipm.com_height)
+
+    def weight(step, capture_point_error):
+        moved = planned.copy()
+        moved[1, 1] -= capture_point_error * omega  # the plan's capture point moved by the error, sideways
+        return ctrl.swing_correction_weight(step, moved)
+
+    assert weight(swing, 0.0) == 1.0
+    assert weight(swing, 0.0099) == 1.0
+    assert weight(swing, 0.015) == pytest.approx(0.5, abs=1e-9)
+    assert weight(swing, 0.0) == pytest.approx(0.5, abs=1e-9)  # held for the rest of this swing
+    assert weight(swing, 0.021) == 0.0
+    assert weight(swing + 1, 0.0) == 1.0  # the next swing starts afresh

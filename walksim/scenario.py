@@ -143,7 +143,8 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "support_relocalise": Key("float", 0.002, "Distance beyond which a supporting sole is re-localised (sim.relocalise_supports).", "m", 0.0, 0.1),
         "xi_bound": Key("bool", False, "l1, linf: compute the least xi that keeps the steps on their reference (Sec. V-E) at every re-plan on the robot, for the result and the recording (one more fixed-feet QP per re-plan; the ideal plant always computes it)."),
         "swing_reach": Key("bool", True, "Bound the sideways distance of the swing step's landing point from the stance sole by what the swing leg can reach with a flat sole, measured with the IK at the start (control/reach.py) as a function of the IK's CoM target's offset from the stance ankle (variable feet only)."),
-        "swing_trunk_correction": Key("bool", False, "Move the swing sole's IK target against the measured trunk error (the stance leg gives under load, so the trunk is lower and rolled than the IK's): by the sole with the IK's configuration minus the sole with the measured floating base and the joints at the IK's targets, position and orientation (docs/gait_envelope.md)."),
+        "swing_trunk_correction": Key("choice", "off", "Move the swing sole's IK target against the measured trunk error (the stance leg gives under load, so the trunk is pitched, rolled and lower than the IK's): by the sole with the IK's configuration minus the sole with the joints at the IK's targets on the floating base moved by the measured error, all of it (full) or its pitch and forward and vertical displacement in the heading's sagittal plane (sagittal); off: none (docs/gait_envelope.md).", choices=("off", "sagittal", "full")),
+        "swing_correction_gate": Key("float", 0.01, "The swing corrections (sim.swing_trunk_correction, sim.swing_leg_correction) fade out while the measured capture point is between this and twice this from the plan's, as after a push, and stay off for the rest of that swing (10: they never fade).", "m", 0.001, 10.0),
         "swing_leg_correction": Key("float", 0.0, "Fraction of the swing leg's own measured height error (the sole with the joints at their targets minus as measured, on the measured base) added to the swing sole's target height (0: none; 1, the whole error, is a delayed position feedback through the servos and oscillates).", "", 0.0, 1.0),
     },
     "fall": {
@@ -190,7 +191,8 @@ class SimParams:
     support_relocalise: float = 0.002
     xi_bound: bool = False
     swing_reach: bool = True
-    swing_trunk_correction: bool = False
+    swing_trunk_correction: str = "off"
+    swing_correction_gate: float = 0.01
     swing_leg_correction: float = 0.0
 
 

@@ -106,6 +106,8 @@ class WalkingController:
         self.blend_from: dict[int, tuple[float, np.ndarray]] = {}  # step -> (touch-down time [s], (4,) target then)
         self._tick = 0
         self.q_measured: np.ndarray | None = None  # Pinocchio q of the last estimate (swing_correction)
+        self.com_measured, self.com_velocity_measured = np.zeros(3), np.zeros(3)  # [m, m/s] in the world, of the last estimate
+        self._correction_weight: tuple[int, float] = (-1, 1.0)  # (swing step, its gate's weight so far)
         self._soles: dict[str, np.ndarray] | None = None  # sole_poses of the last estimate, once computed
         _, _, soles = self.estimate(measurement)
         for m in (0, 1):
@@ -134,7 +136,8 @@ class WalkingController:
         self.q_measured = q
         self._soles = None
         pin.centerOfMass(self.robot.pin_model, self.data, q, v)
-        return self.data.com[0].copy(), self.data.vcom[0].copy()
+        self.com_measured, self.com_velocity_measured = self.data.com[0].copy(), self.data.vcom[0].copy()
+        return self.com_measured, self.com_velocity_measured
 
     def sole_poses(self) -> dict[str, np.ndarray]:
         """Each sole's pose (x, y, yaw) in the world of the state of the last estimate (computed
@@ -256,46 +259,84 @@ class WalkingController:
             return None
         return swing
 
-    def swing_side(self, t: float) -> str | None:
-        """The side of the sole in swing at time t (single support, not landed yet), else None."""
+    def swing_step(self, t: float) -> int | None:
+        """The step in swing at time t (single support, not landed yet), else None."""
         kind, i, _ = self.pg.timeline.phase(self._sample(t))
         swing = i + 1
         if kind != SS or swing >= len(self.footholds.steps) or swing in self.footholds.landed_pose:
             return None
-        return self.footholds.side(swing)
+        return swing
 
-    def swing_correction(self, side: str, target: pin.SE3) -> pin.SE3:
+    def swing_side(self, t: float) -> str | None:
+        """The side of the sole in swing at time t (``swing_step``), else None."""
+        swing = self.swing_step(t)
+        return None if swing is None else self.footholds.side(swing)
+
+    def swing_correction(self, swing: int, target: pin.SE3, planned: np.ndarray) -> pin.SE3:
         """The swing sole's IK target (in the world) moved against what the measured robot does to it.
 
-        The stance leg gives under load (its position servos deflect by torque / kp), so the trunk
-        is lower and rolled against the IK's own floating base: with the joints at the IK's targets
-        the swing sole would be mm lower and inward of its target and touch down early
-        (docs/gait_envelope.md). With ``sim.swing_trunk_correction`` the target moves by the sole
-        with the IK's q minus the sole with the measured base and the joints at the IK's targets
-        (position, and rotation in the world); ``sim.swing_leg_correction`` times the swing leg's
-        own height error (the sole with the joints at their targets minus as measured) is added
-        to its height. Measured on the state of this tick's estimate.
+        The stance leg gives under load, so the trunk is pitched, rolled and lower against the IK's
+        own floating base: with the joints at the IK's targets the swing sole would land mm off its
+        target and early (docs/gait_envelope.md). With ``sim.swing_trunk_correction`` the target
+        moves by the sole with the IK's q minus the sole with the joints at the IK's targets on a
+        floating base moved by the measured trunk error: all of it (``full``), or its part in the
+        heading's sagittal plane (``sagittal``: the pitch, and the displacement forwards and up),
+        which leaves a sideways push's roll to the sole. ``sim.swing_leg_correction`` times the
+        swing leg's own height error (the sole with the joints at their targets minus as measured)
+        is added to its height. Both compensate the robot's give while it tracks its plan, so both
+        fade out (``swing_correction_weight``) once the measured capture point leaves the plan's
+        ``planned`` (3, 2) in the plan frame, as a push makes it. Measured on this tick's estimate.
         """
         sim = self.sim
-        if self.q_measured is None or (not sim.swing_trunk_correction and sim.swing_leg_correction == 0.0):
+        if self.q_measured is None or (sim.swing_trunk_correction == "off" and sim.swing_leg_correction == 0.0):
+            return target
+        weight = self.swing_correction_weight(swing, planned)
+        if weight == 0.0:
             return target
         self.sole_poses()  # (kept before the kinematics below overwrite the estimate's placements)
         model, data = self.robot.pin_model, self.data
-        frame = self.sole_frame_ids[side]
-        q_at_targets = self.q_measured.copy()
-        q_at_targets[self.robot.pin_q_index] = self.q_ik[self.robot.pin_q_index]
+        frame = self.sole_frame_ids[self.footholds.side(swing)]
+        q_ik, q_measured = self.q_ik, self.q_measured
+        q_at_targets = q_measured.copy()
+        q_at_targets[self.robot.pin_q_index] = q_ik[self.robot.pin_q_index]
+        if sim.swing_trunk_correction == "sagittal":
+            R_ik = pin.Quaternion(q_ik[3:7]).toRotationMatrix()
+            pitch = pin.log3(R_ik.T @ pin.Quaternion(q_measured[3:7]).toRotationMatrix())[1]  # about the base's y
+            yaw = np.arctan2(R_ik[1, 0], R_ik[0, 0])
+            forward = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+            error = q_measured[:3] - q_ik[:3]
+            q_at_targets[:3] = q_ik[:3] + forward * (forward @ error)
+            q_at_targets[2] += error[2]
+            q_at_targets[3:7] = pin.Quaternion(R_ik @ pin.exp3(np.array([0.0, pitch, 0.0]))).coeffs()
         pin.framesForwardKinematics(model, data, q_at_targets)
         sole_at_targets = data.oMf[frame].copy()
         translation, rotation = target.translation.copy(), target.rotation
-        if sim.swing_trunk_correction:
-            pin.framesForwardKinematics(model, data, self.q_ik)
+        if sim.swing_trunk_correction != "off":
+            pin.framesForwardKinematics(model, data, q_ik)
             sole_ik = data.oMf[frame]
-            translation += sole_ik.translation - sole_at_targets.translation
-            rotation = sole_ik.rotation @ sole_at_targets.rotation.T @ rotation
+            translation += weight * (sole_ik.translation - sole_at_targets.translation)
+            delta = sole_ik.rotation @ sole_at_targets.rotation.T
+            rotation = (delta if weight == 1.0 else pin.exp3(weight * pin.log3(delta))) @ rotation
         if sim.swing_leg_correction:
-            pin.framesForwardKinematics(model, data, self.q_measured)
-            translation[2] += sim.swing_leg_correction * (sole_at_targets.translation[2] - data.oMf[frame].translation[2])
+            pin.framesForwardKinematics(model, data, q_measured)
+            translation[2] += weight * sim.swing_leg_correction * (sole_at_targets.translation[2] - data.oMf[frame].translation[2])
         return pin.SE3(rotation, translation)
+
+    def swing_correction_weight(self, swing: int, planned: np.ndarray) -> float:
+        """The swing corrections' weight in [0, 1]: 1 while the measured capture point is within
+        ``sim.swing_correction_gate`` [m] of the plan's (``planned`` (3, 2) in the plan frame), 0
+        beyond twice that, linear between; the least so far of this swing step's, so that the
+        correction once faded stays off until the next swing."""
+        omega = np.sqrt(self.lipm.gravity / self.lipm.com_height)
+        measured = self.footholds.from_world(self.com_measured[:2]) + self.com_velocity_measured[:2] / omega
+        error = float(np.hypot(*(measured - planned[0] - planned[1] / omega)))
+        gate = self.sim.swing_correction_gate
+        weight = min(max(2.0 - error / gate, 0.0), 1.0)
+        step, before = self._correction_weight
+        if step == swing:
+            weight = min(weight, before)
+        self._correction_weight = (swing, weight)
+        return weight
 
     # -- the control tick -------------------------------------------------------------------
     def predicted_state(self, t: float) -> np.ndarray | None:
@@ -418,9 +459,10 @@ class WalkingController:
             com_ik[:2] += self.sim.com_feedback * (com[:2] - com_measured[:2])
         feet = self.feet_targets(t)
         soles = {side: pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, f[3]), f[:3]) for side, f in feet.items()}
-        swing = self.swing_side(t)
+        swing_step = self.swing_step(t)
+        swing = None if swing_step is None else self.footholds.side(swing_step)
         if swing is not None:
-            corrected = self.swing_correction(swing, soles[swing])
+            corrected = self.swing_correction(swing_step, soles[swing], planned)
             if corrected is not soles[swing]:  # (else feet[swing] already holds its translation)
                 soles[swing] = corrected
                 feet[swing] = np.array([*corrected.translation, feet[swing][3]])  # a touch-down blends from here
