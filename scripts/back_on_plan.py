@@ -1,0 +1,77 @@
+"""After a survived push, how many steps until l1's and linf's steps are back on their references.
+
+    python scripts/back_on_plan.py docs/recovery_frontier.csv [--formulations l1,linf] [--tol 1e-6]
+                                   [--jobs 2] [--set KEY=VALUE ...]
+
+Issue 20's third target: after every survived push the later steps of l1 and linf are back on
+their references (to 1e-6 m) within four steps, as on the ideal plant. For each cell of a ``walksim
+sweep`` CSV and each step it was pushed in, this re-runs the cell's largest survived impulse at
+that step (the ``survived_max_by_step_Ns`` column; the sweep's scenario, named by ``--scenario``,
+default push_lateral) and reads the footsteps: a step is on its reference when its plan at
+touch-down is within ``--tol`` [m] of it (x, y). It prints per cell the steps after the push (the
+recovery step is 1) from which every later landed step is on its reference ("never" when the last
+one is not), and a summary: how many survived runs are back within four steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(job: tuple[str, list[str], str, float, float, float, int, float]) -> tuple[bool, int | None, int]:
+    """(survived, steps after the push until back on the references or None, landed steps after
+    the push) of one pushed run."""
+    from walksim.app.sweep import push_overrides
+    from walksim.scenario import load_scenario
+    from walksim.simulate import simulate
+
+    path, base, formulation, direction, phase, impulse, step, tol = job
+    scenario = load_scenario(path, [*base, f"pushes.0.step={step}", *push_overrides(direction, phase, 0.1, impulse)])
+    result = simulate(scenario, formulation)
+    after = [f for f in result.footsteps if f.index > step]
+    off = [n for n, f in enumerate(after, start=1)
+           if max(abs(f.planned[0] - f.reference[0]), abs(f.planned[1] - f.reference[1])) > tol]
+    back = None if off and off[-1] == len(after) else (off[-1] + 1 if off else 1)
+    return not result.fell, back, len(after)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("csv")
+    p.add_argument("--scenario", default=str(ROOT / "scenarios" / "push_lateral.toml"))
+    p.add_argument("--formulations", default="l1,linf")
+    p.add_argument("--tol", type=float, default=1e-6, help="[m]")
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--set", action="append", default=[])
+    a = p.parse_args()
+    formulations = a.formulations.split(",")
+    with open(a.csv, newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["formulation"] in formulations]
+    jobs, keys = [], []
+    for r in rows:
+        for step, impulse in zip(r["steps"].split(), r["survived_max_by_step_Ns"].split()):
+            if float(impulse) > 0.0:
+                jobs.append((a.scenario, a.set, r["formulation"], float(r["direction_deg"]), float(r["phase"]),
+                             float(impulse), int(step), a.tol))
+                keys.append((r["formulation"], float(r["direction_deg"]), float(r["phase"]), int(step), float(impulse)))
+    with ProcessPoolExecutor(a.jobs) as pool:
+        results = list(pool.map(_run, jobs))
+    within, survived = 0, 0
+    for (formulation, direction, phase, step, impulse), (ok, back, landed) in zip(keys, results):
+        if ok:
+            survived += 1
+            within += back is not None and back <= 4
+        shown = "fell" if not ok else ("never" if back is None else f"{back}")
+        print(f"{formulation:5s} {direction:5.0f} deg phase {phase:4.2f} step {step} {impulse:5.2f} N s: "
+              f"back on the references from step {shown} after the push ({landed} landed after it)")
+    print(f"\n{within} of {survived} survived runs back on their references (to {a.tol:g} m) within four steps "
+          f"({len(results) - survived} of the re-runs fell)")
+
+
+if __name__ == "__main__":
+    main()
