@@ -49,7 +49,7 @@ PARTS = {
     "MPC": [("walksim.planning.pattern_generator", "PatternGenerator", ["plan"])],
     "MPC glue": [("walksim.control.controller", "WalkingController", ["replan"])],
     "swing": [("walksim.control.controller", "WalkingController",
-               ["feet_targets", "swing_side", "swing_correction"])],
+               ["feet_targets", "swing_step", "swing_correction"])],
     "IK targets": [("walksim.control.controller", "WalkingController", ["control", "_ik_targets"])],
     "IK": [("walksim.control.ik", "WholeBodyIK", ["solve"])],
     "falls": [("walksim.plants.mujoco_plant", "MujocoPlant", ["fallen"])],

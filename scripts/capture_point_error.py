@@ -26,16 +26,13 @@ class CapturePointError(Observer):
 
     def start(self, scenario, plant, controller) -> None:
         self.controller, self.times, self.errors = controller, [], []
-        self.omega = np.sqrt(controller.lipm.gravity / controller.lipm.com_height)
 
     def tick(self, record) -> None:
-        c = self.controller
-        planned = c.predicted_state(record.start)  # the estimate and the plan the tick started from
+        planned = self.controller.predicted_state(record.start)  # the estimate and the plan the tick started from
         if planned is None:
             return
-        measured = c.footholds.from_world(c.com_measured[:2]) + c.com_velocity_measured[:2] / self.omega
         self.times.append(record.start)
-        self.errors.append(float(np.hypot(*(measured - planned[0] - planned[1] / self.omega))))
+        self.errors.append(self.controller.capture_point_error(planned))
 
 
 def main() -> None:

@@ -255,10 +255,8 @@ class WalkingController:
     def early_touchdown(self, t: float, forces_by_side: dict[str, float]) -> int | None:
         """The swing step, if its sole carries more than ``sim.touchdown_force`` of the weight in
         the second half of its swing (it touched down before the timeline says), else None."""
-        k = self._sample(t)
-        kind, i, _ = self.pg.timeline.phase(k)
-        swing = i + 1
-        if kind != SS or swing in self.footholds.landed_pose or swing >= len(self.footholds.steps):
+        swing = self.swing_step(t)
+        if swing is None:
             return None
         if self.footholds.swing_fraction(swing, t) < 0.5 or forces_by_side.get(self.footholds.steps[swing].side, 0.0) < self.touchdown_force:
             return None
@@ -271,11 +269,6 @@ class WalkingController:
         if kind != SS or swing >= len(self.footholds.steps) or swing in self.footholds.landed_pose:
             return None
         return swing
-
-    def swing_side(self, t: float) -> str | None:
-        """The side of the sole in swing at time t (``swing_step``), else None."""
-        swing = self.swing_step(t)
-        return None if swing is None else self.footholds.side(swing)
 
     def swing_correction(self, swing: int, target: pin.SE3, planned: np.ndarray) -> pin.SE3:
         """The swing sole's IK target (in the world) moved against what the measured robot does to it.
@@ -332,16 +325,20 @@ class WalkingController:
         ``sim.swing_correction_gate`` [m] of the plan's (``planned`` (3, 2) in the plan frame), 0
         beyond twice that, linear between; the least so far of this swing step's, so that the
         correction once faded stays off until the next swing."""
-        omega = np.sqrt(self.lipm.gravity / self.lipm.com_height)
-        measured = self.footholds.from_world(self.com_measured[:2]) + self.com_velocity_measured[:2] / omega
-        error = float(np.hypot(*(measured - planned[0] - planned[1] / omega)))
         gate = self.sim.swing_correction_gate
-        weight = min(max(2.0 - error / gate, 0.0), 1.0)
+        weight = min(max(2.0 - self.capture_point_error(planned) / gate, 0.0), 1.0)
         step, before = self._correction_weight
         if step == swing:
             weight = min(weight, before)
         self._correction_weight = (swing, weight)
         return weight
+
+    def capture_point_error(self, planned: np.ndarray) -> float:
+        """Distance [m] of the last estimate's capture point from that of ``planned`` (3, 2), a
+        CoM state in the plan frame."""
+        omega = self.lipm.omega
+        measured = self.footholds.from_world(self.com_measured[:2]) + self.com_velocity_measured[:2] / omega
+        return float(np.hypot(*(measured - planned[0] - planned[1] / omega)))
 
     # -- the control tick -------------------------------------------------------------------
     def predicted_state(self, t: float) -> np.ndarray | None:
