@@ -273,3 +273,56 @@ def test_a_retimed_step_lands_at_its_chosen_time_on_the_robot():
     assert moved & set(scheduled), "no re-timed step landed at its scheduled sample: the test proves nothing"
     for m, k in scheduled.items():
         assert k == pg.timeline.touchdown[m], (m, k, pg.timeline.touchdown[m])
+
+
+def test_phase_reset_ends_the_single_support_with_the_landing_sample():
+    """``PatternGenerator.reset_phase`` after an early touch-down of step 4 in the second sample
+    of its single support's last two: that single support ends with the landing's sample, every
+    later touch-down and lift-off moves earlier by the samples removed, the landed step stays
+    fixed from its landing sample, its record keeps the schedule it landed against, and the
+    closing step is never reset."""
+    gait = Gait(n_steps=6)
+    pg = PatternGenerator(Lipm(), MpcParams(), Gains("l1"), gait)
+    before = pg.timeline
+    scheduled = int(before.touchdown[4])
+    k = scheduled - 2  # in the single support on step 3, two samples before the schedule
+    assert before.phase(k)[:2] == (SS, 3)
+    t = (k + 0.5) * pg.lipm.T
+    pg.footholds.touch_down(4, np.array([*pg.footholds.to_world(pg.reference[4]), 0.0]), t, early=True)
+    shift = pg.reset_phase(4, k)
+    after = pg.timeline
+    assert shift == k + 1 - scheduled == -1
+    assert int(after.touchdown[4]) == k + 1
+    assert np.array_equal(after.touchdown[5:], before.touchdown[5:] + shift)
+    moved = before.liftoff >= 0
+    moved[:3] = False
+    assert np.array_equal(after.liftoff[moved], before.liftoff[moved] + shift)
+    assert after.phase(k)[:2] == (SS, 3) and after.phase(k + 1)[:2] == (DS, 3)
+    assert pg.footholds.touchdown[4] == k
+    assert np.array_equal(pg.footholds.touchdown[5:], before.touchdown[5:] + shift)
+    record = next(r for r in pg.footholds.records(10**6) if r.index == 4)
+    assert record.scheduled_time == pytest.approx(scheduled * pg.lipm.T)
+    assert record.touchdown_time == pytest.approx(t)
+    assert pg.reset_phase(4, k) == 0  # nothing left to remove
+    last = len(pg.steps) - 1
+    assert pg.reset_phase(last, int(after.touchdown[last]) - 2) == 0
+
+
+@pytest.mark.slow
+def test_phase_reset_on_the_robot_lifts_the_next_swing_off_sooner():
+    """push_lateral's push (l1, 3.4 s) sets the swing sole down early; with ``sim.phase_reset``
+    the next step is scheduled earlier by the whole samples its single support lost (its
+    own record keeps the schedule it landed against)."""
+    path = str(Path(PAPER).with_name("push_lateral.toml"))
+    runs = {reset: simulate(load_scenario(path, [f"sim.phase_reset={str(reset).lower()}", "duration=3.4"]), "l1")
+            for reset in (False, True)}
+    nominal = {f.index: f.scheduled_time for f in runs[False].footsteps}
+    steps = {f.index: f for f in runs[True].footsteps}
+    early = [f for f in runs[True].footsteps if f.scheduled_time - f.touchdown_time >= 0.1 - 1e-9]
+    assert early, "no step landed a whole sample early: the test proves nothing"
+    m = early[0].index
+    T = 0.1
+    removed = int(np.floor((steps[m].scheduled_time - steps[m].touchdown_time) / T + 1e-9))
+    assert steps[m].scheduled_time == pytest.approx(nominal[m])
+    assert removed >= 1
+    assert steps[m + 1].scheduled_time == pytest.approx(nominal[m + 1] - removed * T)

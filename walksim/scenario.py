@@ -136,6 +136,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "command_ramp": Key("bool", True, "Between two control ticks the actuator commands move on at the IK's joint velocity, physics step by physics step (false: held for the whole control period)."),
         "com_feedback": Key("float", 2.0, "Gain of the CoM tracking-error correction added to the IK's CoM target.", "", 0.0, 20.0),
         "early_touchdown": Key("bool", True, "A swing sole carrying sim.touchdown_force of the weight in the second half of its swing has landed early: it is held there and fixed in the MPC (false: steps land at their scheduled time only)."),
+        "phase_reset": Key("bool", False, "After an early touch-down (sim.early_touchdown) the single support ends with that MPC sample and every later phase of the gait moves earlier by the samples removed: the double support starts, and the next swing lifts off, that much sooner (false: the gait keeps its schedule; docs/push_recovery.md)."),
         "touchdown_force": Key("float", 0.2, "Fraction of the robot's weight on a sole that counts as carrying it (early touch-downs, re-localised supports).", "", 0.01, 1.0),
         "touchdown_blend": Key("float", 0.1, "Time over which a landed sole's IK target moves from its target at touch-down to the pose it landed in (0: at once).", "s", 0.0, 1.0),
         "landing_freeze": Key("float", 0.8, "Fraction of the swing after which the landing point stops changing.", "", 0.0, 1.0),
@@ -184,6 +185,7 @@ class SimParams:
     command_ramp: bool = True
     com_feedback: float = 2.0
     early_touchdown: bool = True
+    phase_reset: bool = False
     touchdown_force: float = 0.2
     touchdown_blend: float = 0.1
     landing_freeze: float = 0.8

@@ -357,6 +357,8 @@ class WalkingController:
             early = self.early_touchdown(t, measurement.sole_force)
             if early is not None:
                 self.land(early, self.sole_poses()[self.footholds.side(early)], t, early=True)
+                if self.sim.phase_reset:
+                    self.pg.reset_phase(early, self._sample(t))
         if tick % self.ticks_per_sample == 0:
             self._scheduled_touchdowns(tick // self.ticks_per_sample, t)
         summary = PlanSummary(plan=self.plan, footholds=self.footholds)

@@ -37,6 +37,8 @@ class Footholds:
             they are planned (the ideal plant).
         swing_anchor: step -> (t0 [s], s0): the time and swing fraction of the latest re-timing of
             its touch-down (``mpc.step_timing``; see ``timing.swing_fraction``).
+        scheduled_at_touchdown: step -> the timeline's touch-down sample of a landed step before a
+            later re-timing moved it (``sim.phase_reset``).
     """
 
     def __init__(self, steps: list[Footstep], reference: np.ndarray, timeline: Timeline, T: float,
@@ -54,6 +56,7 @@ class Footholds:
         self.touchdown_time: dict[int, float] = {}
         self.measured = False
         self.swing_anchor: dict[int, tuple[float, float]] = {}
+        self.scheduled_at_touchdown: dict[int, int] = {}
 
     def side(self, step: int) -> str:
         """"left" or "right"."""
@@ -126,10 +129,18 @@ class Footholds:
         """The touch-down of step ``step`` (in swing, not landed) and of every later step moves by
         ``shift`` samples: ``timeline`` is the retimed one; the swing goes on from fraction
         ``s_now`` at time t [s]."""
+        self.shift_later(timeline, step - 1, shift)
+        self.swing_anchor[step] = (t, s_now)
+
+    def shift_later(self, timeline: Timeline, step: int, shift: int) -> None:
+        """The steps after ``step`` land ``shift`` samples later (earlier if negative): ``timeline``
+        is the retimed one (``retime``, ``PatternGenerator.reset_phase``). A landed step keeps, as
+        its scheduled touch-down in the records, the one it had when it landed."""
+        if step in self.touchdown_pose and timeline.touchdown[step] != self.timeline.touchdown[step]:
+            self.scheduled_at_touchdown.setdefault(step, int(self.timeline.touchdown[step]))
         self.timeline = timeline
         self.touchdown = self.touchdown.copy()
-        self.touchdown[step:] += shift
-        self.swing_anchor[step] = (t, s_now)
+        self.touchdown[step + 1:] += shift
 
     def deviation(self) -> float:
         """Largest planar distance [m] of a planned step from its reference now."""
@@ -146,7 +157,7 @@ class Footholds:
             ref = [*map(float, step.position_in_world + origin), float(step.yaw)]
             planned = [*map(float, self.planned_at_touchdown.get(m, self.planned[m]) + origin), float(step.yaw)]
             act = [float(v) for v in self.touchdown_pose[m][:3]] if self.measured else planned
-            scheduled = float(self.timeline.touchdown[m] * self.T)
+            scheduled = float(self.scheduled_at_touchdown.get(m, self.timeline.touchdown[m]) * self.T)
             touched = self.touchdown_time.get(m, scheduled)
             slid = 0.0
             if self.measured and m in self.landed_pose:

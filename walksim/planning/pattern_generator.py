@@ -194,6 +194,18 @@ class PatternGenerator:
         self.footholds.retime(self.timeline, support + 1, shift, t, s_now)
         self._fused_static = {}  # they hold the timeline's arrays
 
+    def reset_phase(self, step: int, k: int) -> int:
+        """Step ``step`` landed early, in sample k: the single support before it ends with sample
+        k and every later phase moves earlier by the samples removed (``Timeline.retimed``); the
+        closing step keeps its time. Returns the shift [samples, <= 0]."""
+        shift = k + 1 - int(self.timeline.touchdown[step])
+        if shift >= 0 or step >= len(self.steps) - 1:
+            return 0
+        self.timeline = self.timeline.retimed(step - 1, shift)
+        self.footholds.shift_later(self.timeline, step, shift)
+        self._fused_static = {}  # they hold the timeline's arrays
+        return shift
+
     def horizon_steps(self, k: int) -> list[int]:
         """The steps in contact at some sample of k..k+N (support polygons the horizon offers)."""
         return self.timeline.horizon_steps(k, self.lipm.N)
