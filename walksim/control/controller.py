@@ -264,7 +264,11 @@ class WalkingController:
 
     def swing_step(self, t: float) -> int | None:
         """The step in swing at time t (single support, not landed yet), else None."""
-        kind, i, _ = self.pg.timeline.phase(self._sample(t))
+        return self.swing_step_at(self._sample(t))
+
+    def swing_step_at(self, k: int) -> int | None:
+        """The step in swing at sample k (single support, not landed yet), else None."""
+        kind, i, _ = self.pg.timeline.phase(k)
         swing = i + 1
         if kind != SS or swing >= len(self.footholds.steps) or swing in self.footholds.landed_pose:
             return None
@@ -426,11 +430,10 @@ class WalkingController:
         plan, once the swing sole has landed, or without ``sim.swing_reach``."""
         if self.reach is None or predicted is None:
             return None
-        kind, i, _ = self.pg.timeline.phase(k)
-        swing = i + 1
-        if kind != SS or swing in self.footholds.landed_pose or swing >= len(self.footholds.steps):
+        swing = self.swing_step_at(k)
+        if swing is None:
             return None
-        stance = self.footholds.pose_in_world(i)
+        stance = self.footholds.pose_in_world(swing - 1)
         com_plan = self.footholds.to_world(predicted[0])
         com_ik = com_plan + self.sim.com_feedback * (com_plan - com[:2])
         towards_swing = 1.0 if self.footholds.side(swing) == "left" else -1.0
