@@ -276,8 +276,8 @@ def test_a_retimed_step_lands_at_its_chosen_time_on_the_robot():
 
 
 def test_phase_reset_ends_the_single_support_with_the_landing_sample():
-    """``PatternGenerator.reset_phase`` after an early touch-down of step 4 in the second sample
-    of its single support's last two: that single support ends with the landing's sample, every
+    """``PatternGenerator.reset_phase`` after an early touch-down of step 4 in the first of the
+    last two samples of the single support before it: that single support ends with the landing's sample, every
     later touch-down and lift-off moves earlier by the samples removed, the landed step stays
     fixed from its landing sample, its record keeps the schedule it landed against, and the
     closing step is never reset."""
@@ -321,8 +321,9 @@ def test_phase_reset_on_the_robot_lifts_the_next_swing_off_sooner():
     early = [f for f in runs[True].footsteps if f.scheduled_time - f.touchdown_time >= 0.1 - 1e-9]
     assert early, "no step landed a whole sample early: the test proves nothing"
     m = early[0].index
-    T = 0.1
-    removed = int(np.floor((steps[m].scheduled_time - steps[m].touchdown_time) / T + 1e-9))
+    T = load_scenario(path).lipm.T
+    # the sample the step was scheduled in, less one, less the sample it landed in
+    removed = round(steps[m].scheduled_time / T) - 1 - int(np.floor(steps[m].touchdown_time / T + 1e-9))
     assert steps[m].scheduled_time == pytest.approx(nominal[m])
     assert removed >= 1
     assert steps[m + 1].scheduled_time == pytest.approx(nominal[m + 1] - removed * T)

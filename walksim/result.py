@@ -22,7 +22,8 @@ class FootstepRecord:
         actual: [x, y, yaw] measured after touch-down, or None.
         touchdown_time: when it touched down [s]: when its sole took ``sim.touchdown_force`` of
             the weight if that came before the timeline's touch-down, else the timeline's.
-        scheduled_time: the timeline's touch-down [s] (with ``mpc.step_timing``, the chosen one).
+        scheduled_time: the timeline's touch-down [s] (with ``mpc.step_timing``, the chosen one; with
+            ``sim.phase_reset``, the one the step landed against, before the reset moved it).
         slid: planar distance [m] from ``actual`` to where the sole was last measured while it
             supported the robot (``sim.support_relocalise``; 0 on the ideal plant).
     """

@@ -37,8 +37,8 @@ class Footholds:
             they are planned (the ideal plant).
         swing_anchor: step -> (t0 [s], s0): the time and swing fraction of the latest re-timing of
             its touch-down (``mpc.step_timing``; see ``timing.swing_fraction``).
-        scheduled_at_touchdown: step -> the timeline's touch-down sample of a landed step before a
-            later re-timing moved it (``sim.phase_reset``).
+        scheduled_at_touchdown: step -> the timeline's touch-down sample that a landed step landed
+            against, where a re-timing at or after its landing moved it (``sim.phase_reset``).
     """
 
     def __init__(self, steps: list[Footstep], reference: np.ndarray, timeline: Timeline, T: float,
@@ -152,12 +152,13 @@ class Footholds:
         origin = self.origin_in_world
         records = []
         for m, step in enumerate(self.steps):
-            if m < 2 or self.timeline.touchdown[m] > landed_upto or (self.measured and m not in self.touchdown_pose):
+            scheduled_sample = self.scheduled_at_touchdown.get(m, self.timeline.touchdown[m])
+            if m < 2 or scheduled_sample > landed_upto or (self.measured and m not in self.touchdown_pose):
                 continue
             ref = [*map(float, step.position_in_world + origin), float(step.yaw)]
             planned = [*map(float, self.planned_at_touchdown.get(m, self.planned[m]) + origin), float(step.yaw)]
             act = [float(v) for v in self.touchdown_pose[m][:3]] if self.measured else planned
-            scheduled = float(self.scheduled_at_touchdown.get(m, self.timeline.touchdown[m]) * self.T)
+            scheduled = float(scheduled_sample * self.T)
             touched = self.touchdown_time.get(m, scheduled)
             slid = 0.0
             if self.measured and m in self.landed_pose:

@@ -195,9 +195,11 @@ class PatternGenerator:
         self._fused_static = {}  # they hold the timeline's arrays
 
     def reset_phase(self, step: int, k: int) -> int:
-        """Step ``step`` landed early, in sample k: the single support before it ends with sample
-        k and every later phase moves earlier by the samples removed (``Timeline.retimed``); the
-        closing step keeps its time. Returns the shift [samples, <= 0]."""
+        """Step ``step``, landed early in sample k (``Footholds.touch_down`` first, so that its record
+        keeps the schedule it landed against): the single support before it ends with sample k
+        and every later phase, the closing step's included, moves earlier by the samples removed
+        (``Timeline.retimed``). An early landing of the closing step itself resets nothing.
+        Returns the shift [samples, <= 0]."""
         shift = k + 1 - int(self.timeline.touchdown[step])
         if shift >= 0 or step >= len(self.steps) - 1:
             return 0
