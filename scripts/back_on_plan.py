@@ -28,16 +28,22 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(job: tuple[str, list[str], str, float, float, float, int, float]) -> tuple[bool, int | None, int]:
-    """(survived, steps after the push until back on the references or None, landed steps after
-    the push) of one pushed run."""
+def _pushed(path: str, base: list[str], formulation: str, direction: float, phase: float, impulse: float, step: int):
+    """(scenario, result) of the scenario at ``path`` (with the overrides ``base``) pushed 0.1 s,
+    ``impulse`` [N s] towards ``direction`` [deg], at ``phase`` of step ``step``."""
     from walksim.app.sweep import push_overrides
     from walksim.scenario import load_scenario
     from walksim.simulate import simulate
 
-    path, base, formulation, direction, phase, impulse, step, tol = job
     scenario = load_scenario(path, [*base, f"pushes.0.step={step}", *push_overrides(direction, phase, 0.1, impulse)])
-    result = simulate(scenario, formulation)
+    return scenario, simulate(scenario, formulation)
+
+
+def _run(job: tuple[str, list[str], str, float, float, float, int, float]) -> tuple[bool, int | None, int]:
+    """(survived, steps after the push until back on the references or None, landed steps after
+    the push) of one pushed run."""
+    path, base, formulation, direction, phase, impulse, step, tol = job
+    _, result = _pushed(path, base, formulation, direction, phase, impulse, step)
     after = [f for f in result.footsteps if f.index > step]
     off = [n for n, f in enumerate(after, start=1)
            if max(abs(f.planned[0] - f.reference[0]), abs(f.planned[1] - f.reference[1])) > tol]
@@ -50,12 +56,7 @@ def _show(path: str, base: list[str], formulation: str, direction: float, phase:
     """Print one pushed run step by step (``--run``)."""
     import numpy as np
 
-    from walksim.app.sweep import push_overrides
-    from walksim.scenario import load_scenario
-    from walksim.simulate import simulate
-
-    scenario = load_scenario(path, [*base, f"pushes.0.step={step}", *push_overrides(direction, phase, 0.1, impulse)])
-    result = simulate(scenario, formulation)
+    scenario, result = _pushed(path, base, formulation, direction, phase, impulse, step)
     zone = scenario.mpc.safety_zone
     print(f"{formulation} {impulse} N s at {direction:g} deg, phase {phase} of step {step}: "
           + (f"fell at {result.fall_time:.2f} s" if result.fell else "no fall") + f"; safety zone {zone}")

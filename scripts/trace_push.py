@@ -41,7 +41,6 @@ class _Trace(Observer):
         self.rows.append((record.time, [robot.joint_names[j] for j in at_bound], record.plan.ik_residual,
                           sum(record.contact.force_by_side.values())))
 
-
     def _tick_line(self, record) -> str:
         data, footholds = self.plant.data, record.plan.footholds
         soles = []

@@ -190,9 +190,8 @@ class PatternGenerator:
     def retime(self, support: int, shift: int, t: float, s_now: float) -> None:
         """Move the touch-down of step support + 1 (in swing) and of every later step by ``shift``
         samples (``Timeline.retimed``), the swing going on from fraction ``s_now`` at time t [s]."""
-        self.timeline = self.timeline.retimed(support, shift)
+        self._retime_timeline(support, shift)
         self.footholds.retime(self.timeline, support + 1, shift, t, s_now)
-        self._fused_static = {}  # they hold the timeline's arrays
 
     def reset_phase(self, step: int, k: int) -> int:
         """Step ``step``, landed early in sample k (``Footholds.touch_down`` first, so that its record
@@ -203,10 +202,15 @@ class PatternGenerator:
         shift = k + 1 - int(self.timeline.touchdown[step])
         if shift >= 0 or step >= len(self.steps) - 1:
             return 0
-        self.timeline = self.timeline.retimed(step - 1, shift)
+        self._retime_timeline(step - 1, shift)
         self.footholds.shift_later(self.timeline, step, shift)
-        self._fused_static = {}  # they hold the timeline's arrays
         return shift
+
+    def _retime_timeline(self, support: int, shift: int) -> None:
+        """The timeline with the single support on step ``support`` ``shift`` samples longer
+        (``Timeline.retimed``), and the compiled iteration's inputs built again from it."""
+        self.timeline = self.timeline.retimed(support, shift)
+        self._fused_static = {}  # they hold the timeline's arrays
 
     def horizon_steps(self, k: int) -> list[int]:
         """The steps in contact at some sample of k..k+N (support polygons the horizon offers)."""
