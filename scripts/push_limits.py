@@ -31,13 +31,13 @@ from statistics import median
 
 import numpy as np
 
-from walksim.planning.capture import largest_capturable_impulse, sole_extent
+from pendulum_gain import StateAtPush, yardstick
 from walksim.app.sweep import largest_survived, survives
+from walksim.planning.capture import sole_extent
 from walksim.planning.footsteps import reference_footsteps
-from walksim.plants.mujoco_plant import sole_pose_in_world
-from walksim.plants.robot import SOLE_FRAMES, Robot
+from walksim.plants.robot import Robot
 from walksim.scenario import load_scenario
-from walksim.simulate import Observer, simulate
+from walksim.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -56,54 +56,18 @@ def lateral_direction(scenario, step: int) -> float:
     return math.degrees(support.yaw) + (90.0 if support.side == "right" else -90.0)
 
 
-class _StateAtPush(Observer):
-    """An observer that keeps, at the end of the first tick at or after ``t_push`` [s], the
-    controller, the measured CoM position and velocity (2,) in the world [m, m/s], and per side
-    the sole's pose (x, y, yaw) in the world and its rectangle (centre in the sole frame, half
-    sizes (2,) [m])."""
-
-    def __init__(self, t_push: float):
-        self.t_push, self.ctrl, self.found = t_push, None, False
-
-    def start(self, scenario, plant, controller) -> None:
-        self.ctrl = controller
-
-    def tick(self, record) -> None:
-        if self.found or record.time < self.t_push - 1e-9:
-            return
-        self.found = True
-        data = record.plant.data
-        com, com_velocity = self.ctrl.measure_com(record.after)
-        self.com, self.com_velocity = com[:2], com_velocity[:2]
-        self.soles, self.rectangles = {}, {}
-        for side, name in SOLE_FRAMES.items():
-            site, geom = data.site(name), data.geom(name)
-            self.soles[side] = sole_pose_in_world(data, name)
-            self.rectangles[side] = ((site.xmat.reshape(3, 3).T @ (geom.xpos - site.xpos))[:2],
-                                     data.model.geom(name).size[:2].copy())
-
-
 def lipm_with_next_step(args) -> tuple[float, float]:
-    """The LIPM yardstick [N s] at this step (walksim.planning.capture): the largest impulse of the push,
-    with the CoM state measured at its start time on the robot walking without it (``fixed``),
-    the ZMP at the stance sole's edge until the swing sole's scheduled touch-down and the capture
-    point then inside that sole at its reference; and the same with that sole ``displacement`` [m]
-    further out along the push."""
+    """The LIPM yardstick [N s] at this step (``pendulum_gain.yardstick``): the largest impulse of
+    the push, with the CoM state measured at its start time on the robot walking without it
+    (``fixed``), the ZMP at the stance sole's edge until the swing sole's scheduled touch-down and
+    the capture point then inside that sole at its reference; and the same with that sole
+    ``displacement`` [m] further out along the push."""
     path, step, direction, duration, displacement = args
     scenario = load_scenario(path, [f"pushes.0.step={step}", "pushes.0.phase=0.5"])
-    t_push = scenario.pushes[0].start
-    probe = _StateAtPush(t_push)
+    probe = StateAtPush(scenario.pushes[0].start)
     simulate(scenario, "fixed", observers=[probe], push=False)
-    ctrl, omega = probe.ctrl, scenario.lipm.omega
-    support, swing = ctrl.footholds.steps[step], ctrl.footholds.steps[step + 1]
     u = np.array([np.cos(np.radians(direction)), np.sin(np.radians(direction))])
-    xi_0 = float(u @ (probe.com + probe.com_velocity / omega))
-    zmp = sole_extent(probe.soles[support.side], *probe.rectangles[support.side], u)
-    swing_reference = np.r_[ctrl.footholds.to_world(swing.position_in_world), swing.yaw]
-    far_edge = sole_extent(swing_reference, *probe.rectangles[swing.side], u)
-    tau = float(ctrl.footholds.timeline.touchdown[step + 1]) * ctrl.lipm.T - t_push
-    return tuple(largest_capturable_impulse(xi_0, zmp, far_edge + d, duration, tau, ctrl.robot.mass, omega)
-                 for d in (0.0, displacement))
+    return tuple(yardstick(probe, step, direction, duration, [np.zeros(2), displacement * u]))
 
 
 def main() -> None:
