@@ -7,13 +7,16 @@
 For every (direction, phase, step) of the sweep's CSV the yardstick (``walksim.planning.capture``)
 takes the CoM state measured at the push's start on the robot walking without it (``fixed``), the
 ZMP at the stance sole's edge along the push until the swing sole's scheduled touch-down, and the
-largest impulse whose capture point then lies inside the swing sole: at its reference, and moved
-as far along the push as the formulations may move it, that is inside the safety zone (13) (in
-the stance sole's frame, x within the zone's x range less the step, sideways from its inward to
-its outward bound) and, per axis, no farther than ``mpc.max_swing_speed`` times the time from
-the push to the landing point's freeze (``sim.landing_freeze``). The promised gain is the second
-impulse less the first; the measured gain a formulation's limit less ``fixed``'s at that step.
-Per cell (medians over the steps) it prints both and their ratio, and it counts the cells where
+largest impulse whose capture point then lies inside the two soles' hull (along the push, behind
+the farther of their edges) with the swing sole at its reference, and moved as far along the push
+as the formulations may move it, that is inside the safety zone (13) (in the stance sole's frame,
+x within the zone's x range less the step, sideways from its inward to its outward bound) and,
+per axis, no farther than ``mpc.max_swing_speed`` times the time from the push to the landing
+point's freeze (``sim.landing_freeze``). The leg's reach (``sim.swing_reach``, which depends on
+where the CoM is as the push moves it) is left out: sideways the promise is an upper bound. The
+promised gain is the second impulse less the first; the measured gain a formulation's limit
+less ``fixed``'s at that step. Per cell it prints both, each the median over the steps of the
+per-step differences, and their ratio, and it counts the cells where
 the yardstick promises more than the sweep's resolution and the measured gain is below
 ``--share`` of it. The same ``--set`` as the sweep's, so that the state is that of the gait swept.
 """
@@ -21,7 +24,6 @@ the yardstick promises more than the sweep's resolution and the measured gain is
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import os
 from multiprocessing import Pool
@@ -30,6 +32,7 @@ from statistics import median
 
 import numpy as np
 
+from walksim.app.figures import read_sweep_csv
 from walksim.planning.capture import largest_capturable_impulse, sole_extent
 from walksim.plants.mujoco_plant import sole_pose_in_world
 from walksim.plants.robot import SOLE_FRAMES
@@ -71,7 +74,10 @@ def yardstick(probe: StateAtPush, step: int, direction_deg: float, duration: flo
     """The LIPM's largest capturable impulse [N s] of a push of ``duration`` [s] along
     ``direction_deg`` [deg, world] that starts at the probe's time in the single support of
     ``step``, with the swing sole at its reference moved by each of ``displacements`` ((2,) [m]
-    in the world)."""
+    in the world). Captured means the capture point at touch-down inside the double support's
+    hull, so along the push it may reach the farther of the two soles' edges: pushed backwards or
+    towards the stance side that is the stance sole's (the ZMP's own edge; a capture point that
+    stays behind it needs no step)."""
     ctrl, omega = probe.ctrl, probe.ctrl.lipm.omega
     support, swing = ctrl.footholds.steps[step], ctrl.footholds.steps[step + 1]
     u = np.array([np.cos(np.radians(direction_deg)), np.sin(np.radians(direction_deg))])
@@ -80,7 +86,7 @@ def yardstick(probe: StateAtPush, step: int, direction_deg: float, duration: flo
     reference = np.r_[ctrl.footholds.to_world(swing.position_in_world), swing.yaw]
     far_edge = sole_extent(reference, *probe.rectangles[swing.side], u)
     tau = float(ctrl.footholds.timeline.touchdown[step + 1]) * ctrl.lipm.T - probe.t_push
-    return [largest_capturable_impulse(xi_0, zmp, far_edge + float(u @ d), duration, tau, ctrl.robot.mass, omega)
+    return [largest_capturable_impulse(xi_0, zmp, max(zmp, far_edge + float(u @ d)), duration, tau, ctrl.robot.mass, omega)
             for d in displacements]
 
 
@@ -134,14 +140,10 @@ def main() -> None:
     parser.add_argument("--resolution", type=float, default=0.1, help="the sweep's resolution [N s]")
     parser.add_argument("--share", type=float, default=0.8, help="of the promised gain that counts as realised")
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--markdown", action="store_true", help="also the cells that promise a gain as a markdown table")
     args = parser.parse_args()
-    with open(args.frontier, newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r["status"] == "ok"]
-    limits = {}  # (formulation, direction, phase) -> {step: impulse}
-    for r in rows:
-        steps = [int(s) for s in r["steps"].split()]
-        values = [float(v) for v in r["impulse_by_step_Ns"].split()]
-        limits[(r["formulation"], float(r["direction_deg"]), float(r["phase"]))] = dict(zip(steps, values))
+    limits = {(c.formulation, c.direction_deg, c.phase): dict(zip(c.steps, c.impulse_by_step))
+              for c in read_sweep_csv(args.frontier) if c.status == "ok"}  # -> {step: impulse [N s]}
     directions = sorted({d for _, d, _ in limits})
     phases = sorted({p for _, _, p in limits})
     steps = sorted({s for v in limits.values() for s in v})
@@ -155,6 +157,7 @@ def main() -> None:
           + "  ".join(f"{f + ' gain':>10} {'share':>6}" for f in forms))
     short = {f: [] for f in forms}
     promising = 0
+    table = [f"| cell | promised [N s] | {' | '.join(forms)} |", "|---" * (len(forms) + 2) + "|"]
     for p in phases:
         for d in directions:
             promised = median(sticks[(p, s, d)][1] - sticks[(p, s, d)][0] for s in steps)
@@ -162,24 +165,30 @@ def main() -> None:
             line = (f"{d:6g} deg {p:4g}  {median(sticks[(p, s, d)][0] for s in steps):9.2f} "
                     f"{median(sticks[(p, s, d)][1] for s in steps):6.2f} {promised:9.2f} "
                     f"{median(fixed.values()) if fixed else math.nan:6.2f}  ")
-            cells = []
+            cells, row = [], []
             counts = promised > args.resolution + 1e-9
             promising += counts
             for f in forms:
                 mine = limits.get((f, d, p))
                 if not (mine and fixed):
                     cells.append(f"{'-':>10} {'-':>6}")
+                    row.append("-")
                     continue
                 gain = median(mine[s] - fixed[s] for s in steps)
                 share = gain / promised if promised > 1e-9 else math.nan
                 cells.append(f"{gain:+10.2f} {share * 100:5.0f}%")
+                row.append(f"{gain:+.2f}" + (f" ({share * 100:.0f} %)" if gain > 0 else ""))
                 if counts and gain < args.share * promised - 1e-9:
                     short[f].append(f"{d:g} deg {p:g}")
             print(line + "  ".join(cells))
+            if counts:
+                table.append(f"| {d:g} deg, {p:g} | {promised:.2f} | {' | '.join(row)} |")
     print(f"cells where the yardstick promises more than {args.resolution:g} N s: {promising} of "
           f"{len(phases) * len(directions)}; below {args.share * 100:.0f} % of it:")
     for f in forms:
         print(f"  {f:5s} {len(short[f])}" + (f" ({', '.join(short[f])})" if short[f] else ""))
+    if args.markdown:
+        print("\n".join(["", *table]))
 
 
 if __name__ == "__main__":

@@ -34,7 +34,8 @@ class _Trace(Observer):
         self.robot, self.plant, self.controller = plant.robot, plant, controller
 
     def tick(self, record):
-        if self.ticks is not None and self.ticks[0] <= record.time <= self.ticks[1]:
+        # half a microsecond either side: tick times are sums of periods, not the decimals typed
+        if self.ticks is not None and self.ticks[0] - 5e-7 <= record.time <= self.ticks[1] + 5e-7:
             print(self._tick_line(record))
         robot, targets = self.robot, record.command.joint_targets
         at_bound = np.flatnonzero((targets <= robot.joint_lower + 1e-4) | (targets >= robot.joint_upper - 1e-4))
