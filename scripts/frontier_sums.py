@@ -1,6 +1,6 @@
 """Sums of a push-recovery frontier against ``fixed``, and the cells where a formulation is worse.
 
-    python scripts/frontier_sums.py docs/recovery_frontier.csv [AFTER.csv] [--resolution 0.1]
+    python scripts/frontier_sums.py docs/recovery_frontier.csv [AFTER.csv] [--resolution 0.1] [--markdown]
 
 Reads the CSV of ``walksim sweep`` (its ``impulse_max`` column: the median over ``--steps`` of
 "every tried impulse survived below it" [N s]). Prints, per formulation, the sum over the cells
@@ -39,15 +39,31 @@ def summary(cells: dict, resolution: float) -> list[str]:
     return lines
 
 
+def markdown(cells: dict) -> str:
+    """Every cell's limits [N s], with the ratio to ``fixed``'s, as a markdown table."""
+    forms = list(dict.fromkeys(f for f, _, _ in cells))
+    keys = sorted({(d, p) for _, d, p in cells}, key=lambda k: (k[1], k[0]))
+    rows = [f"| cell | {' | '.join(forms)} |", "|---" * (len(forms) + 1) + "|"]
+    for d, p in keys:
+        fixed = cells.get(("fixed", d, p))
+        row = [f"{cells[(f, d, p)]:.2f}" + ("" if f == "fixed" or not fixed else f" (x{cells[(f, d, p)] / fixed:.2f})")
+               if (f, d, p) in cells else "-" for f in forms]
+        rows.append(f"| {d:g} deg, {p:g} | {' | '.join(row)} |")
+    return "\n".join(rows)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("before")
     p.add_argument("after", nargs="?")
     p.add_argument("--resolution", type=float, default=0.1)
+    p.add_argument("--markdown", action="store_true", help="also the first CSV's cells as a markdown table")
     args = p.parse_args()
     before = read(args.before)
     print(f"{args.before}:")
     print("\n".join("  " + line for line in summary(before, args.resolution)))
+    if args.markdown:
+        print(markdown(before))
     if not args.after:
         return
     after = read(args.after)

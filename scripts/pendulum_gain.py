@@ -85,7 +85,9 @@ def yardstick(probe: StateAtPush, step: int, direction_deg: float, duration: flo
     zmp = sole_extent(probe.soles[support.side], *probe.rectangles[support.side], u)
     reference = np.r_[ctrl.footholds.to_world(swing.position_in_world), swing.yaw]
     far_edge = sole_extent(reference, *probe.rectangles[swing.side], u)
-    tau = float(ctrl.footholds.timeline.touchdown[step + 1]) * ctrl.lipm.T - probe.t_push
+    tau = round(float(ctrl.footholds.timeline.touchdown[step + 1]) * ctrl.lipm.T - probe.t_push, 9)  # a push may end at it
+    if duration > tau:  # the push outlasts the single support: outside the yardstick's model
+        return [math.nan] * len(displacements)
     return [largest_capturable_impulse(xi_0, zmp, max(zmp, far_edge + float(u @ d)), duration, tau, ctrl.robot.mass, omega)
             for d in displacements]
 
@@ -183,6 +185,9 @@ def main() -> None:
             print(line + "  ".join(cells))
             if counts:
                 table.append(f"| {d:g} deg, {p:g} | {promised:.2f} | {' | '.join(row)} |")
+    outside = sum(math.isnan(sticks[(p, s, d)][0]) for p in phases for d in directions for s in steps)
+    if outside:
+        print(f"(nan: in {outside} of the (direction, phase, step) probes the {args.duration:g} s push outlasts the single support, which the yardstick does not cover)")
     print(f"cells where the yardstick promises more than {args.resolution:g} N s: {promising} of "
           f"{len(phases) * len(directions)}; below {args.share * 100:.0f} % of it:")
     for f in forms:
