@@ -134,3 +134,22 @@ def test_ik_runs_on_talos_from_example_robot_data():
     ik = WholeBodyIK(model, feet, "torso_2_link", q, max_iterations=30)
     result = ik.solve(q, targets)
     assert result.converged and result.residual < 1e-3, result
+
+
+def test_the_iteration_cap_bounds_the_iterations_and_reaches_the_controller(nao):
+    """``sim.ik_max_iterations`` is the controller's IK cap, and no solve iterates beyond its cap:
+    from home towards a foot target 0.3 m away (unreachable) the solve stops at the cap."""
+    from walksim.scenario import load_scenario
+    from walksim.simulate import make_controller, make_plant
+
+    scenario = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "walk_forward.toml",
+                             ["sim.ik_max_iterations=3"])
+    plant = make_plant(scenario)
+    assert make_controller(scenario, "l1", plant, plant.reset()).ik.max_iterations == 3
+    model, q_home = nao
+    com0, feet0 = _poses(model, q_home)
+    targets = IkTargets(com0.copy(), {f: p.copy() for f, p in feet0.items()})
+    targets.feet["l_sole"].translation = feet0["l_sole"].translation + np.array([0.3, 0.0, 0.0])
+    for cap in (1, 3, 12):
+        result = WholeBodyIK(model, FEET, "torso", q_home, max_iterations=cap).solve(q_home, targets)
+        assert result.iterations == cap and not result.converged

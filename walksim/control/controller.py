@@ -81,7 +81,7 @@ class WalkingController:
                                    origin_in_world=origin, xi_bound=scenario.sim.xi_bound, timing=timing)
         self.footholds = self.pg.footholds
         self.com_height = float(pin.centerOfMass(model, self.data, q0)[2])
-        self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0)
+        self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0, max_iterations=scenario.sim.ik_max_iterations)
         self.q_ik = q0
         sim = scenario.sim
         self.sim = sim
