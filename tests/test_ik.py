@@ -139,11 +139,12 @@ def test_ik_runs_on_talos_from_example_robot_data():
 def test_the_iteration_cap_bounds_the_iterations_and_reaches_the_controller(nao):
     """``sim.ik_max_iterations`` is the controller's IK cap, and no solve iterates beyond its cap:
     from home towards a foot target 0.3 m away (unreachable) the solve stops at the cap."""
+    from walksim.resources import scenarios_dir
     from walksim.scenario import load_scenario
     from walksim.simulate import make_controller, make_plant
 
-    scenario = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "walk_forward.toml",
-                             ["sim.ik_max_iterations=3"])
+    # the shipped scenario: the tests also run against the installed wheel
+    scenario = load_scenario(scenarios_dir() / "walk_forward.toml", ["sim.ik_max_iterations=3"])
     plant = make_plant(scenario)
     assert make_controller(scenario, "l1", plant, plant.reset()).ik.max_iterations == 3
     model, q_home = nao
