@@ -16,9 +16,8 @@ point's freeze (``sim.landing_freeze``). The leg's reach (``sim.swing_reach``, w
 where the CoM is as the push moves it) is left out: sideways the promise is an upper bound. The
 promised gain is the second impulse less the first; the measured gain a formulation's limit
 less ``fixed``'s at that step. Per cell it prints both, each the median over the steps of the
-per-step differences, and their ratio, and it counts the cells where
-the yardstick promises more than the sweep's resolution and the measured gain is below
-``--share`` of it. The same ``--set`` as the sweep's, so that the state is that of the gait swept.
+per-step differences, and their ratio, and it counts the cells where the yardstick promises more
+than the sweep's resolution and the measured gain is below ``--share`` of it. The same ``--set`` as the sweep's, so that the state is that of the gait swept.
 """
 
 from __future__ import annotations
@@ -34,6 +33,7 @@ import numpy as np
 
 from walksim.app.figures import read_sweep_csv
 from walksim.planning.capture import largest_capturable_impulse, sole_extent
+from walksim.planning.footsteps import rotation
 from walksim.plants.mujoco_plant import sole_pose_in_world
 from walksim.plants.robot import SOLE_FRAMES
 from walksim.scenario import load_scenario
@@ -99,8 +99,7 @@ def farthest_displacement(probe: StateAtPush, step: int, direction_deg: float) -
     ctrl = probe.ctrl
     mpc, sim, timeline = ctrl.scenario.mpc, ctrl.sim, ctrl.footholds.timeline
     support, swing = ctrl.footholds.steps[step], ctrl.footholds.steps[step + 1]
-    yaw = support.yaw
-    axes = np.array([[np.cos(yaw), np.sin(yaw)], [-np.sin(yaw), np.cos(yaw)]])  # rows: the stance frame's x, y
+    axes = rotation(support.yaw).T  # rows: the stance frame's x, y
     outward = 1.0 if swing.side == "left" else -1.0
     rel = axes @ (swing.position_in_world - support.position_in_world)  # the reference step in the stance frame
     lift, land = int(timeline.liftoff[step - 1]) * ctrl.lipm.T, int(timeline.touchdown[step + 1]) * ctrl.lipm.T

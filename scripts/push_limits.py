@@ -60,8 +60,9 @@ def lipm_with_next_step(args) -> tuple[float, float]:
     """The LIPM yardstick [N s] at this step (``pendulum_gain.yardstick``): the largest impulse of
     the push, with the CoM state measured at its start time on the robot walking without it
     (``fixed``), the ZMP at the stance sole's edge until the swing sole's scheduled touch-down and
-    the capture point then inside that sole at its reference; and the same with that sole
-    ``displacement`` [m] further out along the push."""
+    the capture point then inside the soles' hull (sideways towards the swing foot: inside the
+    swing sole) with that sole at its reference; and the same with it ``displacement`` [m] further
+    out along the push."""
     path, step, direction, duration, displacement = args
     scenario = load_scenario(path, [f"pushes.0.step={step}", "pushes.0.phase=0.5"])
     probe = StateAtPush(scenario.pushes[0].start)
