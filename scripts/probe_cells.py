@@ -10,6 +10,17 @@ direction [deg, world], phase of the single support) at each step is searched wi
 own scan (0.25 N s, refined to 0.1 N s, up to 10 N s) on the scenario's 0.1 s push, and the line
 gives the limit at each step and their median [N s]. Not a substitute for the frontier: a
 variant is kept or rejected on the frontier's sums (docs/push_recovery.md).
+
+    python scripts/probe_cells.py fixed,l1 45:0.25,90:0.5 3,5,7 --grid 2.0:4.5:0.05
+
+``--grid LO:HI:STEP`` runs every impulse of that grid instead of the search, since near the limit
+survival is not monotone in the impulse (holes: a run falls at 3.3 N s and survives 3.25 and
+3.35-3.45), so the searched limit depends on which impulses the scan happens to try. Per cell
+and step it prints the survived share of the grid and the survival area, LO + STEP times (the
+survived grid points - 1): the largest impulse that a survival monotone in the impulse, with the
+same count, would reach, which is what the search's limit means. Each line ends with the median
+over the steps. The area assumes that every impulse below LO survives; a line says so where LO
+itself falls.
 """
 
 from __future__ import annotations
@@ -36,6 +47,19 @@ def limit(job: tuple) -> float:
     return found.safe
 
 
+def survived(job: tuple) -> bool:
+    """Whether one (scenario, overrides, formulation, direction, phase, step, duration, impulse)
+    survives."""
+    path, overrides, formulation, direction, phase, step, duration, impulse = job
+    return survives(path, [*overrides, f"pushes.0.step={step}"], formulation, direction, phase, duration, impulse)
+
+
+def grid_points(spec: str) -> list[float]:
+    """The impulses [N s] of ``LO:HI:STEP``, both ends included."""
+    lo, hi, step = (float(v) for v in spec.split(":"))
+    return [round(lo + n * step, 9) for n in range(int(round((hi - lo) / step)) + 1)]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("formulations", help="comma separated")
@@ -45,12 +69,34 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--duration", type=float, default=0.1, help="push duration [s]")
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--grid", metavar="LO:HI:STEP", help="run every impulse of this grid [N s] instead of the search")
     args = parser.parse_args()
     forms = args.formulations.split(",")
     cells = [tuple(float(v) for v in c.split(":")) for c in args.cells.split(",")]
     steps = [int(s) for s in args.steps.split(",")]
     path = os.path.abspath(args.scenario)
     jobs = [(path, tuple(args.set), f, d, p, s, args.duration) for f in forms for d, p in cells for s in steps]
+    if args.grid:
+        grid = grid_points(args.grid)
+        runs = [(*job, x) for job in jobs for x in grid]
+        with ProcessPoolExecutor(args.jobs) as pool:
+            outcome = dict(zip(runs, pool.map(survived, runs, chunksize=4)))
+        step_size = grid[1] - grid[0]
+        print(f"{Path(path).name} {' '.join(args.set)}: survived share of {args.grid} [N s] and survival area "
+              f"at steps {args.steps}, median")
+        for f in forms:
+            for d, p in cells:
+                shares, areas, notes = [], [], []
+                for s in steps:
+                    ok = [outcome[(path, tuple(args.set), f, d, p, s, args.duration, x)] for x in grid]
+                    shares.append(sum(ok) / len(ok))
+                    areas.append(grid[0] + step_size * (sum(ok) - 1))
+                    if not ok[0]:
+                        notes.append(f"falls at {grid[0]:g} at step {s}")
+                print(f"{f:6s} {d:5g} deg {p:4g}  share " + " ".join(f"{v:.2f}" for v in shares)
+                      + "  area " + " ".join(f"{v:.2f}" for v in areas) + f"   {statistics.median(areas):.2f}"
+                      + (f"  ({'; '.join(notes)})" if notes else ""))
+        return
     with ProcessPoolExecutor(args.jobs) as pool:
         limits = dict(zip(jobs, pool.map(limit, jobs)))
     print(f"{Path(path).name} {' '.join(args.set)}: largest survived impulse [N s] at steps {args.steps}, median")
