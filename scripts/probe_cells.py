@@ -16,11 +16,11 @@ variant is kept or rejected on the frontier's sums (docs/push_recovery.md).
 ``--grid LO:HI:STEP`` runs every impulse of that grid instead of the search, since near the limit
 survival is not monotone in the impulse (holes: a run falls at 3.3 N s and survives 3.25 and
 3.35-3.45), so the searched limit depends on which impulses the scan happens to try. Per cell
-and step it prints the survived share of the grid and the survival area, LO + STEP times (the
-survived grid points - 1): the largest impulse that a survival monotone in the impulse, with the
-same count, would reach, which is what the search's limit means. Each line ends with the median
-over the steps. The area assumes that every impulse below LO survives; a line says so where LO
-itself falls.
+and step it prints the survived share of the grid and the survival area (``walksim.app.search.grid``,
+as ``walksim sweep --grid-from``): LO + STEP times (the survived grid points - 1), the largest
+impulse that a survival monotone in the impulse, with the same count, would reach, which is what
+the search's limit means. Each line ends with the median over the steps, and says where LO fell
+or HI survived.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ import statistics
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from walksim.app.search import run_search, scan
+from walksim.app.search import grid, run_search, scan
 from walksim.app.sweep import MAX_IMPULSE, SCAN_STEP, survives
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,12 +54,6 @@ def survived(job: tuple) -> bool:
     return survives(path, [*overrides, f"pushes.0.step={step}"], formulation, direction, phase, duration, impulse)
 
 
-def grid_points(spec: str) -> list[float]:
-    """The impulses [N s] of ``LO:HI:STEP``, both ends included."""
-    lo, hi, step = (float(v) for v in spec.split(":"))
-    return [round(lo + n * step, 9) for n in range(int(round((hi - lo) / step)) + 1)]
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("formulations", help="comma separated")
@@ -77,25 +71,24 @@ def main() -> None:
     path = os.path.abspath(args.scenario)
     jobs = [(path, tuple(args.set), f, d, p, s, args.duration) for f in forms for d, p in cells for s in steps]
     if args.grid:
-        grid = grid_points(args.grid)
-        runs = [(*job, x) for job in jobs for x in grid]
+        lo, hi, step = (float(v) for v in args.grid.split(":"))
+        impulses = next(grid(lo, step, hi))  # the search asks for every impulse at once
+        runs = [(*job, x) for job in jobs for x in impulses]
         with ProcessPoolExecutor(args.jobs) as pool:
             outcome = dict(zip(runs, pool.map(survived, runs, chunksize=4)))
-        step_size = grid[1] - grid[0]
         print(f"{Path(path).name} {' '.join(args.set)}: survived share of {args.grid} [N s] and survival area "
               f"at steps {args.steps}, median")
         for f in forms:
             for d, p in cells:
-                shares, areas, notes = [], [], []
+                shares, found = [], []
                 for s in steps:
-                    ok = [outcome[(path, tuple(args.set), f, d, p, s, args.duration, x)] for x in grid]
-                    shares.append(sum(ok) / len(ok))
-                    areas.append(grid[0] + step_size * (sum(ok) - 1))
-                    if not ok[0]:
-                        notes.append(f"falls at {grid[0]:g} at step {s}")
+                    ok = {x: outcome[(path, tuple(args.set), f, d, p, s, args.duration, x)] for x in impulses}
+                    shares.append(sum(ok.values()) / len(ok))
+                    found.append(run_search(grid(lo, step, hi), ok.__getitem__)[0])
+                notes = "; ".join(f"step {s}: {n.note}" for s, n in zip(steps, found) if n.note)
                 print(f"{f:6s} {d:5g} deg {p:4g}  share " + " ".join(f"{v:.2f}" for v in shares)
-                      + "  area " + " ".join(f"{v:.2f}" for v in areas) + f"   {statistics.median(areas):.2f}"
-                      + (f"  ({'; '.join(notes)})" if notes else ""))
+                      + "  area " + " ".join(f"{n.safe:.2f}" for n in found)
+                      + f"   {statistics.median(n.safe for n in found):.2f}" + (f"  ({notes})" if notes else ""))
         return
     with ProcessPoolExecutor(args.jobs) as pool:
         limits = dict(zip(jobs, pool.map(limit, jobs)))

@@ -13,7 +13,7 @@ import pytest
 
 import walksim.app.sweep as sweep
 from walksim.resources import scenarios_dir
-from walksim.app.search import Found, bisection, run_search, scan
+from walksim.app.search import Found, bisection, grid, run_search, scan
 
 SCENARIOS = scenarios_dir()  # the shipped ones: the tests also run against the installed wheel
 PAPER = str(SCENARIOS / "paper.toml")
@@ -42,6 +42,20 @@ def test_the_scan_at_its_edges():
     assert run_search(scan(0.25, 0.1, 10.0), lambda x: False)[0] == Found(0.0, 0.0)
     found, tried = run_search(scan(0.25, 0.1, 1.0), lambda x: True)
     assert found.safe == 1.0 and "no fall up to 1 N s" in found.note and sorted(tried) == [0.25, 0.5, 0.75, 1.0]
+
+
+def test_the_grid_counts_the_survivors_whatever_the_holes():
+    """Every grid impulse is tried once; the area is the lowest plus a step per survivor after the
+    first, so a hole costs one step wherever it sits, and the notes name the grid's open ends."""
+    found, tried = run_search(grid(0.5, 0.1, 2.5), issue_22)
+    assert sorted(tried) == [pytest.approx(0.5 + 0.1 * n) for n in range(21)]
+    survivors = sum(tried.values())  # 0.5-0.9 and 1.1-2.3: the hole at 1.0, the falls above 2.3
+    assert survivors == 18 and found.safe == pytest.approx(0.5 + 0.1 * (survivors - 1))
+    assert found.survived_max == pytest.approx(2.3) and found.note == "survival area of the grid 0.5-2.5 N s by 0.1"
+    assert run_search(grid(1.0, 0.1, 2.5), issue_22)[0].note.endswith("; fell at the grid's lowest 1 N s")
+    assert run_search(grid(0.5, 0.25, 1.0), lambda x: True)[0] == \
+           Found(1.0, 1.0, "survival area of the grid 0.5-1 N s by 0.25; survived the grid's highest 1 N s")
+    assert run_search(grid(0.5, 0.25, 1.0), lambda x: False)[0].safe == 0.25  # (no survivor: one step below)
 
 
 def _stand_in(limit_by_step):
@@ -90,6 +104,23 @@ def test_a_crashed_run_and_a_dead_worker_are_recorded_in_their_cells(monkeypatch
     assert cells[3].status == "error: worker process died 3 times" and math.isnan(cells[3].impulse_max)
     rows = [json.loads(line) for line in (tmp_path / "j.jsonl").read_text().splitlines()]
     assert len(rows) == 5 and rows[0]["walksim_sweep"] == 1 and {r["status"] for r in rows[1:]} >= {"ok"}
+
+
+def test_a_grid_sweep_reports_the_survival_area_and_its_journal_refuses_another_grid(monkeypatch, tmp_path):
+    """``search="grid"``: each step's number is the area of its grid, the cell the median; a
+    journal written from one grid is not resumed with another; a grid above the ceiling is refused."""
+    monkeypatch.setattr(sweep, "survives", _stand_in(None))
+    journal = tmp_path / "g.cells.jsonl"
+    cells = sweep.run_sweep(PAPER, ["fixed"], 2, [0.5], 0.1, 0.1, jobs=1, progress=None, steps=[1, 3],
+                            max_impulse=2.5, search="grid", grid_from=0.5, journal=str(journal))
+    assert [c.impulse_by_step for c in cells] == [[pytest.approx(2.2)] * 2] * 2 and cells[0].runs == 42
+    assert cells[0].impulse_max == pytest.approx(2.2) and cells[0].impulse_survived_max == pytest.approx(2.3)
+    with pytest.raises(sweep.ScenarioError, match="grid_from was 0.5"):
+        sweep.run_sweep(PAPER, ["fixed"], 2, [0.5], 0.1, 0.1, jobs=1, progress=None, steps=[1, 3], max_impulse=2.5,
+                        search="grid", grid_from=0.7, journal=str(journal), resume=True)
+    with pytest.raises(sweep.ScenarioError, match="--grid-from 3.0"):
+        sweep.run_sweep(PAPER, ["fixed"], 2, [0.5], 0.1, 0.1, jobs=1, progress=None, max_impulse=2.5,
+                        search="grid", grid_from=3.0)
 
 
 def test_resume_skips_the_finished_cells_and_refuses_other_settings(monkeypatch, tmp_path):
@@ -160,7 +191,8 @@ def test_the_command_line_refuses_backend_options_it_cannot_use(capsys, tmp_path
 
     for argv in (["sweep", PAPER, "--address", "auto", "--out", str(tmp_path / "s")],
                  ["check", PAPER, "--address", "127.0.0.1:6379"],
-                 ["sweep", PAPER, "--scan", "0", "--out", str(tmp_path / "s")]):
+                 ["sweep", PAPER, "--scan", "0", "--out", str(tmp_path / "s")],
+                 ["sweep", PAPER, "--grid-from", "20", "--out", str(tmp_path / "s")]):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and "Traceback" not in err, err

@@ -47,6 +47,11 @@ impulse_survived_max, the largest tried impulse that survived (near a limit surv
 monotone: a fall can sit between survived impulses). Which impulses are tried depends only on
 the outcomes, so every backend and number of workers gives the same cells.
 
+With --grid-from LO every impulse LO, LO + --resolution, ..., --max-impulse is tried, and
+impulse_max is the survival area LO + --resolution x (survived - 1): the largest impulse that a
+survival monotone in the impulse, with the same count, would reach. It does not depend on which
+impulses a search happens to try (holes near a limit), at the cost of more runs.
+
 Each finished cell is appended to OUT.cells.jsonl as it finishes; after an interrupt (Ctrl-C
 stops every run and keeps the finished cells) --resume goes on from it, skipping them;
 without --resume a sweep starts OUT.cells.jsonl afresh."""
@@ -136,6 +141,8 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--scan", type=float, default=0.25, help="the coarse scan's step [N s] (default: 0.25)")
     sw.add_argument("--resolution", type=float, default=0.1, help="the refinement's step around the first fall [N s] (default: 0.1)")
     sw.add_argument("--max-impulse", type=float, default=10.0, help="the scan's ceiling [N s] (default: 10)")
+    sw.add_argument("--grid-from", type=float, metavar="LO", help="instead of the scan, try every multiple of "
+                    "--resolution from LO to --max-impulse and report the survival area (below) [N s]")
     sw.add_argument("--steps", default="", help="support steps to push in, comma separated, all with the same support "
                     "foot; each cell reports the median over them (default: the scenario's push step)")
     sw.add_argument("--out", default="sweep", help="output stem (default: sweep)")
@@ -342,7 +349,8 @@ def _cmd_sweep(args) -> int:
     try:
         cells = run_sweep(args.scenario, formulations, args.directions, phases, args.duration, args.resolution, args.set,
                           args.jobs, rerun_dir=args.rerun_dir, steps=steps, timeout=args.timeout, video_dir=args.video_dir,
-                          plot_dir=args.plot_dir, scan=args.scan, max_impulse=args.max_impulse, backend=args.backend,
+                          plot_dir=args.plot_dir, scan=args.scan, max_impulse=args.max_impulse,
+                          search="scan" if args.grid_from is None else "grid", grid_from=args.grid_from, backend=args.backend,
                           address=_address(args), journal=journal_path(args.out), resume=args.resume)
     except SweepInterrupted as stop:
         import shlex
@@ -352,7 +360,8 @@ def _cmd_sweep(args) -> int:
               f"to go on: walksim {shlex.join(again)}", file=sys.stderr)
         return 130
     several = len(cells[0].steps) > 1
-    print(f"{'formulation':<12}{'direction':>10}{'phase':>7}{'all below [N s]':>17}{'largest [N s]':>15}"
+    label = "all below [N s]" if args.grid_from is None else "area [N s]"
+    print(f"{'formulation':<12}{'direction':>10}{'phase':>7}{label:>17}{'largest [N s]':>15}"
           + (f"   by step ({', '.join(map(str, cells[0].steps))})" if several else ""))
     for c in cells:
         if c.status == "ok":

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import WalksimError
 from ..simulate import Observer, TickRecord
+from .search import GRID_NOTE
 
 PUSH_ARROW_M_PER_N = 0.004  # top view: arrow length per newton [m/N]
 COLOURS = {"reference": "black", "planned": "tab:red", "actual": "tab:green", "com": "tab:blue",
@@ -272,7 +273,8 @@ def write_sweep_figure(cells, path: str) -> None:
                 ax.plot(d, best, ls=":", lw=1.2, marker=".", ms=3, color=colours[form])
                 dotted = True
         ax.set_title(f"push at {phase:g} of the single support", fontsize=9)
-        ax.set_ylabel("every tried impulse survived below [N s]")
+        ax.set_ylabel("survival area of the grid [N s]" if all(GRID_NOTE in c.note for c in cells)
+                      else "every tried impulse survived below [N s]")
         ax.set_ylim(0.0, top)  # the same scale in every phase panel
     if gains:
         ax = axes[-1]

@@ -38,12 +38,12 @@ def code_digest() -> str:
 
 
 def settings(path: str, overrides: list[str], duration: float, resolution: float, scan: float, max_impulse: float,
-             steps: list[int], seconds: float | None, search: str) -> dict:
+             steps: list[int], seconds: float | None, search: str, grid_from: float | None = None) -> dict:
     """What a cell's numbers depend on (its grid coordinates aside)."""
     text = Path(path).read_bytes()
     return {"walksim_sweep": VERSION, "scenario": os.path.abspath(path), "scenario_sha256": hashlib.sha256(text).hexdigest(),
             "overrides": list(overrides), "duration": duration, "resolution": resolution, "scan": scan,
-            "max_impulse": max_impulse, "steps": list(steps), "timeout": seconds, "search": search,
+            "max_impulse": max_impulse, "steps": list(steps), "timeout": seconds, "search": search, "grid_from": grid_from,
             "code_sha256": code_digest()}
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 SCAN_BATCH = 4  # coarse impulses asked for at once (at most SCAN_BATCH - 1 runs past the stop)
 STOP_FALLS = 2  # the coarse scan stops after this many consecutive falls
+GRID_NOTE = "survival area of the grid"  # how a cell's note says that its number is the grid's area
 
 
 @dataclass(frozen=True)
@@ -77,6 +78,27 @@ def scan(step: float, resolution: float, ceiling: float):
         if not batch:
             return _found(tried, "" if falls else f"no fall up to {ceiling:g} N s")
         tried.update((yield batch))
+
+
+def grid(lo: float, step: float, hi: float):
+    """Every impulse of the grid ``lo``, ``lo`` + ``step``, ..., ``hi``, asked for at once.
+
+    Near a limit survival is not monotone in the impulse (a fall sits between survived ones), so
+    which impulses a scan happens to try moves its answer; this counts the survivors instead.
+    ``safe`` is the survival area ``lo`` + ``step`` (survivors - 1): the largest impulse that a
+    survival monotone in the impulse, with the same count, would reach (0 at the least). It takes
+    every impulse below ``lo`` as survived and none above ``hi``. The note names the grid (so that
+    a cell's record says what its number is) and says where ``lo`` fell or ``hi`` survived.
+    ``survived_max`` is the largest that survived.
+    """
+    points = [_grid(lo + n * step) for n in range(int(round((hi - lo) / step)) + 1)]
+    tried = yield points
+    count = sum(bool(tried[x]) for x in points)
+    notes = [f"{GRID_NOTE} {points[0]:g}-{points[-1]:g} N s by {step:g}"]
+    notes += [f"fell at the grid's lowest {points[0]:g} N s"] if not tried[points[0]] else []
+    notes += [f"survived the grid's highest {points[-1]:g} N s"] if tried[points[-1]] else []
+    return Found(max(_grid(lo + step * (count - 1)), 0.0), max((x for x in points if tried[x]), default=0.0),
+                 "; ".join(notes))
 
 
 def bisection(resolution: float, start: float = 1.0, ceiling: float = 1e3):

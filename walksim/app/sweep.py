@@ -162,8 +162,9 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
               resolution: float, overrides: list[str] = (), jobs: int | None = None, progress=sys.stderr,
               rerun_dir: str | None = None, steps: list[int] | None = None, timeout: float | None = None,
               video_dir: str | None = None, plot_dir: str | None = None, *, scan: float = SCAN_STEP,
-              max_impulse: float = MAX_IMPULSE, search: str = "scan", backend: str = "local",
-              address: str | None = None, journal: str | None = None, resume: bool = False) -> list[SweepCell]:
+              max_impulse: float = MAX_IMPULSE, search: str = "scan", grid_from: float | None = None,
+              backend: str = "local", address: str | None = None, journal: str | None = None,
+              resume: bool = False) -> list[SweepCell]:
     """Every cell of the grid, in grid order; validates the scenario first (it must have a push
     to vary).
 
@@ -171,7 +172,9 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
     medians (None: the scenario's push step); they must all have the support foot of the
     scenario's push step, so that a direction means the same towards the swing foot. ``scan``,
     ``resolution``, ``max_impulse`` [N s]: the search's coarse step, refinement and ceiling
-    (``search="bisection"``: the doubling and bisection of ``largest_survived`` instead). With
+    (``search="bisection"``: the doubling and bisection of ``largest_survived`` instead;
+    ``search="grid"``: every multiple of ``resolution`` from ``grid_from`` to ``max_impulse``,
+    and the survival area of ``search.grid`` as ``impulse_max``). With
     ``rerun_dir``, each cell keeps the recording of the smallest impulse that fell there (with
     ``video_dir`` and ``plot_dir``, its video and figure), from one more run at that impulse.
     ``timeout``: the wall-clock limit of one run [s] (None: ``timeout.default_limit`` of the
@@ -182,12 +185,15 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
     and raises ``SweepInterrupted``.
     """
     from .search import bisection
+    from .search import grid as grid_search
     from .search import scan as scan_search
 
     if rerun_dir is not None:
         check_directory(rerun_dir, "--rerun-dir")
-    if search not in ("scan", "bisection"):
+    if search not in ("scan", "bisection", "grid"):
         raise ValueError(f"unknown search {search!r}")
+    if search == "grid" and not (grid_from is not None and 0 < grid_from <= max_impulse):
+        raise ScenarioError(f"--grid-from {grid_from} (valid: > 0 and at most --max-impulse, {max_impulse:g})")
     if not (scan > 0 and resolution > 0 and max_impulse >= scan):
         raise ScenarioError(f"--scan {scan:g}, --resolution {resolution:g}, --max-impulse {max_impulse:g} "
                             "(valid: all > 0, --max-impulse >= --scan)")
@@ -212,6 +218,8 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
     def new_search():
         if search == "bisection":
             return bisection(resolution)
+        if search == "grid":
+            return grid_search(grid_from, resolution, max_impulse)
         return scan_search(scan, resolution, max_impulse)
 
     from .journal import Journal, settings
@@ -220,7 +228,7 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
     book = None
     if journal is not None:
         book = Journal(journal, settings(path, list(overrides), duration, resolution, scan, max_impulse, steps,
-                                         seconds, search), resume)
+                                         seconds, search, grid_from if search == "grid" else None), resume)
     finished = {} if book is None else {k: SweepCell.from_dict(row) for k, row in book.finished.items()
                                         if not row["status"].startswith("error")}
     todo = [Cell(i, f, d, p, [PushRun(path, (*overrides, f"pushes.0.step={m}"), f, d, p, duration, 0.0, seconds)
