@@ -139,10 +139,11 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--phases", default="0.5", help="comma-separated fractions of the single support (default: 0.5)")
     sw.add_argument("--duration", type=float, default=0.1, help="push duration [s] (default: 0.1)")
     sw.add_argument("--scan", type=float, default=0.25, help="the coarse scan's step [N s] (default: 0.25)")
-    sw.add_argument("--resolution", type=float, default=0.1, help="the refinement's step around the first fall [N s] (default: 0.1)")
+    sw.add_argument("--resolution", type=float, default=0.1, help="the refinement's step around the first fall, "
+                    "or with --grid-from the grid's [N s] (default: 0.1)")
     sw.add_argument("--max-impulse", type=float, default=10.0, help="the scan's ceiling [N s] (default: 10)")
-    sw.add_argument("--grid-from", type=float, metavar="LO", help="instead of the scan, try every multiple of "
-                    "--resolution from LO to --max-impulse and report the survival area (below) [N s]")
+    sw.add_argument("--grid-from", type=float, metavar="LO", help="instead of the scan, try LO, LO + --resolution, ... "
+                    "up to --max-impulse and report the survival area (below) [N s]")
     sw.add_argument("--steps", default="", help="support steps to push in, comma separated, all with the same support "
                     "foot; each cell reports the median over them (default: the scenario's push step)")
     sw.add_argument("--out", default="sweep", help="output stem (default: sweep)")

@@ -173,7 +173,7 @@ def run_sweep(path: str, formulations: list[str], directions: int, phases: list[
     scenario's push step, so that a direction means the same towards the swing foot. ``scan``,
     ``resolution``, ``max_impulse`` [N s]: the search's coarse step, refinement and ceiling
     (``search="bisection"``: the doubling and bisection of ``largest_survived`` instead;
-    ``search="grid"``: every multiple of ``resolution`` from ``grid_from`` to ``max_impulse``,
+    ``search="grid"``: ``grid_from``, ``grid_from`` + ``resolution``, ... up to ``max_impulse``,
     and the survival area of ``search.grid`` as ``impulse_max``). With
     ``rerun_dir``, each cell keeps the recording of the smallest impulse that fell there (with
     ``video_dir`` and ``plot_dir``, its video and figure), from one more run at that impulse.
