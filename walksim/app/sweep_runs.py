@@ -52,7 +52,7 @@ class Cell:
             return math.nan, self.runs, list(steps), [], self.status, math.nan, [], tried, ""
         safe = [f.safe for f in self.found]
         best = [f.survived_max for f in self.found]
-        note = "; ".join(dict.fromkeys(f.note for f in self.found if f.note))
+        note = "; ".join(dict.fromkeys(part for f in self.found for part in f.note.split("; ") if part))
         return median(safe), self.runs, list(steps), safe, "ok", median(best), best, tried, note
 
     def smallest_fall(self):
