@@ -17,7 +17,8 @@ where the CoM is as the push moves it) is left out: sideways the promise is an u
 promised gain is the second impulse less the first; the measured gain a formulation's limit
 less ``fixed``'s at that step. Per cell it prints both, each the median over the steps of the
 per-step differences, and their ratio, and it counts the cells where the yardstick promises more
-than the sweep's resolution and the measured gain is below ``--share`` of it. The same ``--set`` as the sweep's, so that the state is that of the gait swept.
+than the sweep's resolution and the measured gain is below ``--share`` of it. The same ``--set``
+as the sweep's, so that the state is that of the gait swept.
 """
 
 from __future__ import annotations

@@ -31,27 +31,20 @@ import statistics
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from walksim.app.search import grid, run_search, scan
+from walksim.app.search import GRID_NOTE, Found, grid, run_search, scan
 from walksim.app.sweep import MAX_IMPULSE, SCAN_STEP, survives
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def limit(job: tuple) -> float:
-    """The largest survived impulse [N s] of one (scenario, overrides, formulation, direction,
-    phase, step, duration)."""
-    path, overrides, formulation, direction, phase, step, duration = job
+def limit(job: tuple) -> tuple[Found, dict[float, bool]]:
+    """The search's answer [N s] and every tried impulse's outcome for one (scenario, overrides,
+    formulation, direction, phase, step, duration, grid): the sweep's scan, or with a grid (lo,
+    step, hi) every impulse of it."""
+    path, overrides, formulation, direction, phase, step, duration, impulses = job
     base = [*overrides, f"pushes.0.step={step}"]
-    found, _ = run_search(scan(SCAN_STEP, 0.1, MAX_IMPULSE),
-                          lambda x: survives(path, base, formulation, direction, phase, duration, x))
-    return found.safe
-
-
-def survived(job: tuple) -> bool:
-    """Whether one (scenario, overrides, formulation, direction, phase, step, duration, impulse)
-    survives."""
-    path, overrides, formulation, direction, phase, step, duration, impulse = job
-    return survives(path, [*overrides, f"pushes.0.step={step}"], formulation, direction, phase, duration, impulse)
+    search = scan(SCAN_STEP, 0.1, MAX_IMPULSE) if impulses is None else grid(*impulses)
+    return run_search(search, lambda x: survives(path, base, formulation, direction, phase, duration, x))
 
 
 def main() -> None:
@@ -63,41 +56,38 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--duration", type=float, default=0.1, help="push duration [s]")
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--grid", metavar="LO:HI:STEP", help="run every impulse of this grid [N s] instead of the search")
+    parser.add_argument("--grid", metavar="LO:HI:STEP",
+                        help="run every impulse of this grid [N s] instead of the search")
     args = parser.parse_args()
     forms = args.formulations.split(",")
     cells = [tuple(float(v) for v in c.split(":")) for c in args.cells.split(",")]
     steps = [int(s) for s in args.steps.split(",")]
     path = os.path.abspath(args.scenario)
-    jobs = [(path, tuple(args.set), f, d, p, s, args.duration) for f in forms for d, p in cells for s in steps]
+    impulses = None
     if args.grid:
         lo, hi, step = (float(v) for v in args.grid.split(":"))
-        impulses = next(grid(lo, step, hi))  # the search asks for every impulse at once
-        runs = [(*job, x) for job in jobs for x in impulses]
-        with ProcessPoolExecutor(args.jobs) as pool:
-            outcome = dict(zip(runs, pool.map(survived, runs, chunksize=4)))
+        impulses = (lo, step, hi)
+    jobs = [(path, tuple(args.set), f, d, p, s, args.duration, impulses)
+            for f in forms for d, p in cells for s in steps]
+    with ProcessPoolExecutor(args.jobs) as pool:
+        results = dict(zip(jobs, pool.map(limit, jobs)))
+    if impulses is None:
+        print(f"{Path(path).name} {' '.join(args.set)}: largest survived impulse [N s] at steps {args.steps}, median")
+    else:
         print(f"{Path(path).name} {' '.join(args.set)}: survived share of {args.grid} [N s] and survival area "
               f"at steps {args.steps}, median")
-        for f in forms:
-            for d, p in cells:
-                shares, found = [], []
-                for s in steps:
-                    ok = {x: outcome[(path, tuple(args.set), f, d, p, s, args.duration, x)] for x in impulses}
-                    shares.append(sum(ok.values()) / len(ok))
-                    found.append(run_search(grid(lo, step, hi), ok.__getitem__)[0])
-                notes = "; ".join(f"step {s}: {n.note}" for s, n in zip(steps, found) if n.note)
-                print(f"{f:6s} {d:5g} deg {p:4g}  share " + " ".join(f"{v:.2f}" for v in shares)
-                      + "  area " + " ".join(f"{n.safe:.2f}" for n in found)
-                      + f"   {statistics.median(n.safe for n in found):.2f}" + (f"  ({notes})" if notes else ""))
-        return
-    with ProcessPoolExecutor(args.jobs) as pool:
-        limits = dict(zip(jobs, pool.map(limit, jobs)))
-    print(f"{Path(path).name} {' '.join(args.set)}: largest survived impulse [N s] at steps {args.steps}, median")
     for f in forms:
         for d, p in cells:
-            values = [limits[(path, tuple(args.set), f, d, p, s, args.duration)] for s in steps]
-            print(f"{f:6s} {d:5g} deg {p:4g}  " + " ".join(f"{v:.2f}" for v in values)
-                  + f"   {statistics.median(values):.2f}")
+            found = [results[(path, tuple(args.set), f, d, p, s, args.duration, impulses)] for s in steps]
+            median = f"   {statistics.median(n.safe for n, _ in found):.2f}"
+            if impulses is None:
+                print(f"{f:6s} {d:5g} deg {p:4g}  " + " ".join(f"{n.safe:.2f}" for n, _ in found) + median)
+                continue
+            notes = "; ".join(f"step {s}: {part}" for s, (n, _) in zip(steps, found)  # (the grid is in the header)
+                              for part in n.note.split("; ") if not part.startswith(GRID_NOTE))
+            print(f"{f:6s} {d:5g} deg {p:4g}  share " + " ".join(f"{sum(t.values()) / len(t):.2f}" for _, t in found)
+                  + "  area " + " ".join(f"{n.safe:.2f}" for n, _ in found) + median
+                  + (f"  ({notes})" if notes else ""))
 
 
 if __name__ == "__main__":
