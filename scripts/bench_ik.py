@@ -1,12 +1,14 @@
 """Time one whole-body IK solve at the control rate along a walking trajectory.
 
-    python scripts/bench_ik.py [--rate HZ] [--seconds S]
+    python scripts/bench_ik.py [--rate HZ] [--seconds S] [--passes N] [--variants compiled,pinocchio,proxsuite]
 
 The trajectory: CoM sway of +-3 cm at 1 Hz, forward drift, alternating feet lifting 2 cm and
 landing 4 cm ahead; the IK is warm-started from the previous tick, as in the controller.
 Prints the median and p99 of one solve [us] (wall; the median also in the thread's CPU time),
 iterations, and the worst residuals (position: CoM and feet [mm]; orientation: feet and torso
-[mrad]).
+[mrad]), per variant of the IK, the variants alternated pass by pass: ``compiled`` (the whole
+solve in one compiled call), ``pinocchio`` (Pinocchio's kinematics from Python, box QP),
+``proxsuite`` (Pinocchio's kinematics, proxsuite's QP).
 """
 
 from __future__ import annotations
@@ -21,7 +23,11 @@ from walksim.control.ik import IkTargets, WholeBodyIK
 from walksim.plants.robot import Robot
 
 
-def walk(robot: Robot, solver: str, rate: float, seconds: float):
+VARIANTS = {"compiled": {"kinematics": "compiled"}, "pinocchio": {"kinematics": "pinocchio"},
+            "proxsuite": {"qp_solver": "proxsuite"}}
+
+
+def walk(robot: Robot, variant: str, rate: float, seconds: float):
     """Solve times [us] (wall and the thread's CPU), iterations, the worst position residual [m]
     (CoM, feet) and the worst orientation residual [rad] (feet, torso) along the walking trajectory."""
     model = robot.pin_model
@@ -30,7 +36,7 @@ def walk(robot: Robot, solver: str, rate: float, seconds: float):
     pin.framesForwardKinematics(model, data, q)
     com0 = pin.centerOfMass(model, data, q)
     feet0 = {f: data.oMf[model.getFrameId(f)].copy() for f in ("l_sole", "r_sole")}
-    ik = WholeBodyIK(model, list(feet0), "torso", q, qp_solver=solver)
+    ik = WholeBodyIK(model, list(feet0), "torso", q, **VARIANTS[variant])
     dt = 1.0 / rate
     times, cpu, iters, worst, worst_rotation = [], [], [], 0.0, 0.0
     for k in range(int(seconds * rate)):
@@ -57,10 +63,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--rate", type=float, default=100.0, help="control rate [Hz]")
     parser.add_argument("--seconds", type=float, default=5.0)
-    parser.add_argument("--passes", type=int, default=3, help="alternating passes of each solver")
+    parser.add_argument("--passes", type=int, default=3, help="alternating passes of each variant")
+    parser.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated, the first is the x1.00 base")
     args = parser.parse_args()
     robot = Robot.load()
-    solvers = ("box", "proxsuite")  # the QP of each IK step: dedicated box solver, proxsuite's box QP
+    solvers = args.variants.split(",")
     stats = {s: ([], [], [], 0.0, 0.0) for s in solvers}
     for _ in range(args.passes):
         for s in solvers:
@@ -68,7 +75,7 @@ def main() -> None:
             old = stats[s]
             stats[s] = (old[0] + t, old[1] + c, old[2] + it, max(old[3], worst), max(old[4], worst_rotation))
     print(f"IK solve at {args.rate:.0f} Hz along {args.seconds:.0f} s of walking, {args.passes} alternating passes")
-    base = float(np.median(stats["box"][0]))
+    base = float(np.median(stats[solvers[0]][0]))
     for s, (t, c, it, worst, worst_rotation) in stats.items():
         med = float(np.median(t))
         print(f"{s:<10} median {med:6.0f} us (CPU {np.median(c):6.0f} us)  p99 {np.percentile(t, 99):6.0f} us  "

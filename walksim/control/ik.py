@@ -10,6 +10,13 @@ weighted least-squares step
 a bound-constrained QP (solved exactly by ``boxqp``), so joint limits hold at every iterate,
 whatever the targets. An unreachable target is met as closely as the limits allow; the
 residuals are reported. Warm-started from the previous tick, it converges in a few iterations.
+
+Two implementations of the same iterations: ``kinematics="compiled"`` (the default with the box
+QP) runs the whole solve in one compiled call (``ik_kernels.ik_solve``) on the model's tree read
+once into arrays (``tree.KinematicTree``: a free-flyer root and revolute x/y/z joints), computing
+each quantity as Pinocchio does, so that both give the same numbers (bit for bit where Pinocchio's
+Eigen sums as ``tree_kernels`` assumes, to round-off otherwise); ``kinematics="pinocchio"`` calls
+Pinocchio from Python at every iteration: the reference, and any model the tree does not support.
 """
 
 from __future__ import annotations
@@ -21,10 +28,13 @@ import pinocchio as pin
 import proxsuite
 
 from .._aot import compiled
-from .ik_kernels import ik_step, log3, task_errors  # noqa: F401 (log3: part of this module's API)
+from .ik_kernels import ik_solve, ik_step, log3, normal_equations, task_errors, workspace_size  # noqa: F401 (log3: API)
+from .tree import KinematicTree
 
 _call_task_errors = compiled(task_errors)
 _call_ik_step = compiled(ik_step)
+_call_ik_solve = compiled(ik_solve)
+_normal_equations = normal_equations  # the proxsuite path's (numba's JIT: that path is the slow one anyway)
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -83,11 +93,18 @@ class WholeBodyIK:
         torso_frame: frame whose orientation is regulated.
         q_reference: (nq,) posture reference (the ``home`` configuration).
         weights: task weights.
+        tolerance: convergence threshold on the position [m] and orientation [rad] residuals.
+        max_iterations: Gauss-Newton iterations at most per solve.
+        qp_solver: the step QP's solver, "box" (``boxqp``) or "proxsuite".
+        kinematics: "compiled" (the whole solve in one compiled call; box QP only; ValueError for
+            a model with joints other than a free-flyer root and revolute x/y/z joints) or
+            "pinocchio" (Pinocchio's algorithms from Python). None: "compiled" with the box QP,
+            "pinocchio" with proxsuite.
     """
 
     def __init__(self, model: pin.Model, foot_frames: list[str], torso_frame: str, q_reference: np.ndarray,
                  weights: IkWeights = IkWeights(), tolerance: float = 1e-4, max_iterations: int = 8,
-                 qp_solver: str = "box"):
+                 qp_solver: str = "box", kinematics: str | None = None):
         self.model = model
         self.data = model.createData()
         for name in [*foot_frames, torso_frame]:
@@ -95,7 +112,7 @@ class WholeBodyIK:
                 raise ValueError(f"frame {name!r} does not exist in the model. Available frame names: {[f.name for f in model.frames]}")
         self.foot_ids = {name: model.getFrameId(name) for name in foot_frames}
         self.torso_id = model.getFrameId(torso_frame)
-        self.q_reference = np.asarray(q_reference, dtype=float)
+        self.q_reference = np.ascontiguousarray(q_reference, dtype=float)
         self.weights = weights
         self.tolerance = tolerance
         self.max_iterations = max_iterations
@@ -125,6 +142,16 @@ class WholeBodyIK:
         self._zeros = np.zeros(nv)  # the box solver's start (it is not written)
         self._evaluated = b""  # bytes of the q whose kinematics self.data, self._frames and self._com hold
         self._com = np.zeros(3)
+        if kinematics is None:
+            kinematics = "compiled" if qp_solver == "box" else "pinocchio"
+        if kinematics not in ("compiled", "pinocchio"):
+            raise ValueError(f"kinematics must be 'compiled' or 'pinocchio', not {kinematics!r}")
+        if kinematics == "compiled" and qp_solver != "box":
+            raise ValueError("kinematics='compiled' solves the step QP with the box solver only (qp_solver='box')")
+        self.kinematics = kinematics
+        self.tree = KinematicTree.from_model(model, self._frame_ids) if kinematics == "compiled" else None
+        if self.tree is not None:  # ik_solve's scratch, and the kinematics of its last q
+            self._work = np.zeros(workspace_size(model.njoints, nv, len(self._frame_ids)))
 
     def _errors(self, q: np.ndarray, targets: IkTargets):
         """Forward kinematics at q; the stacked task errors e (3 + 6 n_feet + 3,) and the residuals
@@ -187,6 +214,8 @@ class WholeBodyIK:
 
     def solve(self, q: np.ndarray, targets: IkTargets) -> IkResult:
         """Iterate from q (warm start: the previous tick's solution) towards the targets."""
+        if self.tree is not None:
+            return self._solve_compiled(np.ascontiguousarray(q, dtype=float), targets)
         q = np.array(q, dtype=float)
         w = self.weights
         it = 0
@@ -215,3 +244,13 @@ class WholeBodyIK:
             e, res = self._errors_at(q, com_target)
             converged = max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance
         return IkResult(q, res[0], res[1], res[2], res[3], it, converged)
+
+    def _solve_compiled(self, q: np.ndarray, targets: IkTargets) -> IkResult:
+        """``solve`` in one compiled call (``ik_kernels.ik_solve``)."""
+        t, w, feet = self.tree, self.weights, targets.feet
+        q, com, pos, rot, torso, it, converged = _call_ik_solve(
+            q, t.joints, t.placements, t.inertias, t.frame_joints, t.frame_placements,
+            np.ascontiguousarray(targets.com, dtype=float), np.array([feet[name].homogeneous for name in self.foot_ids]),
+            np.ascontiguousarray(targets.torso_rotation, dtype=float), self._task_weights, w.damping,
+            w.posture, self.q_reference, self.lower, self.upper, self.tolerance, self.max_iterations, self._work)
+        return IkResult(q, com, pos, rot, torso, it, converged)

@@ -1,6 +1,6 @@
-"""The compiled kernels of the whole-body IK (``ik``): task errors and the box-constrained step
-QP in one call each. numpy and numba only, so that the wheel's build compiles them ahead of time
-(``walksim._aot``) without Pinocchio."""
+"""The compiled kernels of the whole-body IK (``ik``): task errors, the box-constrained step QP,
+and the whole solve (kinematics of ``tree_kernels`` included) in one call each. numpy and numba
+only, so that the wheel's build compiles them ahead of time (``walksim._aot``) without Pinocchio."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import numba
 import numpy as np
 
 from ..qp.boxqp import BOX_MAX_ITER, BOX_TOL, solve_box_compiled
+from .tree_kernels import center_of_mass, com_jacobian, forward_kinematics, frame_jacobian, integrate, joint_jacobians, se3_mul
 
 
 @numba.njit(cache=True)
@@ -73,18 +74,30 @@ def normal_equations(J, e, task_weights, damping, posture, q_reference, q, lower
     """Fill the step QP of the module docstring: H = J^T W J + damping I + posture on the joints,
     g = -J^T W e - posture (q_ref - q)_joints, and the joint-limit bounds on dv (free flyer: 6 free)."""
     n_tasks, nv = J.shape
-    # Row i of H's upper triangle summed over the tasks in order, each entry as (J_ti w_t) J_tj: the
-    # inner loop runs along a row of J (contiguous, independent entries) rather than down a column.
+    # J is sparse (a foot's rows have the base's and its leg's columns only): each row's products
+    # over its nonzero columns only. Every entry of H and g is still the sum over the tasks in
+    # order, each term (J_ti w_t) J_tj, from 0.0; the terms skipped are zeros, which do not change
+    # a sum (but for the sign of a zero sum).
     for i in range(nv):
+        g[i] = 0.0
         for j in range(i, nv):
             H[i, j] = 0.0
-        acc = 0.0
-        for t in range(n_tasks):
-            wi = J[t, i] * task_weights[t]
-            acc -= wi * e[t]
-            for j in range(i, nv):
+    cols = np.empty(nv, dtype=np.int64)
+    for t in range(n_tasks):
+        n_cols = 0
+        for j in range(nv):
+            if J[t, j] != 0.0:
+                cols[n_cols] = j
+                n_cols += 1
+        w_t, e_t = task_weights[t], e[t]
+        for a in range(n_cols):
+            i = cols[a]
+            wi = J[t, i] * w_t
+            g[i] -= wi * e_t
+            for b in range(a, n_cols):
+                j = cols[b]
                 H[i, j] += wi * J[t, j]
-        g[i] = acc
+    for i in range(nv):
         for j in range(i + 1, nv):
             H[j, i] = H[i, j]
         H[i, i] += damping
@@ -102,3 +115,102 @@ def ik_step(J, e, task_weights, damping, posture, q_reference, q, lower, upper, 
     normal_equations(J, e, task_weights, damping, posture, q_reference, q, lower, upper, H, g, lb, ub)
     x, _, _, ok = solve_box_compiled(H, g, lb, ub, x0, BOX_MAX_ITER, BOX_TOL)
     return x, ok
+
+
+def workspace_size(n_joints, nv, n_frames):
+    """The length of ``ik_solve``'s workspace for a tree of n_joints joints (the universe
+    included), nv velocities and n_frames task frames (the feet and the torso)."""
+    nq, n_tasks = nv + 1, 3 + 6 * (n_frames - 1) + 3
+    return 1 + nq + 3 + 2 * 12 * n_joints + 16 * n_frames + 6 * nv + n_tasks * nv + n_tasks + nv * nv + 4 * nv
+
+
+@numba.njit(cache=True)
+def _split(work, n, nv, n_frames):
+    """The views of ``ik_solve``'s workspace (``workspace_size``): (kept, q_kept, com, liMi, oMi,
+    frames, J6, J, e, H, g, lb, ub, x0). ``kept`` (1,) is 1 where q_kept (nq,) holds the q whose
+    kinematics (com, liMi, oMi, frames) the workspace holds, from the last solve's final step."""
+    nq, n_tasks = nv + 1, 3 + 6 * (n_frames - 1) + 3
+    sizes = (1, nq, 3, 12 * n, 12 * n, 16 * n_frames, 6 * nv, n_tasks * nv, n_tasks, nv * nv, nv, nv, nv, nv)
+    starts = np.zeros(len(sizes) + 1, dtype=np.int64)
+    for k in range(len(sizes)):
+        starts[k + 1] = starts[k] + sizes[k]
+    return (work[starts[0]:starts[1]], work[starts[1]:starts[2]], work[starts[2]:starts[3]],
+            work[starts[3]:starts[4]].reshape((n, 3, 4)), work[starts[4]:starts[5]].reshape((n, 3, 4)),
+            work[starts[5]:starts[6]].reshape((n_frames, 4, 4)), work[starts[6]:starts[7]].reshape((6, nv)),
+            work[starts[7]:starts[8]].reshape((n_tasks, nv)), work[starts[8]:starts[9]],
+            work[starts[9]:starts[10]].reshape((nv, nv)), work[starts[10]:starts[11]], work[starts[11]:starts[12]],
+            work[starts[12]:starts[13]], work[starts[13]:starts[14]])
+
+
+@numba.njit(cache=True)
+def _kinematics(q, joints, placements, inertias, frame_joints, frame_placements, liMi, oMi, frames, com):
+    """Forward kinematics at q into liMi, oMi, the task frames' homogeneous placements ``frames``
+    and the CoM ``com`` (3,)."""
+    forward_kinematics(q, joints, placements, liMi, oMi)
+    com[:] = center_of_mass(joints, inertias, liMi)
+    for f in range(frame_joints.shape[0]):
+        se3_mul(oMi[frame_joints[f]], frame_placements[f], frames[f])
+
+
+@numba.njit(cache=True)
+def ik_solve(q0, joints, placements, inertias, frame_joints, frame_placements, com_target, feet_target,
+             torso_rotation, task_weights, damping, posture, q_reference, lower, upper, tolerance, max_iterations,
+             work):
+    """``WholeBodyIK.solve`` in one compiled call: Gauss-Newton iterations from q0 (nq,) on the
+    tree of ``tree.KinematicTree`` (its arrays; frames: the feet, then the torso), each step the box
+    QP of ``ik_step``, until the position and orientation residuals are below ``tolerance`` [m, rad]
+    or ``max_iterations``. Targets (world): com_target (3,) [m], feet_target (n_feet, 4, 4) the
+    soles' homogeneous poses, torso_rotation (3, 3). ``work``: the workspace (``workspace_size``,
+    zeros at first), which keeps the final kinematics for the next solve (warm-started from its q,
+    it skips the forward kinematics). Returns (q (nq,), com, worst foot position, worst foot
+    orientation and torso residuals, iterations, converged)."""
+    n, nq = joints.shape[0], q0.shape[0]
+    nv = nq - 1
+    n_frames = frame_joints.shape[0]
+    kept, q_kept, com, liMi, oMi, frames, J6, J, e, H, g, lb, ub, x0 = _split(work, n, nv, n_frames)
+    positions_target = np.empty((n_frames - 1, 3))
+    rotations_target = np.empty((n_frames, 3, 3))
+    for f in range(n_frames):
+        for a in range(3):
+            for b in range(3):
+                rotations_target[f, a, b] = feet_target[f, a, b] if f < n_frames - 1 else torso_rotation[a, b]
+            if f < n_frames - 1:
+                positions_target[f, a] = feet_target[f, a, 3]
+    same = kept[0] == 1.0
+    for i in range(nq):
+        same = same and q0[i] == q_kept[i]
+    if not same:
+        for f in range(n_frames):
+            frames[f, 3, :] = 0.0
+            frames[f, 3, 3] = 1.0
+        _kinematics(q0, joints, placements, inertias, frame_joints, frame_placements, liMi, oMi, frames, com)
+    for i in range(6):  # the free flyer's 6 are unbounded; normal_equations sets the joints'
+        lb[i], ub[i] = -np.inf, np.inf
+    x0[:] = 0.0
+    q = q0.copy()
+    res = task_errors(e, com_target, com, positions_target, rotations_target, frames)
+    converged = max(res[0], res[1]) < tolerance and max(res[2], res[3]) < tolerance
+    it = 0
+    while not converged and it < max_iterations:
+        joint_jacobians(joints, oMi, J6)
+        com_jacobian(joints, inertias, oMi, J6, J[:3])
+        for f in range(n_frames):
+            frame_jacobian(joints, frame_joints[f], frames[f], J6, J, 3 + 6 * f, f == n_frames - 1)
+        dv, ok = ik_step(J, e, task_weights, damping, posture, q_reference, q, lower, upper, H, g, lb, ub, x0)
+        if not ok:
+            break
+        it += 1
+        q_next = np.empty(nq)
+        integrate(joints, q, dv, q_next)
+        for i in range(7, nq):  # round-off only: the QP kept the bounds (as np.minimum(np.maximum(...)))
+            if q_next[i] < lower[i - 7]:
+                q_next[i] = lower[i - 7]
+            if q_next[i] > upper[i - 7]:
+                q_next[i] = upper[i - 7]
+        q = q_next
+        _kinematics(q, joints, placements, inertias, frame_joints, frame_placements, liMi, oMi, frames, com)
+        res = task_errors(e, com_target, com, positions_target, rotations_target, frames)
+        converged = max(res[0], res[1]) < tolerance and max(res[2], res[3]) < tolerance
+    q_kept[:] = q
+    kept[0] = 1.0
+    return q, res[0], res[1], res[2], res[3], it, converged

@@ -101,12 +101,26 @@ def cholesky(H, L):
             s -= L[j, k] * L[j, k]
         if not s > 0.0:
             return False
-        L[j, j] = np.sqrt(s)
-        for i in range(j + 1, n):
+        d = np.sqrt(s)
+        L[j, j] = d
+        # The rows below: independent sums, four at a time (a sum's chain of subtractions is what
+        # takes the time; each is still summed over k in order, so L is the same to the bit).
+        i = j + 1
+        while i + 3 < n:
+            s0, s1, s2, s3 = H[i, j], H[i + 1, j], H[i + 2, j], H[i + 3, j]
+            for k in range(j):
+                ljk = L[j, k]
+                s0 -= L[i, k] * ljk
+                s1 -= L[i + 1, k] * ljk
+                s2 -= L[i + 2, k] * ljk
+                s3 -= L[i + 3, k] * ljk
+            L[i, j], L[i + 1, j], L[i + 2, j], L[i + 3, j] = s0 / d, s1 / d, s2 / d, s3 / d
+            i += 4
+        for i in range(i, n):
             s = H[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
-            L[i, j] = s / L[j, j]
+            L[i, j] = s / d
     return True
 
 

@@ -88,11 +88,7 @@ def _solve_box(H, g, lb, ub, x0, max_iter, tol):
     sol = np.zeros(n)
     at_minimiser = False
     for it in range(1, max_iter + 1):
-        for i in range(n):
-            acc = g[i]
-            for j in range(n):
-                acc += H[i, j] * x[j]
-            grad[i] = acc
+        gradient(H, g, x, grad)
         nf = 0
         for i in range(n):
             if not (at_lb[i] or at_ub[i]):
@@ -131,12 +127,31 @@ def _solve_box(H, g, lb, ub, x0, max_iter, tol):
                 return x, -grad, it, bool(np.isfinite(x).all())
             continue
         at_minimiser = not move_towards(x, d, lb, ub, at_lb, at_ub)
-    for i in range(n):
+    gradient(H, g, x, grad)
+    return x, -grad, max_iter, False
+
+
+@numba.njit(cache=True)
+def gradient(H, g, x, out):
+    """out = g + H x, each row summed left to right from g_i; four rows at a time (independent
+    sums: their chains of additions overlap)."""
+    n = g.shape[0]
+    i = 0
+    while i + 3 < n:
+        a0, a1, a2, a3 = g[i], g[i + 1], g[i + 2], g[i + 3]
+        for j in range(n):
+            xj = x[j]
+            a0 += H[i, j] * xj
+            a1 += H[i + 1, j] * xj
+            a2 += H[i + 2, j] * xj
+            a3 += H[i + 3, j] * xj
+        out[i], out[i + 1], out[i + 2], out[i + 3] = a0, a1, a2, a3
+        i += 4
+    for i in range(i, n):
         acc = g[i]
         for j in range(n):
             acc += H[i, j] * x[j]
-        grad[i] = acc
-    return x, -grad, max_iter, False
+        out[i] = acc
 
 
 @numba.njit(cache=True)
