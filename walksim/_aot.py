@@ -36,7 +36,7 @@ ENTRY_POINTS = {
     "walksim.control.ik_kernels:ik_solve":
         "(float64[::1], int64[:, ::1], float64[:, :, ::1], float64[:, ::1], int64[::1], float64[:, :, ::1], float64[::1],"
         " float64[:, :, ::1], float64[:, ::1], float64[::1], float64, float64, float64[::1], float64[::1], float64[::1],"
-        " float64, int64, float64[::1])",
+        " float64, int64, float64[::1], float64[::1])",
     "walksim.planning.lipm:propagate": "(float64[:, ::1], float64[:, ::1], float64, float64, float64)",
     "walksim.planning.mpc.fused:solve_fixed":
         "(int64[:, ::1], float64[::1], int64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1], int64[::1],"

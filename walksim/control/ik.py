@@ -37,6 +37,7 @@ _call_ik_solve = compiled(ik_solve)
 _normal_equations = normal_equations  # the proxsuite path's (numba's JIT: that path is the slow one anyway)
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_IDENTITY = np.eye(3)
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,7 @@ class IkTargets:
 
     com: np.ndarray
     feet: dict[str, pin.SE3]
-    torso_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+    torso_rotation: np.ndarray = field(default_factory=lambda: _IDENTITY.copy())  # (np.eye takes 1.4 us)
 
 
 @dataclass
@@ -248,9 +249,12 @@ class WholeBodyIK:
     def _solve_compiled(self, q: np.ndarray, targets: IkTargets) -> IkResult:
         """``solve`` in one compiled call (``ik_kernels.ik_solve``)."""
         t, w, feet = self.tree, self.weights, targets.feet
-        q, com, pos, rot, torso, it, converged = _call_ik_solve(
+        if q.shape != self.q_reference.shape:  # the compiled kernel does not check its indices
+            raise ValueError(f"q has shape {q.shape}, the model's configurations {self.q_reference.shape}")
+        q_out = np.empty(q.shape[0])
+        com, pos, rot, torso, it, converged = _call_ik_solve(
             q, t.joints, t.placements, t.inertias, t.frame_joints, t.frame_placements,
             np.ascontiguousarray(targets.com, dtype=float), np.array([feet[name].homogeneous for name in self.foot_ids]),
-            np.ascontiguousarray(targets.torso_rotation, dtype=float), self._task_weights, w.damping,
-            w.posture, self.q_reference, self.lower, self.upper, self.tolerance, self.max_iterations, self._work)
-        return IkResult(q, com, pos, rot, torso, it, converged)
+            np.ascontiguousarray(targets.torso_rotation, dtype=float), self._task_weights, w.damping, w.posture,
+            self.q_reference, self.lower, self.upper, self.tolerance, self.max_iterations, self._work, q_out)
+        return IkResult(q_out, com, pos, rot, torso, it, converged)

@@ -155,15 +155,16 @@ def _kinematics(q, joints, placements, inertias, frame_joints, frame_placements,
 @numba.njit(cache=True)
 def ik_solve(q0, joints, placements, inertias, frame_joints, frame_placements, com_target, feet_target,
              torso_rotation, task_weights, damping, posture, q_reference, lower, upper, tolerance, max_iterations,
-             work):
+             work, q_out):
     """``WholeBodyIK.solve`` in one compiled call: Gauss-Newton iterations from q0 (nq,) on the
     tree of ``tree.KinematicTree`` (its arrays; frames: the feet, then the torso), each step the box
     QP of ``ik_step``, until the position and orientation residuals are below ``tolerance`` [m, rad]
     or ``max_iterations``. Targets (world): com_target (3,) [m], feet_target (n_feet, 4, 4) the
     soles' homogeneous poses, torso_rotation (3, 3). ``work``: the workspace (``workspace_size``,
     zeros at first), which keeps the final kinematics for the next solve (warm-started from its q,
-    it skips the forward kinematics). Returns (q (nq,), com, worst foot position, worst foot
-    orientation and torso residuals, iterations, converged)."""
+    it skips the forward kinematics). The solution q goes into q_out (nq,) (filled here: returning
+    an array costs more than passing one). Returns the com, worst foot position, worst foot
+    orientation and torso residuals, the iterations and whether it converged."""
     n, nq = joints.shape[0], q0.shape[0]
     nv = nq - 1
     n_frames = frame_joints.shape[0]
@@ -213,4 +214,5 @@ def ik_solve(q0, joints, placements, inertias, frame_joints, frame_placements, c
         converged = max(res[0], res[1]) < tolerance and max(res[2], res[3]) < tolerance
     q_kept[:] = q
     kept[0] = 1.0
-    return q, res[0], res[1], res[2], res[3], it, converged
+    q_out[:] = q
+    return res[0], res[1], res[2], res[3], it, converged

@@ -128,11 +128,15 @@ def cholesky(H, L):
 def cholesky_solve(L, b, out):
     """out = (L L^T)^-1 b."""
     n = L.shape[0]
+    # Forward: out_i = (b_i - L_i0 out_0 - L_i1 out_1 - ...) / L_ii, each sum in that order, the
+    # terms subtracted as each out_k is known (the sums of the rows below then run side by side).
     for i in range(n):
-        acc = b[i]
-        for k in range(i):
-            acc -= L[i, k] * out[k]
-        out[i] = acc / L[i, i]
+        out[i] = b[i]
+    for k in range(n):
+        out[k] /= L[k, k]
+        ok = out[k]
+        for i in range(k + 1, n):
+            out[i] -= L[i, k] * ok
     for i in range(n - 1, -1, -1):
         acc = out[i]
         for k in range(i + 1, n):

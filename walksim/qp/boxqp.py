@@ -82,8 +82,8 @@ def _solve_box(H, g, lb, ub, x0, max_iter, tol):
     grad = np.zeros(n)
     d = np.zeros(n)
     free = np.zeros(n, dtype=np.int64)
-    Hf = np.zeros((n, n))
-    Lf = np.zeros((n, n))
+    Hf = np.zeros(n * n)  # the free block and its factor, C-contiguous nf x nf at the start
+    Lf = np.zeros(n * n)
     rhs = np.zeros(n)
     sol = np.zeros(n)
     at_minimiser = False
@@ -97,8 +97,8 @@ def _solve_box(H, g, lb, ub, x0, max_iter, tol):
         d[:] = 0.0
         dmax = 0.0
         if nf > 0 and not at_minimiser:
-            Hs = Hf[:nf, :nf]
-            Ls = Lf[:nf, :nf]
+            Hs = Hf[: nf * nf].reshape((nf, nf))
+            Ls = Lf[: nf * nf].reshape((nf, nf))
             for a in range(nf):
                 for b in range(nf):
                     Hs[a, b] = H[free[a], free[b]]
