@@ -146,7 +146,8 @@ def test_the_iteration_cap_bounds_the_iterations_and_reaches_the_controller(nao)
     # the shipped scenario: the tests also run against the installed wheel
     scenario = load_scenario(scenarios_dir() / "walk_forward.toml", ["sim.ik_max_iterations=3"])
     plant = make_plant(scenario)
-    assert make_controller(scenario, "l1", plant, plant.reset()).ik.max_iterations == 3
+    ik = make_controller(scenario, "l1", plant, plant.reset()).ik
+    assert ik.max_iterations == 3 and ik.kinematics == "compiled"  # the controller's IK: the compiled solve
     model, q_home = nao
     com0, feet0 = _poses(model, q_home)
     targets = IkTargets(com0.copy(), {f: p.copy() for f, p in feet0.items()})
