@@ -20,7 +20,8 @@ and step it prints the survived share of the grid and the survival area (``walks
 as ``walksim sweep --grid-from``): LO + STEP times (the survived grid points - 1), the largest
 impulse that a survival monotone in the impulse, with the same count, would reach, which is what
 the search's limit means. Each line ends with the median over the steps, and says where LO fell
-or HI survived.
+or HI survived. ``--outcomes`` also prints, per step, the outcome at every impulse of the grid
+from LO up (``.`` survived, ``X`` fell), which shows where the holes are.
 """
 
 from __future__ import annotations
@@ -58,6 +59,8 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--grid", metavar="LO:HI:STEP",
                         help="run every impulse of this grid [N s] instead of the search")
+    parser.add_argument("--outcomes", action="store_true",
+                        help="with --grid, also print each step's outcome at every impulse (. survived, X fell)")
     args = parser.parse_args()
     forms = args.formulations.split(",")
     cells = [tuple(float(v) for v in c.split(":")) for c in args.cells.split(",")]
@@ -88,6 +91,9 @@ def main() -> None:
             print(f"{f:6s} {d:5g} deg {p:4g}  share " + " ".join(f"{sum(t.values()) / len(t):.2f}" for _, t in found)
                   + "  area " + " ".join(f"{n.safe:.2f}" for n, _ in found) + median
                   + (f"  ({notes})" if notes else ""))
+            if args.outcomes:
+                for s, (_, tried) in zip(steps, found):
+                    print(f"    step {s:2d}  " + "".join("." if tried[x] else "X" for x in sorted(tried)))
 
 
 if __name__ == "__main__":
