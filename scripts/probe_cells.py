@@ -62,6 +62,8 @@ def main() -> None:
     parser.add_argument("--outcomes", action="store_true",
                         help="with --grid, also print each step's outcome at every impulse (. survived, X fell)")
     args = parser.parse_args()
+    if args.outcomes and not args.grid:
+        parser.error("--outcomes needs --grid (the search tries only some impulses)")
     forms = args.formulations.split(",")
     cells = [tuple(float(v) for v in c.split(":")) for c in args.cells.split(",")]
     steps = [int(s) for s in args.steps.split(",")]
