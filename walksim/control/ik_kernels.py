@@ -117,11 +117,18 @@ def ik_step(J, e, task_weights, damping, posture, q_reference, q, lower, upper, 
     return x, ok
 
 
-def workspace_size(n_joints, nv, n_frames):
-    """The length of ``ik_solve``'s workspace for a tree of n_joints joints (the universe
-    included), nv velocities and n_frames task frames (the feet and the torso)."""
+@numba.njit(cache=True)
+def _workspace_sizes(n, nv, n_frames):
+    """The lengths of the parts of ``ik_solve``'s workspace, in ``_split``'s order, for a tree of
+    n joints (the universe included), nv velocities and n_frames task frames (the feet and the torso)."""
     nq, n_tasks = nv + 1, 3 + 6 * (n_frames - 1) + 3
-    return 1 + nq + 3 + 2 * 12 * n_joints + 16 * n_frames + 6 * nv + n_tasks * nv + n_tasks + nv * nv + 4 * nv
+    return (1, nq, 3, 12 * n, 12 * n, 16 * n_frames, 6 * nv, n_tasks * nv, n_tasks, nv * nv, nv, nv, nv, nv)
+
+
+def workspace_size(n_joints, nv, n_frames):
+    """The length of ``ik_solve``'s workspace (``_workspace_sizes``, summed; from Python, without
+    compiling it)."""
+    return sum(_workspace_sizes.py_func(n_joints, nv, n_frames))
 
 
 @numba.njit(cache=True)
@@ -130,7 +137,7 @@ def _split(work, n, nv, n_frames):
     frames, J6, J, e, H, g, lb, ub, x0). ``kept`` (1,) is 1 where q_kept (nq,) holds the q whose
     kinematics (com, liMi, oMi, frames) the workspace holds, from the last solve's final step."""
     nq, n_tasks = nv + 1, 3 + 6 * (n_frames - 1) + 3
-    sizes = (1, nq, 3, 12 * n, 12 * n, 16 * n_frames, 6 * nv, n_tasks * nv, n_tasks, nv * nv, nv, nv, nv, nv)
+    sizes = _workspace_sizes(n, nv, n_frames)
     starts = np.zeros(len(sizes) + 1, dtype=np.int64)
     for k in range(len(sizes)):
         starts[k + 1] = starts[k] + sizes[k]
