@@ -26,6 +26,7 @@ from ..planning.timing import TimingBounds
 from ..plants.base import Command, Measurement, PlanSummary
 from ..plants.robot import SOLE_FRAMES, Robot
 from ..scenario import Scenario
+from .estimate import MeasuredKinematics
 from .ik import IkTargets, WholeBodyIK
 from .load import ContactLoads, weight_shares
 from .reach import LateralReach, lateral_reach
@@ -83,9 +84,10 @@ class WalkingController:
         self.com_height = float(pin.centerOfMass(model, self.data, q0)[2])
         self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0, max_iterations=scenario.sim.ik_max_iterations)
         self.q_ik = q0
+        self.measured = MeasuredKinematics(robot, self.sole_frame_ids, self.ik.kinematics)  # (the IK's: the same tree)
         sim = scenario.sim
         self.sim = sim
-        self.loads = ContactLoads(model, self.sole_frame_ids, robot.pin_v_index) if sim.load_feedforward else None
+        self.loads = ContactLoads(model, self.sole_frame_ids, robot.pin_v_index, self.ik.kinematics) if sim.load_feedforward else None
         self.control_period = 1.0 / sim.control_rate
         self.ticks_per_sample = int(round(self.lipm.T / period))
         self.replan_ticks = int(round(sim.control_rate / sim.replan_rate))  # whole: checked by the loader
@@ -129,29 +131,19 @@ class WalkingController:
 
     def _estimate(self, m: Measurement) -> tuple[np.ndarray, np.ndarray]:
         """The CoM position and velocity (3,) in the world [m, m/s] of the measured state; its
-        joint placements stay in ``self.data`` for ``sole_poses`` (the soles are needed only at
+        kinematics stay in ``self.measured`` for ``sole_poses`` (the soles are needed only at
         touch-downs and re-plans)."""
-        q, v = self.robot.pinocchio_state(m.base_position_in_world, m.base_quaternion_in_world,
-                                          m.base_linear_velocity_in_world, m.base_angular_velocity_in_base,
-                                          m.joint_positions, m.joint_velocities)
+        q, com, com_velocity = self.measured.update(m)
         self.q_measured = q
         self._soles = None
-        com = pin.centerOfMass(self.robot.pin_model, self.data, q, v)  # (a copy of data.com[0])
-        self.com_measured, self.com_velocity_measured = com, self.data.vcom[0].copy()
-        return com, self.com_velocity_measured
+        self.com_measured, self.com_velocity_measured = com, com_velocity
+        return com, com_velocity
 
     def sole_poses(self) -> dict[str, np.ndarray]:
         """Each sole's pose (x, y, yaw) in the world of the state of the last estimate (computed
         once per estimate, when first asked for)."""
         if self._soles is None:
-            model, data = self.robot.pin_model, self.data
-            soles = {}
-            for side, frame in self.sole_frame_ids.items():
-                placement = pin.updateFramePlacement(model, data, frame)
-                R = placement.rotation
-                t = placement.translation
-                soles[side] = np.array([t[0], t[1], np.arctan2(R[1, 0], R[0, 0])])
-            self._soles = soles
+            self._soles = self.measured.sole_poses()
         return self._soles
 
     def _sample(self, t: float) -> int:

@@ -11,6 +11,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from .._aot import compiled
+from .tick_kernels import contact_torques
+from .tree import KinematicTree
+
+_call_contact_torques = compiled(contact_torques)
+
 
 class ContactLoads:
     """Joint torques (nu,) [N m], in actuator order: each link's weight, plus the soles' share of
@@ -25,21 +31,41 @@ class ContactLoads:
         model: the Pinocchio model (free-flyer root).
         sole_frame_ids: side -> frame id of the sole.
         v_index: (nu,) the actuated joints' indices in the tangent space, in actuator order.
+        kinematics: "compiled" (one compiled call, ``tick_kernels.contact_torques``, on the model's
+            ``KinematicTree``; ValueError for a model it does not support) or "pinocchio"
+            (Pinocchio's algorithms from Python). Both give the same torques (bit for bit where
+            Pinocchio's Eigen and numpy's BLAS sum as ``tick_kernels`` assumes).
     """
 
-    def __init__(self, model: pin.Model, sole_frame_ids: dict[str, int], v_index: np.ndarray):
+    def __init__(self, model: pin.Model, sole_frame_ids: dict[str, int], v_index: np.ndarray,
+                 kinematics: str = "compiled"):
+        if kinematics not in ("compiled", "pinocchio"):
+            raise ValueError(f"kinematics must be 'compiled' or 'pinocchio', not {kinematics!r}")
         self.model = model
         self.data = model.createData()
         self.sole_frame_ids = sole_frame_ids
         self.v_index = np.asarray(v_index)
         self.mass = float(pin.computeTotalMass(model))
         self.gravity = float(np.linalg.norm(model.gravity.linear))
+        self.kinematics = kinematics
+        if kinematics == "compiled":
+            t = self.tree = KinematicTree.from_model(model, list(sole_frame_ids.values()))
+            n, nv = model.njoints, model.nv
+            self._tree_args = (t.joints, t.placements, t.inertias, t.frame_joints, t.frame_placements,
+                               np.ascontiguousarray(model.gravity.linear, dtype=float),
+                               np.ascontiguousarray(v_index, dtype=np.int64))
+            self._scratch = (np.zeros((n, 3, 4)), np.zeros((n, 3, 4)), np.zeros((6, nv)), np.zeros((6, nv)))
+            # the tree frame of each side, and of each single support's and double support's sides
+            self._frame_of = {side: k for k, side in enumerate(sole_frame_ids)}
+            self._frames: dict[tuple[str, ...], np.ndarray] = {}
 
     def torques(self, q: np.ndarray, zmp_in_world: np.ndarray, com_acceleration: np.ndarray,
                 shares: dict[str, float]) -> np.ndarray:
         """(nu,) [N m] at Pinocchio configuration ``q``; ``zmp_in_world`` (2,) [m] and the CoM's
         horizontal acceleration (2,) [m/s^2] of the plan; ``shares``: side -> its share of the
         contact force (summing to 1; ``weight_shares``)."""
+        if self.kinematics == "compiled":
+            return self._compiled_torques(q, zmp_in_world, com_acceleration, shares)
         model, data = self.model, self.data
         torques = pin.computeGeneralizedGravity(model, data, q)[self.v_index]  # (nu,) the links' weight
         pin.computeJointJacobians(model, data, q)
@@ -67,6 +93,23 @@ class ContactLoads:
             jacobian = pin.getFrameJacobian(model, data, self.sole_frame_ids[side], pin.LOCAL_WORLD_ALIGNED)
             torques -= jacobian.T.dot(wrench)[self.v_index]  # (ndarray.dot: @'s BLAS call, at a third of its cost)
         return torques
+
+    def _compiled_torques(self, q: np.ndarray, zmp_in_world: np.ndarray, com_acceleration: np.ndarray,
+                          shares: dict[str, float]) -> np.ndarray:
+        """``torques`` in one compiled call."""
+        sides = tuple(shares)
+        frames = self._frames.get(sides)
+        if frames is None:  # (two or three keys: kept)
+            frames = self._frames[sides] = np.array([self._frame_of[s] for s in sides], dtype=np.int64)
+        joints, placements, inertias, frame_joints, frame_placements, gravity, v_index = self._tree_args
+        liMi, oMi, J6, J = self._scratch
+        out = np.empty(v_index.shape[0])
+        _call_contact_torques(np.ascontiguousarray(q, dtype=float), joints, placements, inertias, frame_joints,
+                              frame_placements, gravity, v_index, frames, np.array(list(shares.values())),
+                              np.ascontiguousarray(zmp_in_world, dtype=float),
+                              np.ascontiguousarray(com_acceleration, dtype=float), self.mass, self.gravity,
+                              liMi, oMi, J6, J, out)
+        return out
 
 
 def weight_shares(zmp_in_world: np.ndarray, soles_in_world: dict[str, np.ndarray], stance: str | None) -> dict[str, float]:

@@ -272,3 +272,89 @@ def integrate(joints, q, dv, out):
         n2 = (rx * rx + rz * rz) + (ry * ry + rw * rw)
         alpha = (3.0 - n2) / 2.0
         out[iq + 3], out[iq + 4], out[iq + 5], out[iq + 6] = rx * alpha, ry * alpha, rz * alpha, rw * alpha
+
+
+@numba.njit(cache=True)
+def generalized_gravity(joints, inertias, liMi, gravity, g):
+    """Fill g (nv,) [N m, N] with the generalized gravity from the joint placements liMi, as
+    Pinocchio's computeGeneralizedGravity (RNEA at v = a = 0): forward, each body's acceleration
+    -gravity (3,) [m/s^2, world] in its joint's frame (``actInv``) and its weight m a at its CoM;
+    backward, each subtree's force summed towards the root (``act``) and projected on the joint's
+    axes. The angular accelerations are zero, so the rotational inertias do not enter."""
+    n = joints.shape[0]
+    a = np.empty((n, 3))  # each joint's linear acceleration, its frame
+    f = np.empty((n, 6))  # force (linear, angular) of the body, then of its subtree, its joint's frame
+    a[0, 0], a[0, 1], a[0, 2] = -gravity[0], -gravity[1], -gravity[2]
+    for i in range(1, n):
+        L = liMi[i]
+        x0, x1, x2 = a[joints[i, 0], 0], a[joints[i, 0], 1], a[joints[i, 0], 2]
+        for r in range(3):  # R^T x, Eigen's transposed 3x3 product: left to right
+            a[i, r] = L[0, r] * x0 + L[1, r] * x1 + L[2, r] * x2
+        m, c0, c1, c2 = inertias[i, 0], inertias[i, 1], inertias[i, 2], inertias[i, 3]
+        f0, f1, f2 = m * a[i, 0], m * a[i, 1], m * a[i, 2]
+        f[i, 0], f[i, 1], f[i, 2] = f0, f1, f2
+        f[i, 3], f[i, 4], f[i, 5] = c1 * f2 - c2 * f1, c2 * f0 - c0 * f2, c0 * f1 - c1 * f0  # c x f
+    for i in range(n - 1, 0, -1):
+        parent, kind, axis, iv = joints[i, 0], joints[i, 1], joints[i, 2], joints[i, 4]
+        if kind == FREE_FLYER:
+            for k in range(6):
+                g[iv + k] = f[i, k]
+        else:
+            g[iv] = f[i, 3 + axis]
+        if parent > 0:  # the parent's frame: R f and R tau + p x (R f)
+            L = liMi[i]
+            l0, l1, l2 = dot_row(L, 0, f[i, 0], f[i, 1], f[i, 2]), dot_row(L, 1, f[i, 0], f[i, 1], f[i, 2]), \
+                dot_row(L, 2, f[i, 0], f[i, 1], f[i, 2])
+            n0, n1, n2 = dot_row(L, 0, f[i, 3], f[i, 4], f[i, 5]), dot_row(L, 1, f[i, 3], f[i, 4], f[i, 5]), \
+                dot_row(L, 2, f[i, 3], f[i, 4], f[i, 5])
+            p0, p1, p2 = L[0, 3], L[1, 3], L[2, 3]
+            f[parent, 0] += l0
+            f[parent, 1] += l1
+            f[parent, 2] += l2
+            f[parent, 3] += n0 + (p1 * l2 - p2 * l1)
+            f[parent, 4] += n1 + (p2 * l0 - p0 * l2)
+            f[parent, 5] += n2 + (p0 * l1 - p1 * l0)
+
+
+@numba.njit(cache=True)
+def com_velocity(v, joints, inertias, liMi, out):
+    """Fill out (3,) [m/s] with the CoM's velocity in the world at the velocity v (nv,)
+    (Pinocchio's: the free flyer's linear and angular velocity in the base frame, the joints'
+    rates [rad/s]) and the joint placements liMi, as Pinocchio's forwardKinematics (each joint's
+    spatial velocity, its frame) and centerOfMass at the velocity level: sum of m_i (w_i x c_i +
+    v_i), rotated towards the root, over the total mass."""
+    n = joints.shape[0]
+    vel = np.zeros((n, 6))  # each joint's velocity (linear, angular), its frame
+    vcom = np.zeros((n, 3))
+    mass = np.zeros(n)
+    for i in range(1, n):
+        parent, kind, axis, iv = joints[i, 0], joints[i, 1], joints[i, 2], joints[i, 4]
+        if kind == FREE_FLYER:
+            for k in range(6):
+                vel[i, k] = v[iv + k]
+        else:
+            vel[i, 3 + axis] = v[iv]
+        if parent > 0:  # += the parent's velocity in this frame: R^T (v - p x w), R^T w
+            L, w = liMi[i], vel[parent]
+            p0, p1, p2 = L[0, 3], L[1, 3], L[2, 3]
+            d0 = w[0] - (p1 * w[5] - p2 * w[4])
+            d1 = w[1] - (p2 * w[3] - p0 * w[5])
+            d2 = w[2] - (p0 * w[4] - p1 * w[3])
+            for r in range(3):
+                vel[i, r] += L[0, r] * d0 + L[1, r] * d1 + L[2, r] * d2
+                vel[i, 3 + r] += L[0, r] * w[3] + L[1, r] * w[4] + L[2, r] * w[5]
+        m, c0, c1, c2 = inertias[i, 0], inertias[i, 1], inertias[i, 2], inertias[i, 3]
+        mass[i] = m
+        w0, w1, w2 = vel[i, 3], vel[i, 4], vel[i, 5]
+        vcom[i, 0] = m * ((w1 * c2 - w2 * c1) + vel[i, 0])
+        vcom[i, 1] = m * ((w2 * c0 - w0 * c2) + vel[i, 1])
+        vcom[i, 2] = m * ((w0 * c1 - w1 * c0) + vel[i, 2])
+    for i in range(n - 1, 0, -1):
+        parent = joints[i, 0]
+        L = liMi[i]
+        mass[parent] += mass[i]
+        x0, x1, x2 = vcom[i, 0], vcom[i, 1], vcom[i, 2]
+        for a in range(3):
+            vcom[parent, a] += dot_row(L, a, x0, x1, x2)
+    for a in range(3):
+        out[a] = vcom[0, a] / mass[0]

@@ -1,0 +1,79 @@
+"""The kinematics of the measured state, once per control tick: Pinocchio's configuration, the CoM
+and its velocity, and the soles' poses, of a ``Measurement``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .._aot import compiled
+from ..plants.base import Measurement
+from ..plants.robot import Robot
+from .tick_kernels import measured_state
+from .tree import KinematicTree
+
+_call_measured_state = compiled(measured_state)
+
+
+class MeasuredKinematics:
+    """The measured state's kinematics (``update``), and its soles' poses on demand (``sole_poses``).
+
+    Args:
+        robot: the model.
+        sole_frame_ids: side -> frame id of the sole.
+        kinematics: "compiled" (one compiled call, ``tick_kernels.measured_state``, on the model's
+            ``KinematicTree``; ValueError for a model it does not support) or "pinocchio"
+            (``Robot.pinocchio_state`` and Pinocchio's ``centerOfMass``). Both give the same
+            numbers (bit for bit where Pinocchio's Eigen and numpy's BLAS sum as the kernels assume).
+    """
+
+    def __init__(self, robot: Robot, sole_frame_ids: dict[str, int], kinematics: str = "compiled"):
+        if kinematics not in ("compiled", "pinocchio"):
+            raise ValueError(f"kinematics must be 'compiled' or 'pinocchio', not {kinematics!r}")
+        model = robot.pin_model
+        self.robot = robot
+        self.kinematics = kinematics
+        self.sole_frame_ids = sole_frame_ids
+        self.data = model.createData()  # the Pinocchio path's: the last update's joint placements
+        if kinematics == "compiled":
+            t = KinematicTree.from_model(model, list(sole_frame_ids.values()))
+            n = model.njoints
+            self._args = (np.ascontiguousarray(robot.pin_q_index, dtype=np.int64),
+                          np.ascontiguousarray(robot.pin_v_index, dtype=np.int64),
+                          t.joints, t.placements, t.inertias, t.frame_joints, t.frame_placements,
+                          np.zeros((n, 3, 4)), np.zeros((n, 3, 4)))
+            self._v = np.zeros(model.nv)
+            self._soles = np.zeros((len(sole_frame_ids), 4))  # per side: x, y, R_10, R_00 of the last update
+
+    def update(self, m: Measurement) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pinocchio's q (nq,) of the measured state (``Robot.pinocchio_state``), its CoM (3,) [m] and
+        the CoM's velocity (3,) [m/s] in the world (new arrays each call)."""
+        if self.kinematics == "pinocchio":
+            q, v = self.robot.pinocchio_state(m.base_position_in_world, m.base_quaternion_in_world,
+                                              m.base_linear_velocity_in_world, m.base_angular_velocity_in_base,
+                                              m.joint_positions, m.joint_velocities)
+            com = pin.centerOfMass(self.robot.pin_model, self.data, q, v)  # (a copy of data.com[0])
+            return q, com, self.data.vcom[0].copy()
+        q, com, com_velocity = np.empty(self.robot.pin_model.nq), np.empty(3), np.empty(3)
+        q_index, v_index, joints, placements, inertias, frame_joints, frame_placements, liMi, oMi = self._args
+        f = np.ascontiguousarray
+        _call_measured_state(f(m.base_position_in_world, dtype=float), f(m.base_quaternion_in_world, dtype=float),
+                             f(m.base_linear_velocity_in_world, dtype=float),
+                             f(m.base_angular_velocity_in_base, dtype=float), f(m.joint_positions, dtype=float),
+                             f(m.joint_velocities, dtype=float), q_index, v_index, joints, placements, inertias,
+                             frame_joints, frame_placements, liMi, oMi, q, self._v, com, com_velocity, self._soles)
+        return q, com, com_velocity
+
+    def sole_poses(self) -> dict[str, np.ndarray]:
+        """Each sole's pose (x, y, yaw) [m, m, rad] in the world at the last ``update`` (new arrays)."""
+        if self.kinematics == "pinocchio":
+            model, data = self.robot.pin_model, self.data
+            soles = {}
+            for side, frame in self.sole_frame_ids.items():
+                placement = pin.updateFramePlacement(model, data, frame)
+                R = placement.rotation
+                t = placement.translation
+                soles[side] = np.array([t[0], t[1], np.arctan2(R[1, 0], R[0, 0])])
+            return soles
+        # (numpy's arctan2, as on the placement's numpy scalars: libm's atan2 differs in the last bit)
+        return {side: np.array([s[0], s[1], np.arctan2(s[2], s[3])]) for side, s in zip(self.sole_frame_ids, self._soles)}

@@ -1,0 +1,139 @@
+"""Compiled kernels of the controller's tick on ``tree.KinematicTree``'s arrays: the measured
+state's kinematics (``measured_state``: Pinocchio's q and v, the CoM and its velocity, the soles'
+placements) and the contact loads' joint torques (``contact_torques``), each one call.
+
+Each quantity is computed as the Python code it replaces computed it (``Robot.pinocchio_state``,
+``pin.centerOfMass``, ``ContactLoads`` on Pinocchio), in its order of operations, found by
+comparing bit for bit: Pinocchio's (``tree_kernels``), and numpy's matrix-vector products, whose
+OpenBLAS ``dgemv_n`` on this machine's SkylakeX core sums with fused multiply-adds (``_fma``) in
+its kernels' order (``_blas_rotate_back``, ``_blas_dot6``). numpy and numba only (compiled ahead
+of time, ``walksim._aot``).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba import types
+from numba.extending import intrinsic
+
+from .tree_kernels import (center_of_mass, com_velocity, forward_kinematics, frame_jacobian, generalized_gravity,
+                           joint_jacobians, quaternion_matrix, se3_mul)
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a b + c rounded once (LLVM's fma: the instruction where the CPU has it, else libm's)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        return builder.fma(*args)
+
+    return sig, codegen
+
+
+@numba.njit(cache=True)
+def _blas_rotate_back(R, x0, x1, x2, a):
+    """Row a of R^T x for a C-contiguous (3, >=3) R, as numpy's ``R.T.dot(x)``: OpenBLAS's 3-row
+    tail of dgemv_n, one fused multiply-add per column from 0."""
+    return _fma(R[2, a], x2, _fma(R[1, a], x1, _fma(R[0, a], x0, 0.0)))
+
+
+@numba.njit(cache=True)
+def _blas_dot6(J, col, w):
+    """Column col of J (6, nv) times w (6,), as element col of numpy's ``J.T.dot(w)`` for a
+    C-contiguous J (OpenBLAS's dgemv_n on the (nv, 6) column-major J^T, nv >= 4): in its 4x4
+    kernel's sum (the first product fused into the second's, the next two into it) plus its 4x2
+    kernel's, for the rows in blocks of 4; the nv % 4 last rows by its tail, fused from 0."""
+    nv = J.shape[1]
+    if col >= nv - (nv & 3):
+        s = 0.0
+        for k in range(6):
+            s = _fma(J[k, col], w[k], s)
+        return s
+    four = _fma(J[3, col], w[3], _fma(J[2, col], w[2], _fma(J[0, col], w[0], J[1, col] * w[1])))
+    return four + _fma(J[4, col], w[4], J[5, col] * w[5])
+
+
+@numba.njit(cache=True)
+def measured_state(base_position, base_quaternion, base_linear_velocity, base_angular_velocity, joint_positions,
+                   joint_velocities, q_index, v_index, joints, placements, inertias, frame_joints, frame_placements,
+                   liMi, oMi, q, v, com, com_vel, soles):
+    """The measured state's kinematics, into the arrays passed (as ``Robot.pinocchio_state`` then
+    ``pin.centerOfMass(model, data, q, v)`` and the frames' placements compute them).
+
+    In: the base's position (3,) [m] and quaternion (4,) w, x, y, z in the world, its linear
+    velocity (3,) [m/s] in the world and angular velocity (3,) [rad/s] in the base frame, the
+    joints' angles and rates (nu,) in actuator order and their indices q_index, v_index (nu,) in
+    Pinocchio's q and v; the tree's arrays. Out: liMi, oMi (n, 3, 4) the joint placements; q (nq,),
+    v (nv,) Pinocchio's configuration (quaternion x, y, z, w as measured) and velocity (base
+    linear velocity rotated into the base frame by the normalised quaternion); com, com_vel (3,)
+    [m, m/s] the CoM and its velocity in the world; soles (n_frames, 4) each frame's x, y [m] in
+    the world and its rotation's R_10, R_00 (its yaw is their atan2, taken by the caller with
+    numpy's)."""
+    for a in range(3):
+        q[a] = base_position[a]
+        q[3 + a] = base_quaternion[1 + a]
+    q[6] = base_quaternion[0]
+    x, y, z, w = q[3], q[4], q[5], q[6]
+    norm = np.sqrt((x * x + z * z) + (y * y + w * w))  # Eigen's normalized: its packets' sum, a division
+    R = np.empty((3, 4))
+    quaternion_matrix(x / norm, y / norm, z / norm, w / norm, R)
+    u0, u1, u2 = base_linear_velocity[0], base_linear_velocity[1], base_linear_velocity[2]
+    for a in range(3):
+        v[a] = _blas_rotate_back(R, u0, u1, u2, a)
+        v[3 + a] = base_angular_velocity[a]
+    for k in range(q_index.shape[0]):
+        q[q_index[k]] = joint_positions[k]
+        v[v_index[k]] = joint_velocities[k]
+    forward_kinematics(q, joints, placements, liMi, oMi)
+    com[:] = center_of_mass(joints, inertias, liMi)
+    com_velocity(v, joints, inertias, liMi, com_vel)
+    M = np.empty((3, 4))
+    for f in range(frame_joints.shape[0]):
+        se3_mul(oMi[frame_joints[f]], frame_placements[f], M)
+        soles[f, 0], soles[f, 1], soles[f, 2], soles[f, 3] = M[0, 3], M[1, 3], M[1, 0], M[0, 0]
+
+
+@numba.njit(cache=True)
+def contact_torques(q, joints, placements, inertias, frame_joints, frame_placements, gravity, v_index, frames,
+                    shares, zmp, com_acceleration, mass, g, liMi, oMi, J6, J, out):
+    """``ContactLoads.torques`` in one call: into out (nu,) [N m], in actuator order (the joints'
+    indices v_index (nu,) in v), the generalized gravity (gravity (3,) [m/s^2], the model's) minus
+    J^T of each sole's wrench, at configuration q (nq,).
+
+    frames (k,): the tree frames of the soles that carry the contact force, in the order of
+    ``shares`` (k,) (their shares, summing to 1); zmp (2,) [m] in the world and com_acceleration
+    (2,) [m/s^2] of the plan; mass [kg] and g [m/s^2] of the force m (c_ddot_x, c_ddot_y, g).
+    liMi, oMi (n, 3, 4), J6 and J (6, nv): scratch."""
+    nv = J.shape[1]
+    forward_kinematics(q, joints, placements, liMi, oMi)
+    gravity_torques = np.empty(nv)
+    generalized_gravity(joints, inertias, liMi, gravity, gravity_torques)
+    for k in range(v_index.shape[0]):
+        out[k] = gravity_torques[v_index[k]]
+    joint_jacobians(joints, oMi, J6)
+    ax, ay = com_acceleration[0], com_acceleration[1]
+    zx, zy = zmp[0], zmp[1]
+    fx, fy, fz = mass * ax, mass * ay, mass * g
+    n_soles = frames.shape[0]
+    oMf = np.empty((n_soles, 3, 4))
+    mean_x = mean_y = 0.0  # the shares' mean of the soles' centres, summed in their order
+    for s in range(n_soles):
+        f = frames[s]
+        se3_mul(oMi[frame_joints[f]], frame_placements[f], oMf[s])
+        mean_x += shares[s] * oMf[s, 0, 3]
+        mean_y += shares[s] * oMf[s, 1, 3]
+    wrench = np.empty(6)
+    for s in range(n_soles):
+        share = shares[s]
+        if share <= 0.0:
+            continue
+        sx, sy = oMf[s, 0, 3], oMf[s, 1, 3]
+        rx = (sx + zx - mean_x) - sx  # the centre of pressure from the sole's centre (ContactLoads' sums)
+        ry = (sy + zy - mean_y) - sy
+        wrench[0], wrench[1], wrench[2] = share * fx, share * fy, share * fz
+        wrench[3], wrench[4], wrench[5] = share * (ry * fz), share * -(rx * fz), share * (rx * fy - ry * fx)
+        frame_jacobian(joints, frame_joints[frames[s]], oMf[s], J6, J, 0, False)
+        for k in range(v_index.shape[0]):
+            out[k] -= _blas_dot6(J, v_index[k], wrench)
