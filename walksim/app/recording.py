@@ -14,16 +14,20 @@ Entity tree (documented in the README):
 - the blueprint: the 3D view follows the torso from the front left; one plot per quantity
 - ``meta/scenario``, ``meta/result``: text documents
 
-Dense per-tick data is buffered and sent once with ``send_columns``; the few per-sample items
-(10 per simulated second) are logged directly.
+Everything but the push arrow is buffered during the run (per tick: a copy of the body poses
+and a row of values; per MPC sample: references to the plan's arrays) and sent in ``finish``,
+one ``send_columns`` per entity, with its geometry computed for all rows at once.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import time
 
 import mujoco
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
 
@@ -61,6 +65,29 @@ def blueprint() -> rrb.Blueprint:
     )
 
 
+def closed_strips(polygons: list[np.ndarray]) -> pa.Array:
+    """The polygons (k_i, 2) in the world [m] as closed line strips (k_i + 1 points, the first
+    repeated, at height 3 mm), built as one arrow array of rerun's LineStrip3D (converting each
+    strip apart costs rerun ~20 us)."""
+    hulls = np.concatenate(polygons)
+    sizes = np.array([len(p) for p in polygons])
+    closed = sizes + 1
+    offsets = np.concatenate([[0], np.cumsum(closed)])
+    first = np.repeat(np.concatenate([[0], np.cumsum(sizes)[:-1]]), closed)  # row of each strip's first point in hulls
+    within = np.arange(offsets[-1]) - np.repeat(offsets[:-1], closed)  # point index inside its strip
+    rows = first + np.where(within == np.repeat(sizes, closed), 0, within)
+    points = np.column_stack([hulls[rows], np.full(len(rows), 0.003)]).astype(np.float32)
+    batch_type = rr.components.LineStrip3DBatch._ARROW_DATATYPE
+    values = pa.FixedSizeListArray.from_arrays(pa.array(points.ravel()), type=batch_type.value_type)
+    return pa.ListArray.from_arrays(pa.array(offsets, type=pa.int32()), values, type=batch_type)
+
+
+# Columns of the per-tick float buffer (``Recorder._values``, one row per tick; NaN: not there).
+COM, COM_VEL, COM_PLANNED = slice(0, 3), slice(3, 6), slice(6, 9)  # (3,) each, world [m], [m/s]
+ZMP_PLANNED, ZMP_MEASURED = slice(9, 11), slice(11, 13)  # (2,) each, world [m]
+MARGIN, TILT, IK_US, N_VALUES = 13, 14, 15, 16  # [m], [deg], [us]
+
+
 class Recorder(Observer):
     """Records one run of the MuJoCo plant to an .rrd file (no viewer), or to a spawned viewer.
 
@@ -68,6 +95,11 @@ class Recorder(Observer):
         path: .rrd file to write, or None.
         spawn: open a viewer (only where a display exists).
         scenario_text: the scenario document, logged once as text.
+
+    Each tick only copies what it needs into preallocated arrays (and, once per MPC sample,
+    keeps references to the plan's arrays, which are replaced, never written in place); the
+    geometry is computed for all ticks and samples at once in ``finish``, which sends each
+    entity in one ``send_columns``. Only the push arrow is logged as it happens.
     """
 
     def __init__(self, path: str | None, spawn: bool = False, scenario_text: str = "", application_id: str = "walksim"):
@@ -84,23 +116,43 @@ class Recorder(Observer):
                 raise WalksimError(f"--spawn: cannot start a rerun viewer ({first}); write a recording with "
                                    f"--rerun OUT.rrd and open it with `rerun OUT.rrd`") from None
         self.scenario_text = scenario_text
-        self.times: list[float] = []
-        self.body_pos: list[np.ndarray] = []
-        self.body_quat: list[np.ndarray] = []
-        self.series: dict[str, list] = {k: [] for k in (
-            "com_measured", "com_planned", "zmp_measured", "zmp_planned", "capture_point",
-            "zmp_margin", "foot_deviation", "com_height", "torso_tilt", "ik_us")}
-        self.mpc_times: list[float] = []
+        self.n = 0  # ticks buffered
+        self._allocate(0, 0)
+        self._ticks_per_sample: int | None = None  # control ticks per MPC sample (from the first tick)
+        # Per MPC sample (a re-plan seen at the first tick of a new sample k):
+        self.mpc_times: list[float] = []  # [s]
         self.mpc_us: list[float] = []
         self.xi_bounds: list[float] = []  # the xi bound of Sec. V-E at each sample (NaN: not computed)
+        self._planned: list[np.ndarray] = []  # footholds.planned (n_steps, 2), plan frame [m]
+        self._references: list[np.ndarray] = []  # footholds.reference (n_steps, 2), plan frame [m]
+        self._future: tuple[list, list, list] = ([], [], [])  # steps still to land: times [s], indices, planned
+        self._box_centres: list[np.ndarray] = []  # (N, 2) each window's box centres before rotation, plan frame [m]
+        self._windows: list = []  # each sample's MPC window (its boxes' lo, hi (N, 2) [m], yaw (N,) [rad])
+        self._footholds = None
+        # Per touch-down that changed the landed steps: sim time [s], log time [ns], poses (k, 3) world, sides.
+        self._actual: list[tuple[float, int, np.ndarray, list[str]]] = []
         self.pushing = False
         self.last_k = -1
         self.landed_logged: set[int] = set()
         self._landed_state: tuple[int, int] | None = None  # (sample, touch-downs) at the last _landed
-        self.foot_deviation = 0.0
-        # Per-sample geometry, buffered: entity -> (times, per-row arrays).
-        self.boxes: dict[str, tuple[list, list, list, list]] = {}
-        self.polygons: tuple[list, list] = ([], [])
+        self._landed_count, self._landed_timeline, self._landed_next = -1, None, -math.inf  # see _landed
+        self.polygons: tuple[list, list] = ([], [])  # times [s], support polygons (k, 2) world [m]
+
+    def _allocate(self, ticks: int, bodies: int) -> None:
+        """Buffers for ``ticks`` ticks: times (s), body poses (ticks, bodies, 3 | 4 (w, x, y, z)),
+        the values of ``N_VALUES`` and, per tick, the index of the latest MPC sample (-1: none)."""
+        self._times = np.empty(ticks)
+        self._pos = np.empty((ticks, bodies, 3))
+        self._quat = np.empty((ticks, bodies, 4))
+        self._values = np.full((ticks, N_VALUES), np.nan)
+        self._sample_of_tick = np.full(ticks, -1)
+
+    def _grow(self) -> None:
+        """Twice the room (a run longer than its scenario's duration said; kept data is moved)."""
+        old = (self._times, self._pos, self._quat, self._values, self._sample_of_tick)
+        self._allocate(max(16, 2 * len(self._times)), self._pos.shape[1])
+        for new, kept in zip((self._times, self._pos, self._quat, self._values, self._sample_of_tick), old):
+            new[:len(kept)] = kept
 
     # -- static data ------------------------------------------------------------------------
     def start(self, scenario, plant, controller) -> None:
@@ -113,6 +165,8 @@ class Recorder(Observer):
         self.T, self.N = scenario.lipm.T, scenario.lipm.N
         self.omega = scenario.lipm.omega
         self._names = {b: model.body(b).name for b in self.bodies}
+        period = getattr(controller, "period", None)
+        self._allocate(int(round(scenario.duration / period)) + 1 if period else 0, len(self.bodies))
         for b in self.bodies:
             body = model.body(b).name
             for g in np.flatnonzero(model.geom_bodyid == b):
@@ -142,7 +196,8 @@ class Recorder(Observer):
         rec.log("world/floor", rr.Boxes3D(half_sizes=[[2.0, 2.0, 0.0005]], centers=[[0, 0, -0.0005]], colors=[[60, 70, 80]]), static=True)
 
     def _feet(self, xy, yaws, sides):
-        """Centres (k, 3), half sizes (k, 3) and quaternions (k, 4) xyzw of foot rectangles."""
+        """Centres (k, 3), half sizes (k, 3) and quaternions (k, 4) xyzw of foot rectangles, from
+        the steps' positions xy (k, 2) in the world [m], yaws (k,) [rad] and sides (k,)."""
         offsets = np.array([self.foot_offset[side] for side in sides])
         c, s = np.cos(yaws), np.sin(yaws)
         centres = np.column_stack([xy[:, 0] + c * offsets[:, 0] - s * offsets[:, 1],
@@ -154,20 +209,16 @@ class Recorder(Observer):
         centres, halves, quats = self._feet(np.asarray(xy), np.asarray(yaws), sides)
         self.rec.log(path, rr.Boxes3D(centers=centres, half_sizes=halves, quaternions=quats, colors=[colour]), static=static)
 
-    def _buffer_boxes(self, path: str, t: float, centres, halves, quats) -> None:
-        times, c, h, q = self.boxes.setdefault(path, ([], [], [], []))
-        times.append(t)
-        c.append(centres)
-        h.append(halves)
-        q.append(quats)
-
     # -- per tick ---------------------------------------------------------------------------
     def tick(self, record: TickRecord) -> None:
         """Buffer one control tick, at the time it ends [s]."""
         t, plant, plan = record.time, record.plant, record.plan
-        model, data = plant.model, plant.data
-        k = int(np.floor(t / self.T + 1e-9))
+        data = plant.data
+        i = self.n
+        if i == len(self._times):
+            self._grow()
         if plan is not None and plan.footholds is not None:
+            k = math.floor(t / self.T + 1e-9)
             if k != self.last_k and plan.plan is not None:
                 self.last_k = k
                 self._per_sample(t, plan)
@@ -175,30 +226,35 @@ class Recorder(Observer):
             if landed_state != self._landed_state:  # (what _landed logs can change only then)
                 self._landed_state = landed_state
                 self._landed(t, plan.footholds, k)
-        self.times.append(t)
-        self.body_pos.append(data.xpos[1:].copy())  # self.bodies: 1 .. nbody - 1
-        self.body_quat.append(data.xquat[1:].copy())
-        s = self.series
-        com = data.subtree_com[1].copy()
-        s["com_measured"].append(com)
-        no_point = (np.nan, np.nan, 0.0)
-        s["com_planned"].append(plan.com_in_world if plan is not None and plan.com_in_world is not None else (np.nan,) * 3)
-        zmp = plan.zmp_in_world if plan is not None else None
-        s["zmp_planned"].append((zmp[0], zmp[1], 0.0) if zmp is not None else no_point)
+        self._times[i] = t
+        self._pos[i] = data.xpos[1:]  # self.bodies: 1 .. nbody - 1
+        self._quat[i] = data.xquat[1:]
+        v = self._values[i]  # (prefilled with NaN: what a tick lacks stays NaN)
+        v[COM] = data.subtree_com[1]
         contact = record.contact
-        measured = contact.zmp if contact is not None else None
-        s["zmp_measured"].append((measured[0], measured[1], 0.0) if measured is not None else no_point)
-        mujoco.mj_subtreeVel(model, data)
-        com_vel = data.subtree_linvel[1]
-        s["capture_point"].append((com[0] + com_vel[0] / self.omega, com[1] + com_vel[1] / self.omega, 0.0))
-        margin = contact.margin if contact is not None else None
-        s["zmp_margin"].append(np.nan if margin is None else margin)
-        s["foot_deviation"].append(self.foot_deviation)  # changes only when the MPC re-plans
-        s["com_height"].append(com[2])
-        s["torso_tilt"].append(plant.torso_tilt())
-        s["ik_us"].append(plan.ik_us if plan is not None and plan.ik_us is not None else np.nan)
-        period = record.time - record.start
-        if margin is not None and record.index % int(round(self.T / period)) == 0:  # once per MPC sample
+        margin = None
+        if plan is not None:
+            if plan.com_in_world is not None:
+                v[COM_PLANNED] = plan.com_in_world
+            zmp = plan.zmp_in_world
+            if zmp is not None:
+                v[ZMP_PLANNED] = zmp[0], zmp[1]
+            if plan.ik_us is not None:
+                v[IK_US] = plan.ik_us
+        if contact is not None:
+            measured, margin = contact.zmp, contact.margin
+            if measured is not None:
+                v[ZMP_MEASURED] = measured[0], measured[1]
+            if margin is not None:
+                v[MARGIN] = margin
+        mujoco.mj_subtreeVel(plant.model, data)
+        v[COM_VEL] = data.subtree_linvel[1]
+        v[TILT] = plant.torso_tilt()
+        self._sample_of_tick[i] = len(self.mpc_times) - 1  # its foot deviation: that of the latest re-plan
+        self.n = i + 1
+        if self._ticks_per_sample is None:
+            self._ticks_per_sample = int(round(self.T / (record.time - record.start)))
+        if margin is not None and record.index % self._ticks_per_sample == 0:  # once per MPC sample
             self.support_polygon(t, contact.hull)
         acting = plant.active_pushes(record.start)
         for push, position in acting:
@@ -208,42 +264,51 @@ class Recorder(Observer):
         self.pushing = bool(acting)
 
     def _landed(self, t: float, footholds, k: int) -> None:
-        """Log the actual footsteps when one more has landed (the result's rule: index >= 2, its
+        """Buffer the actual footsteps when one more has landed (the result's rule: index >= 2, its
         timeline touch-down by sample k; an early touch-down shows from then on)."""
-        landed = sorted(m for m in footholds.touchdown_pose if m >= 2 and footholds.timeline.touchdown[m] <= k)
+        poses, timeline = footholds.touchdown_pose, footholds.timeline
+        # k only grows, so the landed set changes only when a step touches down, the timeline is
+        # re-timed (replaced, never written in place) or k reaches a landed step's touch-down.
+        if len(poses) == self._landed_count and timeline is self._landed_timeline and k < self._landed_next:
+            return
+        self._landed_count, self._landed_timeline = len(poses), timeline
+        touchdown = timeline.touchdown
+        landed, self._landed_next = [], math.inf
+        for m in poses:
+            if m >= 2:
+                if touchdown[m] <= k:
+                    landed.append(m)
+                else:
+                    self._landed_next = min(self._landed_next, touchdown[m])
+        landed.sort()
         if landed and set(landed) != self.landed_logged:
             self.landed_logged = set(landed)
-            self.rec.set_time(TIMELINE, duration=t)
-            poses = np.array([footholds.touchdown_pose[m] for m in landed])
-            self._log_feet("world/footsteps/actual", poses[:, :2], poses[:, 2], [footholds.side(m) for m in landed],
-                           [40, 160, 60])
+            # (log_time: when it was known, as rerun stamps what is logged as it happens)
+            self._actual.append((t, time.time_ns(), np.array([poses[m] for m in landed]),
+                                 [footholds.side(m) for m in landed]))
 
     def _per_sample(self, t: float, summary) -> None:
-        rec = self.rec
-        rec.set_time(TIMELINE, duration=t)
+        """Keep what the recording shows of the plan at a new sample (at time t [s])."""
         footholds, plan = summary.footholds, summary.plan
-        self.foot_deviation = footholds.deviation()
+        self._footholds = footholds
         self.mpc_times.append(t)
         self.mpc_us.append(summary.mpc_us)
         self.xi_bounds.append(np.nan if summary.xi_bound is None else summary.xi_bound)
-        future = [m for m in footholds.timeline.horizon_steps(plan.k, self.N) if footholds.timeline.touchdown[m] > plan.k]
+        self._planned.append(footholds.planned)  # (replaced, never written in place: Footholds)
+        self._references.append(footholds.reference)
+        timeline = footholds.timeline
+        future = [m for m in timeline.horizon_steps(plan.k, self.N) if timeline.touchdown[m] > plan.k]
         if future:
-            self._buffer_boxes("world/footsteps/planned", t, *self._feet(
-                footholds.to_world(footholds.planned[future]), np.array([footholds.steps[m].yaw for m in future]),
-                [footholds.side(m) for m in future]))
-        w = plan.window
+            self._future[0].append(t)
+            self._future[1].append(future)
+            self._future[2].append(footholds.planned)
+        w = plan.window  # (the fused CoM plan builds it here, on the timeline of now)
         if w.coef.shape[1]:  # steps the plan moved (the robot's CoM plan moves none: its QP is not rebuilt)
             dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
-            centres = footholds.to_world(w.centre + w.coef @ dF)
+            self._box_centres.append(w.centre + w.coef @ dF)
         else:
-            centres = footholds.to_world(w.centre + 0.0)
-        local = (w.lo + w.hi) / 2
-        c, s = np.cos(w.yaw), np.sin(w.yaw)
-        centres = centres + np.column_stack([c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1]])
-        self._buffer_boxes(
-            "world/mpc/zmp_boxes", t, np.column_stack([centres, np.full(w.N, 0.002)]),
-            np.column_stack([(w.hi - w.lo) / 2, np.full(w.N, 0.0005)]),
-            np.column_stack([np.zeros((w.N, 2)), np.sin(w.yaw / 2), np.cos(w.yaw / 2)]))
+            self._box_centres.append(w.centre + 0.0)
+        self._windows.append(w)
 
     def push(self, t: float, position: np.ndarray, force: np.ndarray | None) -> None:
         """The push arrow at the pushed body (None: no push acts, clear it)."""
@@ -254,44 +319,94 @@ class Recorder(Observer):
             self.rec.log("world/push", rr.Arrows3D(origins=[position - force * 0.01], vectors=[force * 0.01], colors=[[250, 150, 0]]))
 
     def support_polygon(self, t: float, hull: np.ndarray) -> None:
-        """Buffer the support polygon (k, 2) at time t."""
-        pts = np.column_stack([np.vstack([hull, hull[:1]]), np.full(len(hull) + 1, 0.003)])
+        """Buffer the support polygon ``hull`` (k, 2) in the world [m] at time t [s]."""
         self.polygons[0].append(t)
-        self.polygons[1].append(pts)
+        self.polygons[1].append(hull)
 
     # -- the end ----------------------------------------------------------------------------
-    def finish(self, result) -> None:
-        """Send the buffered columns and the result; close the recording."""
-        rec = self.rec
-        if self.times:
-            index = [rr.TimeColumn(TIMELINE, duration=np.array(self.times))]
-            pos = np.array(self.body_pos)
-            quat = np.array(self.body_quat)  # (ticks, bodies, 4) w, x, y, z
-            for j, b in enumerate(self.bodies):
-                rec.send_columns(f"world/robot/{self._names[b]}", indexes=index, columns=rr.Transform3D.columns(
-                    translation=pos[:, j], quaternion=quat[:, j][:, [1, 2, 3, 0]]))
-            for key in ("com_measured", "com_planned", "zmp_measured", "zmp_planned", "capture_point"):
-                path = "world/" + key.replace("_measured", "/measured").replace("_planned", "/planned")
-                rec.send_columns(path, indexes=index, columns=rr.Points3D.columns(positions=np.array(self.series[key])))
-            ik = np.array(self.series["ik_us"], dtype=float)
-            solved = np.flatnonzero(np.isfinite(ik))
-            if len(solved):  # the first IK solve loads the kernels: on its own entity
-                rec.set_time(TIMELINE, duration=self.times[solved[0]])
-                rec.log("plots/ik_first_us", rr.Scalars(ik[solved[0]]))
-                ik[solved[0]] = np.nan
-            self.series["ik_us"] = ik
-            for key in ("zmp_margin", "foot_deviation", "com_height", "torso_tilt", "ik_us"):
-                rec.send_columns(f"plots/{key}", indexes=index, columns=rr.Scalars.columns(scalars=np.array(self.series[key], dtype=float)))
+    def _send_boxes(self, path: str, times: list[float], centres, halves, quats, lengths: list[int]) -> None:
+        """Boxes (rows, 3 | 3 | 4 xyzw) of len(times) rows of ``lengths`` boxes each, in one send."""
+        self.rec.send_columns(path, indexes=[rr.TimeColumn(TIMELINE, duration=np.array(times))],
+                              columns=rr.Boxes3D.columns(centers=centres, half_sizes=halves,
+                                                         quaternions=quats).partition(lengths))
+
+    def _send_samples(self) -> None:
+        """The per-sample geometry: planned and actual footsteps, the MPC's ZMP boxes, the
+        support polygons (each computed for all samples at once, row by row as ``_feet`` does)."""
+        rec, footholds = self.rec, self._footholds
         colours = {"world/footsteps/planned": [220, 60, 60], "world/mpc/zmp_boxes": [80, 120, 230]}
-        for path, (times, c, h, q) in self.boxes.items():
-            rec.log(path, rr.Boxes3D.from_fields(colors=[colours[path]]), static=True)
-            rec.send_columns(path, indexes=[rr.TimeColumn(TIMELINE, duration=np.array(times))],
-                             columns=rr.Boxes3D.columns(centers=np.vstack(c), half_sizes=np.vstack(h),
-                                                        quaternions=np.vstack(q)).partition([len(x) for x in c]))
+        times, future, planned = self._future
+        if times:
+            steps = np.concatenate(future)
+            xy = footholds.to_world(np.concatenate([p[f] for p, f in zip(planned, future)]))
+            yaws = np.array([footholds.steps[m].yaw for m in steps])
+            rec.log("world/footsteps/planned", rr.Boxes3D.from_fields(colors=[colours["world/footsteps/planned"]]), static=True)
+            self._send_boxes("world/footsteps/planned", times, *self._feet(xy, yaws, [footholds.side(m) for m in steps]),
+                             [len(f) for f in future])
+        if self._windows:
+            windows = self._windows
+            lo, hi = np.concatenate([w.lo for w in windows]), np.concatenate([w.hi for w in windows])
+            yaw = np.concatenate([w.yaw for w in windows])
+            local = (lo + hi) / 2
+            c, s = np.cos(yaw), np.sin(yaw)
+            centres = footholds.to_world(np.concatenate(self._box_centres))
+            centres = centres + np.column_stack([c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1]])
+            rows = len(yaw)
+            rec.log("world/mpc/zmp_boxes", rr.Boxes3D.from_fields(colors=[colours["world/mpc/zmp_boxes"]]), static=True)
+            self._send_boxes("world/mpc/zmp_boxes", self.mpc_times, np.column_stack([centres, np.full(rows, 0.002)]),
+                             np.column_stack([(hi - lo) / 2, np.full(rows, 0.0005)]),
+                             np.column_stack([np.zeros((rows, 2)), np.sin(yaw / 2), np.cos(yaw / 2)]),
+                             [w.N for w in windows])
+        if self._actual:
+            poses = np.concatenate([a[2] for a in self._actual])
+            centres, halves, quats = self._feet(poses[:, :2], poses[:, 2], [side for a in self._actual for side in a[3]])
+            rows = len(self._actual)
+            # One colour per row, as a logged Boxes3D(colors=[colour]) has it.
+            rec.send_columns("world/footsteps/actual", indexes=[
+                rr.TimeColumn(TIMELINE, duration=np.array([a[0] for a in self._actual])),
+                rr.TimeColumn("log_time", timestamp=np.array([a[1] for a in self._actual], dtype="datetime64[ns]"))],
+                columns=[*rr.Boxes3D.columns(centers=centres, half_sizes=halves, quaternions=quats).partition(
+                    [len(a[2]) for a in self._actual]),
+                    *rr.Boxes3D.columns(colors=np.tile([40, 160, 60], (rows, 1))).partition([1] * rows)])
         if self.polygons[0]:
             rec.log("world/support_polygon", rr.LineStrips3D.from_fields(colors=[[230, 200, 40]]), static=True)
             rec.send_columns("world/support_polygon", indexes=[rr.TimeColumn(TIMELINE, duration=np.array(self.polygons[0]))],
-                             columns=rr.LineStrips3D.columns(strips=self.polygons[1]).partition([1] * len(self.polygons[1])))
+                             columns=rr.LineStrips3D.columns(strips=closed_strips(self.polygons[1])))
+
+    def finish(self, result) -> None:
+        """Send the buffered columns and the result; close the recording."""
+        rec, n = self.rec, self.n
+        if n:
+            index = [rr.TimeColumn(TIMELINE, duration=self._times[:n])]
+            pos, quat, v = self._pos[:n], self._quat[:n], self._values[:n]
+            for j, b in enumerate(self.bodies):
+                rec.send_columns(f"world/robot/{self._names[b]}", indexes=index, columns=rr.Transform3D.columns(
+                    translation=pos[:, j], quaternion=quat[:, j][:, [1, 2, 3, 0]]))
+            com, vel, zero = v[:, COM], v[:, COM_VEL], np.zeros(n)
+            points = {
+                "world/com/measured": com, "world/com/planned": v[:, COM_PLANNED],
+                "world/zmp/measured": np.column_stack([v[:, ZMP_MEASURED], zero]),
+                "world/zmp/planned": np.column_stack([v[:, ZMP_PLANNED], zero]),
+                "world/capture_point": np.column_stack([com[:, 0] + vel[:, 0] / self.omega, com[:, 1] + vel[:, 1] / self.omega, zero]),
+            }
+            for path, positions in points.items():
+                rec.send_columns(path, indexes=index, columns=rr.Points3D.columns(positions=positions))
+            ik = v[:, IK_US].copy()
+            solved = np.flatnonzero(np.isfinite(ik))
+            if len(solved):  # the first IK solve loads the kernels: on its own entity
+                rec.set_time(TIMELINE, duration=float(self._times[solved[0]]))
+                rec.log("plots/ik_first_us", rr.Scalars(ik[solved[0]]))
+                ik[solved[0]] = np.nan
+            deviation = np.zeros(n)  # largest planar distance of a planned step from its reference [m]
+            sample = self._sample_of_tick[:n]
+            if self._planned:
+                per_sample = np.linalg.norm(np.stack(self._planned) - np.stack(self._references), axis=2).max(axis=1)
+                deviation[sample >= 0] = per_sample[sample[sample >= 0]]
+            scalars = {"zmp_margin": v[:, MARGIN], "foot_deviation": deviation, "com_height": com[:, 2],
+                       "torso_tilt": v[:, TILT], "ik_us": ik}
+            for key, values in scalars.items():
+                rec.send_columns(f"plots/{key}", indexes=index, columns=rr.Scalars.columns(scalars=values))
+        self._send_samples()
         if self.mpc_times:  # the first re-plan loads the kernels: on its own entity
             rec.set_time(TIMELINE, duration=self.mpc_times[0])
             rec.log("plots/mpc_first_us", rr.Scalars(self.mpc_us[0]))
