@@ -137,6 +137,15 @@ class Recorder(Observer):
         self._landed_state: tuple[int, int] | None = None  # (sample, touch-downs) at the last _landed
         self._landed_count, self._landed_timeline, self._landed_next = -1, None, -math.inf  # see _landed
         self.polygons: tuple[list, list] = ([], [])  # times [s], support polygons (k, 2) world [m]
+        self._data = None  # the MjData of the views below (see _views)
+
+    def _views(self, plant) -> None:
+        """Views into the plant's MjData arrays, kept: each attribute access builds a new view
+        (~0.3 us), and the arrays are allocated once with the MjData."""
+        data = self._data = plant.data
+        self._model = plant.model
+        self._xpos, self._xquat = data.xpos[1:], data.xquat[1:]  # self.bodies: 1 .. nbody - 1
+        self._subtree_com, self._subtree_linvel = data.subtree_com[1], data.subtree_linvel[1]
 
     def _allocate(self, ticks: int, bodies: int) -> None:
         """Buffers for ``ticks`` ticks: times (s), body poses (ticks, bodies, 3 | 4 (w, x, y, z)),
@@ -213,7 +222,8 @@ class Recorder(Observer):
     def tick(self, record: TickRecord) -> None:
         """Buffer one control tick, at the time it ends [s]."""
         t, plant, plan = record.time, record.plant, record.plan
-        data = plant.data
+        if plant.data is not self._data:
+            self._views(plant)
         i = self.n
         if i == len(self._times):
             self._grow()
@@ -227,10 +237,10 @@ class Recorder(Observer):
                 self._landed_state = landed_state
                 self._landed(t, plan.footholds, k)
         self._times[i] = t
-        self._pos[i] = data.xpos[1:]  # self.bodies: 1 .. nbody - 1
-        self._quat[i] = data.xquat[1:]
+        self._pos[i] = self._xpos
+        self._quat[i] = self._xquat
         v = self._values[i]  # (prefilled with NaN: what a tick lacks stays NaN)
-        v[COM] = data.subtree_com[1]
+        v[COM] = self._subtree_com
         contact = record.contact
         margin = None
         if plan is not None:
@@ -247,8 +257,8 @@ class Recorder(Observer):
                 v[ZMP_MEASURED] = measured[0], measured[1]
             if margin is not None:
                 v[MARGIN] = margin
-        mujoco.mj_subtreeVel(plant.model, data)
-        v[COM_VEL] = data.subtree_linvel[1]
+        mujoco.mj_subtreeVel(self._model, self._data)
+        v[COM_VEL] = self._subtree_linvel
         v[TILT] = plant.torso_tilt()
         self._sample_of_tick[i] = len(self.mpc_times) - 1  # its foot deviation: that of the latest re-plan
         self.n = i + 1
@@ -379,9 +389,16 @@ class Recorder(Observer):
         if n:
             index = [rr.TimeColumn(TIMELINE, duration=self._times[:n])]
             pos, quat, v = self._pos[:n], self._quat[:n], self._values[:n]
+            # All bodies converted at once (rows body-major), each body sent as its slice of rows.
+            translations = rr.components.Translation3DBatch(pos.transpose(1, 0, 2).reshape(-1, 3)).as_arrow_array()
+            rotations = rr.components.RotationQuatBatch(
+                quat[:, :, [1, 2, 3, 0]].transpose(1, 0, 2).reshape(-1, 4)).as_arrow_array()  # x, y, z, w
             for j, b in enumerate(self.bodies):
-                rec.send_columns(f"world/robot/{self._names[b]}", indexes=index, columns=rr.Transform3D.columns(
-                    translation=pos[:, j], quaternion=quat[:, j][:, [1, 2, 3, 0]]))
+                rec.send_columns(f"world/robot/{self._names[b]}", indexes=index, columns=[
+                    rr.ComponentColumn(rr.Transform3D.descriptor_translation(),
+                                       rr.components.Translation3DBatch(translations.slice(j * n, n))),
+                    rr.ComponentColumn(rr.Transform3D.descriptor_quaternion(),
+                                       rr.components.RotationQuatBatch(rotations.slice(j * n, n)))])
             com, vel, zero = v[:, COM], v[:, COM_VEL], np.zeros(n)
             points = {
                 "world/com/measured": com, "world/com/planned": v[:, COM_PLANNED],
