@@ -52,3 +52,41 @@ def test_recording_has_the_tree_and_agrees_with_the_result(tmp_path):
     logged_meta = json.loads(text[0] if isinstance(text, list) else text)
     assert logged_meta["fall_time"] == result["fall_time"]
     assert logged_meta["footsteps"] == result["footsteps"]
+
+
+def _rows(path):
+    """entity -> sorted rows (sim_time, component values) of a recording, static rows at time -1;
+    log_time and row ids (wall-clock, per run) left out."""
+    rows = {}
+    for chunk in RrdReader(str(path)).stream().to_chunks():
+        batch = chunk.to_record_batch()
+        names = [n for n in batch.schema.names if n not in ("rerun.controls.RowId", "log_time", "sim_time")]
+        times = batch.column("sim_time").cast(pa.int64()).to_pylist() if "sim_time" in batch.schema.names else [-1] * batch.num_rows
+        values = [batch.column(n).to_pylist() for n in names]
+        for i, t in enumerate(times):
+            rows.setdefault(str(chunk.entity_path), []).append((t, repr([(n, v[i]) for n, v in zip(names, values)])))
+    return {entity: sorted(r) for entity, r in rows.items()}
+
+
+def test_recording_is_the_same_when_its_buffers_grow(tmp_path, monkeypatch):
+    """The recorder preallocates its per-tick buffers for the scenario's duration; a run with
+    more ticks than that grows them, and records the same (but the wall-clock solve times)."""
+    from walksim import load_scenario, simulate
+    from walksim.app.recording import Recorder
+
+    scenario = load_scenario(SCENARIOS / "walk_forward.toml", ["duration=1.0"])
+    simulate(scenario, "fixed", observers=[Recorder(str(tmp_path / "a.rrd"))])
+    start = Recorder.start
+
+    def start_small(self, *args):
+        start(self, *args)
+        self._allocate(1, len(self.bodies))
+
+    monkeypatch.setattr(Recorder, "start", start_small)
+    simulate(scenario, "fixed", observers=[Recorder(str(tmp_path / "b.rrd"))])
+    a, b = _rows(tmp_path / "a.rrd"), _rows(tmp_path / "b.rrd")
+    timings = {"/plots/mpc_us", "/plots/ik_us", "/plots/mpc_first_us", "/plots/ik_first_us", "/meta/result", "/__properties"}
+    assert set(a) == set(b)
+    for entity in set(a) - timings:
+        assert a[entity] == b[entity], entity
+    assert len(a["/plots/com_height"]) == 100  # 1 s of 10 ms ticks
