@@ -21,7 +21,9 @@ time is printed separately: it is paid once per process), and prints:
   run's wall time less the plain runs' median, shown apart; it is what the instrumented run's
   parts sum to beyond a plain run);
 - the logging cost: the same run alternately without and with a rerun recording, for each of
-  ``--log-seconds`` simulated seconds (medians of ``--repeats``).
+  ``--log-seconds`` simulated seconds (medians of ``--repeats``): the run's wall time (the
+  recorder's start and ticks), the whole cost with the recorder's construction and finish (which
+  writes the file), and the process's CPU time over that (rerun's threads included).
 """
 
 from __future__ import annotations
@@ -157,17 +159,24 @@ def main() -> None:
 
     for seconds in [float(s) for s in args.log_seconds.split(",")]:
         logged_scenario = load_scenario(args.scenario, [*args.set, f"duration={seconds}"], pushes=False)
-        plain, logged, size = [], [], 0
+        # Per variant: the run's wall_time (simulate's loop: the recorder's start and ticks), the
+        # whole call (the recorder's construction, which opens the file and sends the blueprint,
+        # and its finish, which converts, sends and writes everything), and the process's CPU time
+        # over the whole call (rerun's threads included; steadier than wall time on a busy machine).
+        runs: dict[str, list[tuple[float, float, float]]] = {"plain": [], "logged": []}
+        size = 0
         with tempfile.TemporaryDirectory() as tmp:
-            for i in range(args.repeats):
-                plain.append(simulate(logged_scenario, args.formulation, push=False).wall_time)
-                path = f"{tmp}/run{i}.rrd"
-                logged.append(simulate(logged_scenario, args.formulation, observers=[Recorder(path)], push=False).wall_time)
+            for i in range(args.repeats):  # alternated, so that a change in the machine's load hits both
+                for variant in ("plain", "logged"):
+                    path = f"{tmp}/run{i}.rrd"
+                    wall, cpu = time.perf_counter(), time.process_time()
+                    observers = [Recorder(path)] if variant == "logged" else []
+                    run = simulate(logged_scenario, args.formulation, observers=observers, push=False)
+                    runs[variant].append((run.wall_time, time.perf_counter() - wall, time.process_time() - cpu))
                 size = Path(path).stat().st_size
-        p, q = median(plain), median(logged)
+        (p, p_all, p_cpu), (q, q_all, q_cpu) = ([median(r[j] for r in runs[v]) for j in range(3)] for v in ("plain", "logged"))
         print(f"logging {seconds:.0f} s: median wall {p:.2f} s without, {q:.2f} s with a recording (x{q / p:.2f}); "
-              f"recording {size / 1e6:.1f} MB")
-
+              f"with its construction and finish x{q_all / p_all:.2f}, CPU x{q_cpu / p_cpu:.2f}; recording {size / 1e6:.1f} MB")
 
 if __name__ == "__main__":
     main()
