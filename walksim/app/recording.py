@@ -141,7 +141,7 @@ class Recorder(Observer):
 
     def _views(self, plant) -> None:
         """Views into the plant's MjData arrays, kept: each attribute access builds a new view
-        (~0.3 us), and the arrays are allocated once with the MjData."""
+        (~0.2 us), and the arrays are allocated once with the MjData."""
         data = self._data = plant.data
         self._model = plant.model
         self._xpos, self._xquat = data.xpos[1:], data.xquat[1:]  # self.bodies: 1 .. nbody - 1
