@@ -248,13 +248,13 @@ class Recorder(Observer):
                 v[COM_PLANNED] = plan.com_in_world
             zmp = plan.zmp_in_world
             if zmp is not None:
-                v[ZMP_PLANNED] = zmp[0], zmp[1]
+                v[9], v[10] = zmp[0], zmp[1]  # ZMP_PLANNED (two items: ~half a slice's cost)
             if plan.ik_us is not None:
                 v[IK_US] = plan.ik_us
         if contact is not None:
             measured, margin = contact.zmp, contact.margin
             if measured is not None:
-                v[ZMP_MEASURED] = measured[0], measured[1]
+                v[11], v[12] = measured[0], measured[1]  # ZMP_MEASURED
             if margin is not None:
                 v[MARGIN] = margin
         mujoco.mj_subtreeVel(self._model, self._data)
@@ -266,7 +266,7 @@ class Recorder(Observer):
             self._ticks_per_sample = int(round(self.T / (record.time - record.start)))
         if margin is not None and record.index % self._ticks_per_sample == 0:  # once per MPC sample
             self.support_polygon(t, contact.hull)
-        acting = plant.active_pushes(record.start)
+        acting = plant.active_pushes(record.start) if plant.pushes else ()  # (a call less per tick without pushes)
         for push, position in acting:
             self.push(record.start, position, push.force_in_world)
         if self.pushing and not acting:
