@@ -26,6 +26,10 @@ class FootstepRecord:
             ``sim.phase_reset``, the one the step landed against, before the reset moved it).
         slid: planar distance [m] from ``actual`` to where the sole was last measured while it
             supported the robot (``sim.support_relocalise``; 0 on the ideal plant).
+        contact_time: the first control tick [s] from the second half of its swing on at which
+            its sole carried 5 % of the weight (``control.controller.CONTACT_SHARE``): when it met
+            the floor, early or late (``touchdown_time`` is never later than the schedule); None
+            on the ideal plant, or for a sole that met none before its next swing or the run's end.
     """
 
     index: int
@@ -36,6 +40,7 @@ class FootstepRecord:
     touchdown_time: float = 0.0
     scheduled_time: float = 0.0
     slid: float = 0.0
+    contact_time: float | None = None
 
 
 def foot_deviations(records: list[FootstepRecord]) -> tuple[float, float]:

@@ -7,9 +7,11 @@ measured touch-down minus the scheduled one, over the landed steps: median and l
 and the landing error (planar distance from where the step was planned at touch-down to where the
 sole landed: median and largest) and how far the formulation moved a step from its reference.
 
-The measured touch-down is the first control tick at which the swing sole carries
-``sim.touchdown_force`` of the weight, when that comes before the schedule; a sole that lands late
-is recorded at its schedule (the controller puts it down then), so a late touch-down reads 0.
+The measured touch-down is the first control tick, from the second half of the swing on, at which
+the landing sole carries 5 % of the weight (``FootstepRecord.contact_time``), before its schedule
+or after it: a sole still in the air at its schedule reads late, and one that met no floor before
+its next swing reads an infinite error. On the ideal plant the steps land on
+their schedule.
 A gait the loader refuses is a cell too, with the loader's message.
 """
 
@@ -18,6 +20,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 import sys
 from dataclasses import asdict, dataclass
@@ -131,7 +134,8 @@ def _cell(job) -> EnvelopeCell:
         return EnvelopeCell(gait.step_length, gait.step_lateral, gait.yaw_per_step, ss_time, formulation, "error", None,
                             0, None, None, None, None, None, f"{type(exc).__name__}: {exc}",
                             time.perf_counter() - start, time.process_time() - start_cpu)
-    timing = [s.touchdown_time - s.scheduled_time for s in r.footsteps]
+    measured = scenario.plant != "lipm"
+    timing = [_touchdown_error(s, measured) for s in r.footsteps]
     landing = [((s.actual[0] - s.planned[0]) ** 2 + (s.actual[1] - s.planned[1]) ** 2) ** 0.5
                for s in r.footsteps if s.actual is not None]
     moved = [((s.planned[0] - s.reference[0]) ** 2 + (s.planned[1] - s.reference[1]) ** 2) ** 0.5 for s in r.footsteps]
@@ -141,6 +145,13 @@ def _cell(job) -> EnvelopeCell:
         median(landing) if landing else None, max(landing) if landing else None, max(moved) if moved else None,
         r.fall_reason or "", time.perf_counter() - start, time.process_time() - start_cpu,
     )
+
+
+def _touchdown_error(step, measured: bool) -> float:
+    """Measured minus scheduled touch-down [s] of a ``FootstepRecord`` (see the module docstring)."""
+    if not measured:
+        return step.touchdown_time - step.scheduled_time
+    return math.inf if step.contact_time is None else step.contact_time - step.scheduled_time
 
 
 def _apply(overrides: list[str]) -> dict:

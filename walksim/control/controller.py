@@ -50,6 +50,9 @@ class ControlOutput:
     joint_torques: np.ndarray | None = None  # (nu,) [N m] that carry the planned contact force (sim.load_feedforward)
 
 
+CONTACT_SHARE = 0.05  # of the weight: a sole meeting the floor (recorded, not acted on; the controller's touch-down is sim.touchdown_force)
+
+
 class WalkingController:
     """Receding-horizon MPC re-planned every T from the measured CoM, with swing feet and IK.
 
@@ -112,6 +115,8 @@ class WalkingController:
         self._correction_weight: tuple[int, float] = (-1, 1.0)  # (swing step, its gate's weight so far)
         self._soles: dict[str, np.ndarray] | None = None  # sole_poses of the last estimate, once computed
         self._sole_targets: dict[str, tuple[bytes, pin.SE3]] = {}  # side -> (its target's bytes, its SE3): _sole_target
+        self._awaiting_contact: dict[str, int] = {}  # side -> step whose sole's contact is not yet measured
+        self.contact_force = CONTACT_SHARE * robot.mass * 9.81
         _, _, soles = self.estimate(measurement)
         for m in (0, 1):
             self.land(m, soles[self.footholds.side(m)], 0.0)
@@ -158,6 +163,21 @@ class WalkingController:
         touch-down to the landed pose in ``sim.touchdown_blend`` seconds."""
         self._blend_to(step, t)
         self.footholds.touch_down(step, sole_pose_in_world, t, early)
+
+    def record_contacts(self, t: float, forces_by_side: dict[str, float]) -> None:
+        """``Footholds.contact_time`` of the swing step, or of a step the timeline landed while its
+        sole was still in the air: the first control tick [s] from the second half of its swing on
+        at which its sole carries ``CONTACT_SHARE`` of the weight [N in ``forces_by_side``]; a sole
+        that swings again before it carried that gets none."""
+        swing = self.swing_step(t)
+        if swing is not None and self.footholds.swing_fraction(swing, t) >= 0.5:
+            self._awaiting_contact[self.footholds.side(swing)] = swing
+        for side, step in list(self._awaiting_contact.items()):
+            if step in self.footholds.contact_time or (swing is not None and swing != step and self.footholds.side(swing) == side):
+                del self._awaiting_contact[side]
+            elif forces_by_side.get(side, 0.0) >= self.contact_force:
+                self.footholds.contact_time[step] = t
+                del self._awaiting_contact[side]
 
     def _blend_to(self, step: int, t: float) -> None:
         """The sole of a step held at a new pose from time t [s]: its IK target blends there from
@@ -239,8 +259,12 @@ class WalkingController:
             timeline = self.footholds.timeline
             # (Python ints: numpy's int64 times a float costs microseconds)
             samples = int(timeline.touchdown[swing]) - int(timeline.liftoff[swing - 2])
-            descent = self.sim.landing_speed * samples * self.lipm.T
-            xyz, yaw = swing_pose(start[:2], start[2], target[:2], target[2], s, self.sim.swing_height, descent)
+            duration = samples * self.lipm.T
+            descent = self.sim.landing_speed * duration
+            s_height = None
+            if self.sim.landing_delay > 0.0:  # the height reaches the floor landing_delay after the schedule
+                s_height = s * duration / (duration + self.sim.landing_delay)
+            xyz, yaw = swing_pose(start[:2], start[2], target[:2], target[2], s, self.sim.swing_height, descent, s_height)
             targets[self.footholds.steps[swing].side] = np.array([xyz[0], xyz[1], xyz[2], yaw])
         return targets
 
@@ -357,6 +381,7 @@ class WalkingController:
                     self.pg.reset_phase(early, self._sample(t))
         if tick % self.ticks_per_sample == 0:
             self._scheduled_touchdowns(tick // self.ticks_per_sample, t)
+        self.record_contacts(t, measurement.sole_force)
         summary = PlanSummary(plan=self.plan, footholds=self.footholds)
         if tick % self.replan_ticks == 0:
             if tick > 0 and self.sim.relocalise_supports:

@@ -33,6 +33,9 @@ class Footholds:
             while it supported the robot.
         touchdown_pose: step -> (x, y, yaw) in the world, measured at touch-down.
         touchdown_time: step -> time [s] of an early touch-down.
+        contact_time: step -> the first control tick [s], from the second half of its swing on, at
+            which its sole was measured meeting the floor (the controller's ``record_contacts``;
+            later than the timeline's touch-down for a sole still in the air then).
         measured: whether steps land where a plant measures them (the robot) rather than where
             they are planned (the ideal plant).
         swing_anchor: step -> (t0 [s], s0): the time and swing fraction of the latest re-timing of
@@ -54,6 +57,7 @@ class Footholds:
         self.landed_pose: dict[int, np.ndarray] = {}
         self.touchdown_pose: dict[int, np.ndarray] = {}
         self.touchdown_time: dict[int, float] = {}
+        self.contact_time: dict[int, float] = {}
         self.measured = False
         self.swing_anchor: dict[int, tuple[float, float]] = {}
         self.scheduled_at_touchdown: dict[int, int] = {}
@@ -163,5 +167,6 @@ class Footholds:
             slid = 0.0
             if self.measured and m in self.landed_pose:
                 slid = float(np.hypot(*(self.landed_pose[m][:2] - np.asarray(act[:2]))))
-            records.append(FootstepRecord(m, step.side, ref, planned, act, touched, scheduled, slid))
+            records.append(FootstepRecord(m, step.side, ref, planned, act, touched, scheduled, slid,
+                                          self.contact_time.get(m)))
         return records
