@@ -65,6 +65,10 @@ ENTRY_POINTS = {
         "(int32[:, :], float64[:, :], int32[:], int32[:], float64[:, :], float64[:, :], float64[:], boolean,"
         " int64[:], float64[:, :], float64[:, :], float64[:, :])",
     "walksim.plants.contact_kernels:floor_touch": "(int32[:, :], int64, boolean[::1])",
+    "walksim.plants.contact_kernels:plant_state":
+        "(int32[:, :], float64[:, :], int32[:], int32[:], float64[:, :], float64[:, :], float64[:], boolean,"
+        " int64[:], float64[:, :], float64[:, :], float64[:, :], float64[::1], float64[::1], int64[::1], int64[::1],"
+        " int64, boolean[::1], float64[:, ::1], float64[:, ::1], int64)",
     "walksim.qp.activeset:inverse_factor": "(float64[:, ::1],)",
     "walksim.qp.activeset:_solve":
         "(float64[:, ::1], float64[::1], float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1],"

@@ -168,9 +168,10 @@ def simulate(scenario: Scenario, formulation: str = "l1", controller: Controller
         if contact is not None and contact.margin is not None:
             margins.append(contact.margin)
         reason = plant.fallen()
-        record = TickRecord(tick, t, (tick + 1) * period, measurement, command, after, contact, plant)
-        for observer in observers:
-            observer.tick(record)
+        if observers:  # (the record is for them alone)
+            record = TickRecord(tick, t, (tick + 1) * period, measurement, command, after, contact, plant)
+            for observer in observers:
+                observer.tick(record)
         measurement = after
         if reason is not None:
             fell, fall_time, fall_reason = True, (tick + 1) * period, reason

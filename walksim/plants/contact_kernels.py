@@ -151,3 +151,47 @@ def floor_touch(pairs, floor, soles):
         if other >= 0 and not soles[other]:
             return other
     return -1
+
+
+# One crossing from Python per control tick (``MujocoPlant._measure``): the soles' sensing, the
+# measurement's arrays and the fall criteria's inputs cost one call instead of three, and the
+# MjData views are read once each. Its signature in ``walksim._aot``: the contact fields any layout
+# (as ``sense``'s), MuJoCo's state arrays C-contiguous (views of MjData's own buffer).
+@numba.njit(cache=True)
+def plant_state(geom, frame, efc_address, dim, friction, pos, efc_force, pyramidal, sole_ids, geom_xpos, geom_xmat,
+                geom_size, qpos, qvel, qpos_index, qvel_index, floor, soles, xmat, subtree_com, torso):
+    """What ``MujocoPlant`` reads of MuJoCo's state after its steps, in one call.
+
+    Args:
+        geom ... geom_size: as ``sense``.
+        qpos, qvel: (nq,), (nv,) MuJoCo's state [m, rad; m/s, rad/s] (a free joint first).
+        qpos_index, qvel_index: (nu,) the actuated joints' entries in qpos and qvel.
+        floor, soles: as ``floor_touch`` (the floor's geom id; (ngeom,) True for a sole).
+        xmat: (nbody, 9) the bodies' rotations in the world; subtree_com: (nbody, 3) [m].
+        torso: the torso's body id.
+
+    Returns:
+        zmp, force, hull, margin: as ``sense``;
+        base_position (3,) [m], base_quaternion (4,) w x y z, base_linear_velocity (3,) [m/s] in
+        the world, base_angular_velocity (3,) [rad/s] in the base, joint_positions (nu,) [rad],
+        joint_velocities (nu,) [rad/s]: copies of qpos and qvel's entries;
+        finite: whether every qpos is finite; touch: ``floor_touch``'s geom (or -1);
+        torso_z: xmat[torso, 8], the cosine of the torso's tilt; com_z: subtree_com[1, 2] [m].
+    """
+    zmp, force, hull, margin = sense(geom, frame, efc_address, dim, friction, pos, efc_force, pyramidal, sole_ids,
+                                     geom_xpos, geom_xmat, geom_size)
+    base_position, base_quaternion = qpos[0:3].copy(), qpos[3:7].copy()
+    base_linear_velocity, base_angular_velocity = qvel[0:3].copy(), qvel[3:6].copy()
+    nu = qpos_index.shape[0]
+    joint_positions, joint_velocities = np.empty(nu), np.empty(nu)
+    for j in range(nu):
+        joint_positions[j] = qpos[qpos_index[j]]
+        joint_velocities[j] = qvel[qvel_index[j]]
+    finite = True
+    for i in range(qpos.shape[0]):
+        if not np.isfinite(qpos[i]):
+            finite = False
+            break
+    return (zmp, force, hull, margin, base_position, base_quaternion, base_linear_velocity, base_angular_velocity,
+            joint_positions, joint_velocities, finite, floor_touch(geom, floor, soles), xmat[torso, 8],
+            subtree_com[1, 2])

@@ -19,12 +19,12 @@ import numpy as np
 
 from .._aot import compiled
 from .base import Command, FallCriteria, Measurement
-from .contact_kernels import floor_touch
+from .contact_kernels import plant_state
 from .pushes import Push
 from .robot import SOLE_FRAMES, Robot
 from .sensing import SoleSensing, SoleSensor
 
-_call_floor_touch = compiled(floor_touch)
+_call_plant_state = compiled(plant_state)
 
 
 class MujocoPlant:
@@ -65,64 +65,86 @@ class MujocoPlant:
         self.sensed: SoleSensing | None = None
         self.nominal_com_height = 0.0
         self._ramp_offsets: dict[int, np.ndarray] = {}  # substeps -> (substeps, 1) the ramp's step times [s]
+        # MjData's fixed-size fields, one view each: every attribute access builds a new view, and
+        # these point into MjData's own buffer, which lives as long as ``data`` (the contact and
+        # constraint fields are re-read each tick: their sizes change with the contacts).
+        d = self.data
+        self._ctrl, self._qpos, self._qvel = d.ctrl, d.qpos, d.qvel
+        self._xmat, self._subtree_com, self._geom_xpos, self._geom_xmat = d.xmat, d.subtree_com, d.geom_xpos, d.geom_xmat
+        self._qpos_index = np.ascontiguousarray(robot.mj_qpos_index, dtype=np.int64)  # (nu,)
+        self._qvel_index = np.ascontiguousarray(robot.mj_qvel_index, dtype=np.int64)  # (nu,)
+        # What ``fallen`` tests, read by ``_measure`` with the sensing (None before the first reset):
+        # (every qpos finite, a non-sole geom touching the floor or -1, the torso's z axis' world z,
+        # the CoM's height [m]).
+        self._fall_state: tuple[bool, int, float, float] | None = None
 
     # -- the Plant interface ----------------------------------------------------------------
     def reset(self) -> Measurement:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
         mujoco.mj_forward(self.model, self.data)
         self.time = 0.0
-        self.sensed = self.sensor.sense(self.data)
         self.nominal_com_height = float(self.data.subtree_com[1][2])
         return self._measure()
 
     def step(self, command: Command, until: float) -> Measurement:
-        model, data = self.model, self.data
+        model, data, ctrl = self.model, self.data, self._ctrl
         t, h = self.time, self.timestep
         substeps = max(1, int(round((until - t) / h)))
-        actuator_targets = command.joint_targets + self.servo_lead * command.joint_velocities
-        if command.joint_torques is not None:
-            actuator_targets += self.compliance * command.joint_torques
-        ctrl = data.ctrl
-        ctrl[:] = actuator_targets
-        ramp = self.command_ramp and substeps > 1
-        pushed = any(p.start < until and p.end > t for p in self.pushes)
-        if pushed or ramp:
-            if ramp:  # row sub: the targets moved on by sub steps (sub * h exactly as a scalar would)
-                offsets = self._ramp_offsets.get(substeps)
-                if offsets is None:
-                    offsets = self._ramp_offsets[substeps] = (np.arange(substeps) * h)[:, None]  # (substeps, 1) [s]
-                ramped = actuator_targets + offsets * command.joint_velocities
-            for sub in range(substeps):  # the commands (and the forces of a push) physics step by physics step
-                if ramp:
-                    ctrl[:] = ramped[sub]
-                if pushed:
-                    ts = t + sub * h
-                    data.xfrc_applied[:] = 0.0
-                    for p, body in zip(self.pushes, self.push_bodies):
-                        if p.active(ts):
-                            data.xfrc_applied[body, :3] += p.force_in_world
+        velocities = command.joint_velocities
+        actuator_targets = command.joint_targets + self.servo_lead * velocities
+        torques = command.joint_torques
+        if torques is not None:
+            actuator_targets += self.compliance * torques
+        ramped = None
+        if self.command_ramp and substeps > 1:  # row sub: the targets moved on by sub steps (sub * h as a scalar)
+            offsets = self._ramp_offsets.get(substeps)
+            if offsets is None:
+                offsets = self._ramp_offsets[substeps] = (np.arange(substeps) * h)[:, None]  # (substeps, 1) [s]
+            ramped = actuator_targets + offsets * velocities  # (row 0 is actuator_targets: + 0 * velocities)
+        else:
+            ctrl[:] = actuator_targets
+        if self.pushes and any(p.start < until and p.end > t for p in self.pushes):
+            self._step_pushed(ramped, t, substeps)
+        elif ramped is not None:  # the commands physics step by physics step
+            for row in ramped:
+                ctrl[:] = row
                 mujoco.mj_step(model, data)
-            if pushed:
-                data.xfrc_applied[:] = 0.0
         else:
             mujoco.mj_step(model, data, substeps)
         self.time = until
-        self.sensed = self.sensor.sense(data)
         return self._measure()
 
+    def _step_pushed(self, ramped: np.ndarray | None, t: float, substeps: int) -> None:
+        """``substeps`` physics steps from time t [s] with the forces of the pushes acting at each
+        step, and the ramped commands (substeps, nu) [rad] at each (None: ``ctrl`` as it is)."""
+        model, data, ctrl, h = self.model, self.data, self._ctrl, self.timestep
+        xfrc_applied = data.xfrc_applied
+        for sub in range(substeps):
+            if ramped is not None:
+                ctrl[:] = ramped[sub]
+            ts = t + sub * h
+            xfrc_applied[:] = 0.0
+            for p, body in zip(self.pushes, self.push_bodies):
+                if p.active(ts):
+                    xfrc_applied[body, :3] += p.force_in_world
+            mujoco.mj_step(model, data)
+        xfrc_applied[:] = 0.0
+
     def fallen(self) -> str | None:
-        """The first fall criterion met now (``scenario.fall``), or None."""
-        model, data = self.model, self.data
-        if not np.logical_and.reduce(np.isfinite(data.qpos)):  # (ndarray.all's Python wrapper costs more than the test)
+        """The first fall criterion met (``scenario.fall``) in the state of the last ``step`` or
+        ``reset`` (read with its measurement), or None (also before the first reset)."""
+        if self._fall_state is None:
+            return None
+        finite, g, torso_z, com_z = self._fall_state
+        if not finite:
             return "non-finite state"
-        g = _call_floor_touch(data.contact.geom, self.floor, self.is_sole)
         if g >= 0:
+            model = self.model
             geom_name = model.geom(g).name or f"#{g}"
             return f"geom {geom_name} of body '{model.body(model.geom_bodyid[g]).name}' touched the floor"
-        tilt = self.torso_tilt()
+        tilt = _tilt(torso_z)
         if tilt > self.fall.tilt_max:
             return f"torso tilt {tilt:.0f} deg over {self.fall.tilt_max:.0f} deg"
-        com_z = float(data.subtree_com[1][2])
         if com_z < self.fall.com_height_ratio * self.nominal_com_height:
             return (f"CoM height {com_z:.3f} m under {self.fall.com_height_ratio:.2f} of its nominal "
                     f"{self.nominal_com_height:.3f} m")
@@ -139,25 +161,42 @@ class MujocoPlant:
     # -- for observers ----------------------------------------------------------------------
     def torso_tilt(self) -> float:
         """Angle [deg] between the torso's z axis and the world's."""
-        return math.degrees(math.acos(min(max(float(self.data.xmat[self.torso, 8]), -1.0), 1.0)))
+        return _tilt(float(self._xmat[self.torso, 8]))
 
     def active_pushes(self, t: float) -> list[tuple[Push, np.ndarray]]:
         """The pushes acting at time t [s], each with its body's position (3,) in the world [m]."""
         return [(p, self.data.xipos[body].copy()) for p, body in zip(self.pushes, self.push_bodies) if p.active(t)]
 
     def _measure(self) -> Measurement:
-        robot = self.robot
-        qpos, qvel = self.data.qpos, self.data.qvel  # (each MjData attribute access builds a new view)
+        """The measurement now; senses the soles (``sensed``) and reads what ``fallen`` tests, in
+        one compiled call (``contact_kernels.plant_state``)."""
+        data, sensor = self.data, self.sensor
+        c = data.contact
+        (zmp, force, hull, margin, position, quaternion, linear, angular, q, v, finite, touch, torso_z,
+         com_z) = _call_plant_state(c.geom, c.frame, c.efc_address, c.dim, c.friction, c.pos, data.efc_force,
+                                    sensor.pyramidal, sensor.sole_ids, self._geom_xpos, self._geom_xmat,
+                                    sensor.geom_size, self._qpos, self._qvel, self._qpos_index, self._qvel_index,
+                                    self.floor, self.is_sole, self._xmat, self._subtree_com, self.torso)
+        forces = force.tolist()
+        has_zmp = math.isfinite(zmp[0])
+        self.sensed = SoleSensing(zmp if has_zmp else None, dict(zip(sensor.sides, forces)), hull,
+                                  margin if has_zmp else None)
+        self._fall_state = (finite, touch, torso_z, com_z)
         return Measurement(
             time=self.time,
-            base_position_in_world=qpos[:3].copy(),
-            base_quaternion_in_world=qpos[3:7].copy(),
-            base_linear_velocity_in_world=qvel[:3].copy(),
-            base_angular_velocity_in_base=qvel[3:6].copy(),
-            joint_positions=qpos[robot.mj_qpos_index],
-            joint_velocities=qvel[robot.mj_qvel_index],
-            sole_force=dict(self.sensed.force_by_side),
+            base_position_in_world=position,
+            base_quaternion_in_world=quaternion,
+            base_linear_velocity_in_world=linear,
+            base_angular_velocity_in_base=angular,
+            joint_positions=q,
+            joint_velocities=v,
+            sole_force=dict(zip(sensor.sides, forces)),
         )
+
+
+def _tilt(torso_z: float) -> float:
+    """Angle [deg] between the torso's z axis and the world's, from the former's world z."""
+    return math.degrees(math.acos(min(max(torso_z, -1.0), 1.0)))
 
 
 def sole_pose_in_world(data: mujoco.MjData, site: str) -> np.ndarray:
