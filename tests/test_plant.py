@@ -128,7 +128,8 @@ def test_the_commands_and_the_push_forces_at_each_physics_step(robot, monkeypatc
     body = robot.mj_model.body("torso").id
     rng = np.random.default_rng(3)
     for tick in range(10):
-        command = Command(joint_targets=home + rng.uniform(-0.01, 0.01, nu), joint_velocities=rng.uniform(-0.5, 0.5, nu),
+        command = Command(joint_targets=home + rng.uniform(-0.01, 0.01, nu),
+                          joint_velocities=rng.uniform(-0.5, 0.5, nu),
                           joint_torques=rng.uniform(-1.0, 1.0, nu) if torques else None)
         plant.step(command, (tick + 1) * PERIOD)
         targets = command.joint_targets + plant.servo_lead * command.joint_velocities
@@ -144,6 +145,47 @@ def test_the_commands_and_the_push_forces_at_each_physics_step(robot, monkeypatc
             assert np.array_equal(steps.xfrc[step], force), (tick, sub)
     assert len(steps.ctrl) == 50 and 0 < sum(bool(f.any()) for f in steps.xfrc) < 50
     assert not plant.data.xfrc_applied.any()
+
+
+@pytest.mark.parametrize("ramp", [True, False])
+def test_the_compiled_commands_equal_numpys_and_other_inputs_take_numpys_path(robot, ramp):
+    """``servo_kernels.actuator_commands`` equals numpy's expression to the bit, signed zeros,
+    infinities and NaN included; lists and float32 arrays (which it does not take) give what
+    numpy gives them, and a wrong length numpy's error."""
+    from walksim.plants.mujoco_plant import _call_actuator_commands
+
+    plant = MujocoPlant(robot, [], command_ramp=ramp)
+    nu, h = robot.mj_model.nu, plant.timestep
+    rng = np.random.default_rng(5)
+    targets, velocities, torques = rng.normal(size=nu), rng.normal(size=nu), rng.normal(size=nu)
+    targets[:4] = -0.0
+    velocities[1:3] = 0.0
+    velocities[4], velocities[5], torques[6], targets[7] = np.inf, np.nan, -np.inf, np.nan
+    rows = 5 if ramp else 1
+    for tau in (torques, None):
+        with np.errstate(invalid="ignore"):
+            expected = targets + plant.servo_lead * velocities
+            if tau is not None:
+                expected += plant.compliance * tau
+            if ramp:
+                expected = expected + (np.arange(rows) * h)[:, None] * velocities
+        out = np.empty((rows, nu))
+        _call_actuator_commands(out, targets, velocities, np.empty(0) if tau is None else tau, plant.servo_lead,
+                                plant.compliance, h, ramp)
+        assert np.array_equal(out.view(np.int64), np.broadcast_to(expected, (rows, nu)).view(np.int64))  # bits
+        for convert in (list, lambda a: a.astype(np.float32), lambda a: a[::-1].copy()[::-1]):
+            command = Command(joint_targets=convert(targets), joint_velocities=convert(velocities),
+                              joint_torques=None if tau is None else convert(tau))
+            with np.errstate(invalid="ignore"):
+                got = np.array(plant._actuator_commands(command, 5))
+                reference = command.joint_targets + plant.servo_lead * command.joint_velocities
+                if tau is not None:
+                    reference += plant.compliance * command.joint_torques
+                if ramp:
+                    reference = reference + (np.arange(rows) * h)[:, None] * command.joint_velocities
+            assert np.array_equal(got.view(np.int64), np.broadcast_to(reference, (rows, nu)).view(np.int64))
+    with pytest.raises(ValueError):
+        plant._actuator_commands(Command(joint_targets=targets[:-1], joint_velocities=velocities), 5)
 
 
 class _Nothing(Observer):

@@ -69,6 +69,8 @@ ENTRY_POINTS = {
         "(int32[:, :], float64[:, :], int32[:], int32[:], float64[:, :], float64[:, :], float64[:], boolean,"
         " int64[:], float64[:, :], float64[:, :], float64[:, :], float64[::1], float64[::1], int64[::1], int64[::1],"
         " int64, boolean[::1], float64[:, ::1], float64[:, ::1], int64)",
+    "walksim.plants.servo_kernels:actuator_commands":
+        "(float64[:, ::1], float64[:], float64[:], float64[:], float64[::1], float64[::1], float64, boolean)",
     "walksim.qp.activeset:inverse_factor": "(float64[:, ::1],)",
     "walksim.qp.activeset:_solve":
         "(float64[:, ::1], float64[::1], float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1],"

@@ -23,8 +23,11 @@ from .contact_kernels import plant_state
 from .pushes import Push
 from .robot import SOLE_FRAMES, Robot
 from .sensing import SoleSensing, SoleSensor
+from .servo_kernels import actuator_commands
 
 _call_plant_state = compiled(plant_state)
+_call_actuator_commands = compiled(actuator_commands)
+_NO_TORQUES = np.empty(0)  # actuator_commands' joint_torques for none
 
 
 class MujocoPlant:
@@ -64,13 +67,16 @@ class MujocoPlant:
         self.time = 0.0
         self.sensed: SoleSensing | None = None
         self.nominal_com_height = 0.0
-        self._ramp_offsets: dict[int, np.ndarray] = {}  # substeps -> (substeps, 1) the ramp's step times [s]
+        # rows -> ((rows, nu) the actuator commands of a tick's physics steps [rad], its rows as views)
+        self._commands: dict[int, tuple[np.ndarray, list[np.ndarray]]] = {}
+        self._vector = (mj.nu,)
         # MjData's fixed-size fields, one view each: every attribute access builds a new view, and
         # these point into MjData's own buffer, which lives as long as ``data`` (the contact and
         # constraint fields are re-read each tick: their sizes change with the contacts).
         d = self.data
         self._ctrl, self._qpos, self._qvel = d.ctrl, d.qpos, d.qvel
-        self._xmat, self._subtree_com, self._geom_xpos, self._geom_xmat = d.xmat, d.subtree_com, d.geom_xpos, d.geom_xmat
+        self._xmat, self._subtree_com = d.xmat, d.subtree_com
+        self._geom_xpos, self._geom_xmat = d.geom_xpos, d.geom_xmat
         self._qpos_index = np.ascontiguousarray(robot.mj_qpos_index, dtype=np.int64)  # (nu,)
         self._qvel_index = np.ascontiguousarray(robot.mj_qvel_index, dtype=np.int64)  # (nu,)
         # What ``fallen`` tests, read by ``_measure`` with the sensing (None before the first reset):
@@ -90,38 +96,55 @@ class MujocoPlant:
         model, data, ctrl = self.model, self.data, self._ctrl
         t, h = self.time, self.timestep
         substeps = max(1, int(round((until - t) / h)))
-        velocities = command.joint_velocities
-        actuator_targets = command.joint_targets + self.servo_lead * velocities
-        torques = command.joint_torques
-        if torques is not None:
-            actuator_targets += self.compliance * torques
-        ramped = None
-        if self.command_ramp and substeps > 1:  # row sub: the targets moved on by sub steps (sub * h as a scalar)
-            offsets = self._ramp_offsets.get(substeps)
-            if offsets is None:
-                offsets = self._ramp_offsets[substeps] = (np.arange(substeps) * h)[:, None]  # (substeps, 1) [s]
-            ramped = actuator_targets + offsets * velocities  # (row 0 is actuator_targets: + 0 * velocities)
-        else:
-            ctrl[:] = actuator_targets
+        rows = self._actuator_commands(command, substeps)
         if self.pushes and any(p.start < until and p.end > t for p in self.pushes):
-            self._step_pushed(ramped, t, substeps)
-        elif ramped is not None:  # the commands physics step by physics step
-            for row in ramped:
-                ctrl[:] = row
+            self._step_pushed(rows, t, substeps)
+        elif len(rows) > 1:  # the ramped commands physics step by physics step
+            for row in rows:
+                ctrl[...] = row
                 mujoco.mj_step(model, data)
         else:
+            ctrl[...] = rows[0]
             mujoco.mj_step(model, data, substeps)
         self.time = until
         return self._measure()
 
-    def _step_pushed(self, ramped: np.ndarray | None, t: float, substeps: int) -> None:
+    def _actuator_commands(self, command: Command, substeps: int) -> list[np.ndarray]:
+        """The actuator commands (nu,) [rad] of each of the tick's ``substeps`` physics steps (one
+        for all if they do not ramp): the joint targets led by ``servo_lead`` times the joint
+        velocities and offset by ``compliance`` times the torques, moving on at the velocities
+        (``command_ramp``). Views of a buffer kept for the next tick."""
+        rows = substeps if self.command_ramp and substeps > 1 else 1
+        kept = self._commands.get(rows)
+        if kept is None:
+            buffer = np.empty((rows, self.model.nu))
+            kept = self._commands[rows] = (buffer, list(buffer))
+        out, views = kept
+        targets, velocities, torques = command.joint_targets, command.joint_velocities, command.joint_torques
+        vector = self._vector
+        if (type(targets) is np.ndarray and targets.dtype == np.float64 and targets.shape == vector
+                and type(velocities) is np.ndarray and velocities.dtype == np.float64 and velocities.shape == vector
+                and (torques is None or (type(torques) is np.ndarray and torques.dtype == np.float64
+                                         and torques.shape == vector))):
+            _call_actuator_commands(out, targets, velocities, _NO_TORQUES if torques is None else torques,
+                                    self.servo_lead, self.compliance, self.timestep, rows > 1)
+        else:  # anything else numpy takes (lists, other dtypes, broadcasting), with numpy's errors
+            actuator_targets = targets + self.servo_lead * velocities
+            if torques is not None:
+                actuator_targets += self.compliance * torques
+            if rows > 1:  # row sub: the targets moved on by sub steps (sub * h as a scalar)
+                out[...] = actuator_targets + (np.arange(rows) * self.timestep)[:, None] * velocities
+            else:
+                out[...] = actuator_targets
+        return views
+
+    def _step_pushed(self, rows: list[np.ndarray], t: float, substeps: int) -> None:
         """``substeps`` physics steps from time t [s] with the forces of the pushes acting at each
-        step, and the ramped commands (substeps, nu) [rad] at each (None: ``ctrl`` as it is)."""
+        step, and the commands ``rows`` (one per step, or one for all)."""
         model, data, ctrl, h = self.model, self.data, self._ctrl, self.timestep
         xfrc_applied = data.xfrc_applied
         for sub in range(substeps):
-            if ramped is not None:
-                ctrl[:] = ramped[sub]
+            ctrl[...] = rows[sub] if len(rows) > 1 else rows[0]
             ts = t + sub * h
             xfrc_applied[:] = 0.0
             for p, body in zip(self.pushes, self.push_bodies):
