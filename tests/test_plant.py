@@ -60,6 +60,7 @@ def _assert_read_apart(plant: MujocoPlant, measurement) -> None:
         assert got.dtype == np.float64 and got.shape == value.shape and got.flags.c_contiguous, name
         assert np.array_equal(got, value, equal_nan=True), name
         assert not np.shares_memory(got, data.qpos) and not np.shares_memory(got, data.qvel), name
+    assert np.array_equal(plant._contact.geom, data.contact.geom) and len(plant._contact.geom) == data.ncon  # kept, live
     sensed = sense_soles(plant.model, data, plant.sole_geoms)
     contact = plant.contact()
     assert measurement.sole_force == sensed.force_by_side == contact.force_by_side

@@ -71,9 +71,11 @@ class MujocoPlant:
         self._commands: dict[int, tuple[np.ndarray, list[np.ndarray]]] = {}
         self._vector = (mj.nu,)
         # MjData's fixed-size fields, one view each: every attribute access builds a new view, and
-        # these point into MjData's own buffer, which lives as long as ``data`` (the contact and
-        # constraint fields are re-read each tick: their sizes change with the contacts).
+        # these point into MjData's own buffer, which lives as long as ``data``. The contact list
+        # reads MjData's contacts and their count when a field is read (the tests hold it to a
+        # fresh one each tick); the constraint forces are re-read each tick: their size changes.
         d = self.data
+        self._contact = d.contact
         self._ctrl, self._qpos, self._qvel = d.ctrl, d.qpos, d.qvel
         self._xmat, self._subtree_com = d.xmat, d.subtree_com
         self._geom_xpos, self._geom_xmat = d.geom_xpos, d.geom_xmat
@@ -97,15 +99,16 @@ class MujocoPlant:
         t, h = self.time, self.timestep
         substeps = max(1, int(round((until - t) / h)))
         rows = self._actuator_commands(command, substeps)
+        mj_step = mujoco.mj_step
         if self.pushes and any(p.start < until and p.end > t for p in self.pushes):
             self._step_pushed(rows, t, substeps)
         elif len(rows) > 1:  # the ramped commands physics step by physics step
             for row in rows:
                 ctrl[...] = row
-                mujoco.mj_step(model, data)
+                mj_step(model, data)
         else:
             ctrl[...] = rows[0]
-            mujoco.mj_step(model, data, substeps)
+            mj_step(model, data, substeps)
         self.time = until
         return self._measure()
 
@@ -193,28 +196,19 @@ class MujocoPlant:
     def _measure(self) -> Measurement:
         """The measurement now; senses the soles (``sensed``) and reads what ``fallen`` tests, in
         one compiled call (``contact_kernels.plant_state``)."""
-        data, sensor = self.data, self.sensor
-        c = data.contact
+        data, sensor, c = self.data, self.sensor, self._contact
         (zmp, force, hull, margin, position, quaternion, linear, angular, q, v, finite, touch, torso_z,
          com_z) = _call_plant_state(c.geom, c.frame, c.efc_address, c.dim, c.friction, c.pos, data.efc_force,
                                     sensor.pyramidal, sensor.sole_ids, self._geom_xpos, self._geom_xmat,
                                     sensor.geom_size, self._qpos, self._qvel, self._qpos_index, self._qvel_index,
                                     self.floor, self.is_sole, self._xmat, self._subtree_com, self.torso)
-        forces = force.tolist()
+        force_by_side = dict(zip(sensor.sides, force.tolist()))
         has_zmp = math.isfinite(zmp[0])
-        self.sensed = SoleSensing(zmp if has_zmp else None, dict(zip(sensor.sides, forces)), hull,
-                                  margin if has_zmp else None)
+        self.sensed = SoleSensing(zmp if has_zmp else None, force_by_side, hull, margin if has_zmp else None)
         self._fall_state = (finite, touch, torso_z, com_z)
-        return Measurement(
-            time=self.time,
-            base_position_in_world=position,
-            base_quaternion_in_world=quaternion,
-            base_linear_velocity_in_world=linear,
-            base_angular_velocity_in_base=angular,
-            joint_positions=q,
-            joint_velocities=v,
-            sole_force=dict(zip(sensor.sides, forces)),
-        )
+        # Measurement's fields in order (time, base position, quaternion, linear and angular velocity,
+        # joint positions and velocities, sole forces): positional, a third of the keywords' cost.
+        return Measurement(self.time, position, quaternion, linear, angular, q, v, force_by_side.copy())
 
 
 def _tilt(torso_z: float) -> float:
