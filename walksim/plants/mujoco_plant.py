@@ -19,12 +19,15 @@ import numpy as np
 
 from .._aot import compiled
 from .base import Command, FallCriteria, Measurement
-from .contact_kernels import floor_touch
+from .contact_kernels import plant_state
 from .pushes import Push
 from .robot import SOLE_FRAMES, Robot
 from .sensing import SoleSensing, SoleSensor
+from .servo_kernels import actuator_commands
 
-_call_floor_touch = compiled(floor_touch)
+_call_plant_state = compiled(plant_state)
+_call_actuator_commands = compiled(actuator_commands)
+_NO_TORQUES = np.empty(0)  # actuator_commands' joint_torques for none
 
 
 class MujocoPlant:
@@ -64,65 +67,110 @@ class MujocoPlant:
         self.time = 0.0
         self.sensed: SoleSensing | None = None
         self.nominal_com_height = 0.0
-        self._ramp_offsets: dict[int, np.ndarray] = {}  # substeps -> (substeps, 1) the ramp's step times [s]
+        # rows -> ((rows, nu) the actuator commands of a tick's physics steps [rad], its rows as views)
+        self._commands: dict[int, tuple[np.ndarray, list[np.ndarray]]] = {}
+        self._vector = (mj.nu,)
+        # MjData's fixed-size fields, one view each: every attribute access builds a new view, and
+        # these point into MjData's own buffer, which lives as long as ``data``. The contact list
+        # reads MjData's contacts and their count when a field is read (the tests hold it to a
+        # fresh one each tick); the constraint forces are re-read each tick: their size changes.
+        d = self.data
+        self._contact = d.contact
+        self._ctrl, self._qpos, self._qvel = d.ctrl, d.qpos, d.qvel
+        self._xmat, self._subtree_com = d.xmat, d.subtree_com
+        self._geom_xpos, self._geom_xmat = d.geom_xpos, d.geom_xmat
+        self._qpos_index = np.ascontiguousarray(robot.mj_qpos_index, dtype=np.int64)  # (nu,)
+        self._qvel_index = np.ascontiguousarray(robot.mj_qvel_index, dtype=np.int64)  # (nu,)
+        # What ``fallen`` tests, read by ``_measure`` with the sensing (None before the first reset):
+        # (every qpos finite, a non-sole geom touching the floor or -1, the torso's z axis' world z,
+        # the CoM's height [m]).
+        self._fall_state: tuple[bool, int, float, float] | None = None
 
     # -- the Plant interface ----------------------------------------------------------------
     def reset(self) -> Measurement:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("home").id)
         mujoco.mj_forward(self.model, self.data)
         self.time = 0.0
-        self.sensed = self.sensor.sense(self.data)
         self.nominal_com_height = float(self.data.subtree_com[1][2])
         return self._measure()
 
     def step(self, command: Command, until: float) -> Measurement:
-        model, data = self.model, self.data
+        model, data, ctrl = self.model, self.data, self._ctrl
         t, h = self.time, self.timestep
         substeps = max(1, int(round((until - t) / h)))
-        actuator_targets = command.joint_targets + self.servo_lead * command.joint_velocities
-        if command.joint_torques is not None:
-            actuator_targets += self.compliance * command.joint_torques
-        ctrl = data.ctrl
-        ctrl[:] = actuator_targets
-        ramp = self.command_ramp and substeps > 1
-        pushed = any(p.start < until and p.end > t for p in self.pushes)
-        if pushed or ramp:
-            if ramp:  # row sub: the targets moved on by sub steps (sub * h exactly as a scalar would)
-                offsets = self._ramp_offsets.get(substeps)
-                if offsets is None:
-                    offsets = self._ramp_offsets[substeps] = (np.arange(substeps) * h)[:, None]  # (substeps, 1) [s]
-                ramped = actuator_targets + offsets * command.joint_velocities
-            for sub in range(substeps):  # the commands (and the forces of a push) physics step by physics step
-                if ramp:
-                    ctrl[:] = ramped[sub]
-                if pushed:
-                    ts = t + sub * h
-                    data.xfrc_applied[:] = 0.0
-                    for p, body in zip(self.pushes, self.push_bodies):
-                        if p.active(ts):
-                            data.xfrc_applied[body, :3] += p.force_in_world
-                mujoco.mj_step(model, data)
-            if pushed:
-                data.xfrc_applied[:] = 0.0
+        rows = self._actuator_commands(command, substeps)
+        mj_step = mujoco.mj_step
+        if self.pushes and any(p.start < until and p.end > t for p in self.pushes):
+            self._step_pushed(rows, t, substeps)
+        elif len(rows) > 1:  # the ramped commands physics step by physics step
+            for row in rows:
+                ctrl[...] = row
+                mj_step(model, data)
         else:
-            mujoco.mj_step(model, data, substeps)
+            ctrl[...] = rows[0]
+            mj_step(model, data, substeps)
         self.time = until
-        self.sensed = self.sensor.sense(data)
         return self._measure()
 
+    def _actuator_commands(self, command: Command, substeps: int) -> list[np.ndarray]:
+        """The actuator commands (nu,) [rad] of each of the tick's ``substeps`` physics steps (one
+        for all if they do not ramp): the joint targets led by ``servo_lead`` times the joint
+        velocities and offset by ``compliance`` times the torques, moving on at the velocities
+        (``command_ramp``). Views of a buffer kept for the next tick."""
+        rows = substeps if self.command_ramp and substeps > 1 else 1
+        kept = self._commands.get(rows)
+        if kept is None:
+            buffer = np.empty((rows, self.model.nu))
+            kept = self._commands[rows] = (buffer, list(buffer))
+        out, views = kept
+        targets, velocities, torques = command.joint_targets, command.joint_velocities, command.joint_torques
+        vector = self._vector
+        if (type(targets) is np.ndarray and targets.dtype == np.float64 and targets.shape == vector
+                and type(velocities) is np.ndarray and velocities.dtype == np.float64 and velocities.shape == vector
+                and (torques is None or (type(torques) is np.ndarray and torques.dtype == np.float64
+                                         and torques.shape == vector))):
+            _call_actuator_commands(out, targets, velocities, _NO_TORQUES if torques is None else torques,
+                                    self.servo_lead, self.compliance, self.timestep, rows > 1)
+        else:  # anything else numpy takes (lists, other dtypes, broadcasting), with numpy's errors
+            actuator_targets = targets + self.servo_lead * velocities
+            if torques is not None:
+                actuator_targets += self.compliance * torques
+            if rows > 1:  # row sub: the targets moved on by sub steps (sub * h as a scalar)
+                out[...] = actuator_targets + (np.arange(rows) * self.timestep)[:, None] * velocities
+            else:
+                out[...] = actuator_targets
+        return views
+
+    def _step_pushed(self, rows: list[np.ndarray], t: float, substeps: int) -> None:
+        """``substeps`` physics steps from time t [s] with the forces of the pushes acting at each
+        step, and the commands ``rows`` (one per step, or one for all)."""
+        model, data, ctrl, h = self.model, self.data, self._ctrl, self.timestep
+        xfrc_applied = data.xfrc_applied
+        for sub in range(substeps):
+            ctrl[...] = rows[sub] if len(rows) > 1 else rows[0]
+            ts = t + sub * h
+            xfrc_applied[:] = 0.0
+            for p, body in zip(self.pushes, self.push_bodies):
+                if p.active(ts):
+                    xfrc_applied[body, :3] += p.force_in_world
+            mujoco.mj_step(model, data)
+        xfrc_applied[:] = 0.0
+
     def fallen(self) -> str | None:
-        """The first fall criterion met now (``scenario.fall``), or None."""
-        model, data = self.model, self.data
-        if not np.logical_and.reduce(np.isfinite(data.qpos)):  # (ndarray.all's Python wrapper costs more than the test)
+        """The first fall criterion met (``scenario.fall``) in the state of the last ``step`` or
+        ``reset`` (read with its measurement), or None (also before the first reset)."""
+        if self._fall_state is None:
+            return None
+        finite, g, torso_z, com_z = self._fall_state
+        if not finite:
             return "non-finite state"
-        g = _call_floor_touch(data.contact.geom, self.floor, self.is_sole)
         if g >= 0:
+            model = self.model
             geom_name = model.geom(g).name or f"#{g}"
             return f"geom {geom_name} of body '{model.body(model.geom_bodyid[g]).name}' touched the floor"
-        tilt = self.torso_tilt()
+        tilt = _tilt(torso_z)
         if tilt > self.fall.tilt_max:
             return f"torso tilt {tilt:.0f} deg over {self.fall.tilt_max:.0f} deg"
-        com_z = float(data.subtree_com[1][2])
         if com_z < self.fall.com_height_ratio * self.nominal_com_height:
             return (f"CoM height {com_z:.3f} m under {self.fall.com_height_ratio:.2f} of its nominal "
                     f"{self.nominal_com_height:.3f} m")
@@ -139,25 +187,33 @@ class MujocoPlant:
     # -- for observers ----------------------------------------------------------------------
     def torso_tilt(self) -> float:
         """Angle [deg] between the torso's z axis and the world's."""
-        return math.degrees(math.acos(min(max(float(self.data.xmat[self.torso, 8]), -1.0), 1.0)))
+        return _tilt(float(self._xmat[self.torso, 8]))
 
     def active_pushes(self, t: float) -> list[tuple[Push, np.ndarray]]:
         """The pushes acting at time t [s], each with its body's position (3,) in the world [m]."""
         return [(p, self.data.xipos[body].copy()) for p, body in zip(self.pushes, self.push_bodies) if p.active(t)]
 
     def _measure(self) -> Measurement:
-        robot = self.robot
-        qpos, qvel = self.data.qpos, self.data.qvel  # (each MjData attribute access builds a new view)
-        return Measurement(
-            time=self.time,
-            base_position_in_world=qpos[:3].copy(),
-            base_quaternion_in_world=qpos[3:7].copy(),
-            base_linear_velocity_in_world=qvel[:3].copy(),
-            base_angular_velocity_in_base=qvel[3:6].copy(),
-            joint_positions=qpos[robot.mj_qpos_index],
-            joint_velocities=qvel[robot.mj_qvel_index],
-            sole_force=dict(self.sensed.force_by_side),
-        )
+        """The measurement now; senses the soles (``sensed``) and reads what ``fallen`` tests, in
+        one compiled call (``contact_kernels.plant_state``)."""
+        data, sensor, c = self.data, self.sensor, self._contact
+        (zmp, force, hull, margin, position, quaternion, linear, angular, q, v, finite, touch, torso_z,
+         com_z) = _call_plant_state(c.geom, c.frame, c.efc_address, c.dim, c.friction, c.pos, data.efc_force,
+                                    sensor.pyramidal, sensor.sole_ids, self._geom_xpos, self._geom_xmat,
+                                    sensor.geom_size, self._qpos, self._qvel, self._qpos_index, self._qvel_index,
+                                    self.floor, self.is_sole, self._xmat, self._subtree_com, self.torso)
+        force_by_side = dict(zip(sensor.sides, force.tolist()))
+        has_zmp = math.isfinite(zmp[0])
+        self.sensed = SoleSensing(zmp if has_zmp else None, force_by_side, hull, margin if has_zmp else None)
+        self._fall_state = (finite, touch, torso_z, com_z)
+        # Measurement's fields in order (time, base position, quaternion, linear and angular velocity,
+        # joint positions and velocities, sole forces): positional, a third of the keywords' cost.
+        return Measurement(self.time, position, quaternion, linear, angular, q, v, force_by_side.copy())
+
+
+def _tilt(torso_z: float) -> float:
+    """Angle [deg] between the torso's z axis and the world's, from the former's world z."""
+    return math.degrees(math.acos(min(max(torso_z, -1.0), 1.0)))
 
 
 def sole_pose_in_world(data: mujoco.MjData, site: str) -> np.ndarray:
