@@ -41,8 +41,10 @@ print(json.dumps({"rtf": r.sim_time / r.wall_time, "rtf_cpu": r.sim_time / cpu})
 def measure(checkout: str, scenario: str, formulation: str, seconds: float) -> tuple[float, float]:
     env = dict(os.environ, PYTHONPATH=checkout)
     path = os.path.join(checkout, "scenarios", f"{scenario}.toml")
+    # cwd: ``python -c`` puts the working directory ahead of PYTHONPATH, so run from another
+    # checkout it would time that one
     out = subprocess.run([sys.executable, "-c", PROBE, path, formulation, str(seconds)], env=env, check=True,
-                         capture_output=True, text=True).stdout
+                         capture_output=True, text=True, cwd=checkout).stdout
     result = json.loads(out.strip().splitlines()[-1])
     return result["rtf"], result["rtf_cpu"]
 
