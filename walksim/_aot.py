@@ -49,6 +49,10 @@ ENTRY_POINTS = {
     "walksim.planning.mpc.fused:solve_fixed":
         "(int64[:, ::1], float64[::1], int64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1], int64[::1],"
         " float64[:, ::1], float64[:, ::1], float64[::1], int64, int64)",
+    "walksim.planning.mpc.fused_variable:solve_variable":
+        "(int64[:, ::1], float64[::1], int64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1],"
+        " float64[:, :, ::1], float64[:, ::1], float64[::1], int64[::1], float64[:, ::1], float64[:, ::1], int64,"
+        " float64, float64)",
     "walksim.planning.mpc.objective:gradient_z":
         "(float64[:, ::1], float64[::1], float64[::1], float64, float64[:, ::1], float64[:, :])",
     "walksim.planning.mpc.objective:jerks_from_zmp":

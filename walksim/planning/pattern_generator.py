@@ -23,6 +23,7 @@ from .lipm import Lipm
 from .mpc.objective import Objective
 from .mpc.params import Gains, MpcParams
 from .mpc.fused import fused_inputs, shifted_start, solve_fixed
+from .mpc.fused_variable import solve_variable, variable_inputs
 from .mpc.qp import QP, build_fixed, build_qp
 from ..qp.solve import Solution, Solver
 from .mpc.window import StepTable, Window, build_window
@@ -32,6 +33,8 @@ from .timing import TimingBounds, TimingChoice, choose_timing
 FIXED = Gains("fixed")
 
 _call_solve_fixed = compiled(solve_fixed)
+_call_solve_variable = compiled(solve_variable)
+FUSED_FORMULATIONS = ("l2", "l1", "linf")
 
 
 @dataclass
@@ -117,6 +120,7 @@ class PatternGenerator:
         self._last_x: np.ndarray | None = None
         self._last_k = 0
         self._fused_static: dict = {}  # by first period: see mpc.fused.fused_inputs
+        self._variable_static: dict = {}  # by first period: see mpc.fused_variable.variable_inputs
 
     @property
     def planned(self) -> np.ndarray:
@@ -236,6 +240,12 @@ class PatternGenerator:
             if plan is not None:
                 return plan
             fused_failed = True
+        # Likewise the variable-feet QPs with the dual active-set solver; a failed solve is redone below.
+        if not feet_fixed and self.gains.formulation in FUSED_FORMULATIONS \
+                and self.solver.backend == "activeset" and self.params.double_support == "swept":
+            plan = self._plan_variable(k, state, objective, start, swing_interval, swing_reach)
+            if plan is not None:
+                return plan
         window = self.window(k, swing_interval, feet_fixed, swing_reach)
         qp = build_qp(window, objective, state, FIXED if feet_fixed else self.gains)
         build_us = (time.perf_counter() - start) * 1e6
@@ -260,14 +270,54 @@ class PatternGenerator:
         return Plan(k, solution.found, zmp, jerks, solution, build_us, solution.solve_us, lambda: (window, qp),
                     bound, bound_us)
 
-    def _plan_fixed(self, k: int, state: np.ndarray, objective: Objective, start: float) -> Plan | None:
-        """``plan`` of the fixed-feet QP (16) in one compiled call (``mpc.fused``); None if the box
-        solver did not converge (``plan`` then solves the QP with the solver, which falls back to
-        proxsuite)."""
+    def _static(self, objective: Objective) -> tuple:
+        """``mpc.fused.fused_inputs`` of this objective's first period (kept until a re-timing)."""
         static = self._fused_static.get(objective.lipm.first_period)
         if static is None:
             static = fused_inputs(self.lipm.N, self.timeline, self.table, self.params, self.gait.step_width, objective)
             self._fused_static[objective.lipm.first_period] = static
+        return static
+
+    def _plan_variable(self, k: int, state: np.ndarray, objective: Objective, start: float,
+                       swing_interval: float | None, swing_reach: float | None) -> Plan | None:
+        """``plan`` of the formulation's QP (l2, l1, linf) in one compiled call
+        (``mpc.fused_variable``); None if the dual active-set solver did not solve it (``plan`` then
+        builds and solves it again with the solver, which falls back to proxsuite)."""
+        variable = self._variable_static.get(objective.lipm.first_period)
+        if variable is None:
+            variable = variable_inputs(objective, self.gains)
+            self._variable_static[objective.lipm.first_period] = variable
+        planned, touchdown, timeline = self.footholds.planned, self.footholds.touchdown, self.timeline  # never written in place
+        state = np.ascontiguousarray(state, dtype=np.float64)
+        swing_step = self.params.max_swing_speed * (self.lipm.T if swing_interval is None else swing_interval)
+        x, y, z, iterations, ok, zmp, jerks, dF_map, steps = _call_solve_variable(
+            *self._static(objective), *variable, touchdown, planned, state, k, swing_step,
+            np.nan if swing_reach is None else float(swing_reach))
+        if not ok:
+            return None
+        self._last_k, self._last_x = k, x
+        dF = dF_map.dot(x).reshape(-1, 2)  # numpy's BLAS, as plan's
+        self.footholds.move(steps, [self.steps[m].position_in_world + dF[n] for n, m in enumerate(steps)])
+        elapsed = (time.perf_counter() - start) * 1e6
+        state = state.copy()
+
+        def problem() -> tuple[Window, QP]:
+            window = self.window_at(k, swing_interval, False, planned, touchdown, swing_reach, timeline)
+            return window, build_qp(window, objective, state, self.gains)
+
+        solution = Solution(True, x, y, z, "SOLVED", int(iterations), False, elapsed)
+        plan = Plan(k, True, zmp, jerks, solution, 0.0, elapsed, problem)
+        if self.computes_xi_bound:
+            bound_start = time.perf_counter()
+            plan.xi_bound = xi_bound(plan.window, objective, state, self.gains, self.solver)
+            plan.xi_bound_us = (time.perf_counter() - bound_start) * 1e6
+        return plan
+
+    def _plan_fixed(self, k: int, state: np.ndarray, objective: Objective, start: float) -> Plan | None:
+        """``plan`` of the fixed-feet QP (16) in one compiled call (``mpc.fused``); None if the box
+        solver did not converge (``plan`` then solves the QP with the solver, which falls back to
+        proxsuite)."""
+        static = self._static(objective)
         last_x = self._last_x if self._last_x is not None else _EMPTY
         planned, touchdown = self.footholds.planned, self.footholds.touchdown  # never written in place
         x, z, zmp, jerks, iterations, ok = _call_solve_fixed(*static, touchdown, planned, state, last_x, k - self._last_k, k)
