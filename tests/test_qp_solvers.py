@@ -160,3 +160,20 @@ def test_fixed_qp_solver_on_random_problems_of_the_shape_of_16(seed):
         np.testing.assert_allclose(Z, P @ x, atol=1e-12)
         np.testing.assert_allclose(Z, P @ reference, atol=1e-6)
         assert cost(x) <= cost(reference) + 1e-9 * abs(cost(reference))
+
+
+def test_row_products_over_the_nonzero_columns_are_the_dense_ones_to_the_bit():
+    """The dual solver's row products skip the rows' zero entries (``activeset._row_dot``): on
+    rows with +0 and -0 entries and vectors with signed zeros, the same bits as the dense sum."""
+    from walksim.qp.activeset import _dot, _nonzero_columns, _row_dot
+
+    rng = np.random.default_rng(3)
+    C = rng.normal(size=(200, 40)) * (rng.random((200, 40)) < 0.15)
+    C[rng.random(C.shape) < 0.3] *= -1.0  # -0.0 entries among the zeros
+    cols, nnz = _nonzero_columns(C)
+    for trial in range(20):
+        v = rng.normal(size=40) * (rng.random(40) < 0.7)
+        v[rng.random(40) < 0.2] = -0.0
+        for r in range(len(C)):
+            dense, sparse = _dot(C[r], v), _row_dot(C, r, cols, nnz, v)
+            assert dense == sparse and np.signbit(dense) == np.signbit(sparse), (trial, r)

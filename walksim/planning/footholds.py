@@ -77,12 +77,11 @@ class Footholds:
         """World positions (..., 2) into the plan frame [m]."""
         return xy - self.origin_in_world
 
-    def move(self, steps: list[int], positions: np.ndarray) -> None:
-        """The plan puts these steps at ``positions`` (k, 2) in the plan frame."""
+    def move(self, steps: np.ndarray, positions: np.ndarray) -> None:
+        """The plan puts these steps (k,) (distinct indices) at ``positions`` (k, 2) in the plan frame [m]."""
         if len(steps):
             self.planned = self.planned.copy()
-        for n, m in enumerate(steps):
-            self.planned[m] = positions[n]
+            self.planned[steps] = positions
 
     def unwrapped(self, step: int, pose_in_world: np.ndarray) -> np.ndarray:
         """A measured pose (x, y, yaw in the world) with its yaw, measured in (-pi, pi], moved by

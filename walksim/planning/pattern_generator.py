@@ -256,8 +256,7 @@ class PatternGenerator:
             zmp = (qp.Z_map.dot(solution.x) + qp.Z_offset).reshape(-1, 2)  # (ndarray.dot: @'s BLAS call, at less cost)
             jerks = objective.jerks_from_zmp(state, zmp)
             dF = qp.dF_map.dot(solution.x).reshape(-1, 2)
-            self.footholds.move(window.variable_steps,
-                                [self.steps[m].position_in_world + dF[n] for n, m in enumerate(window.variable_steps)])
+            self.footholds.move(window.variable_steps, self.table.reference[window.variable_steps] + dF)
             self._last_x = solution.x
         else:
             zmp = jerks = np.full((self.lipm.N, 2), np.nan)
@@ -297,7 +296,7 @@ class PatternGenerator:
             return None
         self._last_k, self._last_x = k, x
         dF = dF_map.dot(x).reshape(-1, 2)  # numpy's BLAS, as plan's
-        self.footholds.move(steps, [self.steps[m].position_in_world + dF[n] for n, m in enumerate(steps)])
+        self.footholds.move(steps, self.table.reference[steps] + dF)  # the steps' position_in_world + dF
         elapsed = (time.perf_counter() - start) * 1e6
         state = state.copy()
 

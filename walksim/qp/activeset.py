@@ -145,7 +145,35 @@ def cholesky_solve(L, b, out):
 
 
 @numba.njit(cache=True)
-def _constraint_value(i, x, C, lb, ub, l, u, n):
+def _row_dot(C, r, cols, nnz, v):
+    """C[r]^T v over the row's nonzero columns cols[r, :nnz[r]], in order: a zero entry adds a
+    zero product, which leaves the sum as it is (it starts at +0 and so is never -0), so this is
+    ``_dot(C[r], v)`` to the bit for a finite v."""
+    acc = 0.0
+    for t in range(nnz[r]):
+        j = cols[r, t]
+        acc += C[r, j] * v[j]
+    return acc
+
+
+@numba.njit(cache=True)
+def _nonzero_columns(C):
+    """(cols (m, n), nnz (m,)): the columns of each row of C that are not zero, in order."""
+    m, n = C.shape
+    cols = np.empty((m, n), dtype=np.int64)
+    nnz = np.zeros(m, dtype=np.int64)
+    for r in range(m):
+        c = 0
+        for j in range(n):
+            if C[r, j] != 0.0:
+                cols[r, c] = j
+                c += 1
+        nnz[r] = c
+    return cols, nnz
+
+
+@numba.njit(cache=True)
+def _constraint_value(i, x, C, cols, nnz, lb, ub, l, u, n):
     """(a_i^T x - b_i, sign, index) of constraint i: 0..n-1 lower bounds, n..2n-1 upper bounds,
     then the rows' lower sides and upper sides, all as a_i^T x >= b_i."""
     m = C.shape[0]
@@ -155,14 +183,15 @@ def _constraint_value(i, x, C, lb, ub, l, u, n):
         return ub[i - n] - x[i - n]
     r = i - 2 * n
     if r < m:
-        return _dot(C[r], x) - l[r]
+        return _row_dot(C, r, cols, nnz, x) - l[r]
     r -= m
-    return u[r] - _dot(C[r], x)
+    return u[r] - _row_dot(C, r, cols, nnz, x)
 
 
 @numba.njit(cache=True)
-def _normal_dot_J(i, Jt, C, n, out):
-    """out = J^T a_i (a_i the normal of constraint i, see ``_constraint_value``); Jt = J^T."""
+def _normal_dot_J(i, Jt, C, cols, nnz, n, out):
+    """out = J^T a_i (a_i the normal of constraint i, see ``_constraint_value``); Jt = J^T. A row's
+    product over its nonzero columns only (``_row_dot``: the same sums)."""
     m = C.shape[0]
     if i < n:
         for k in range(n):
@@ -178,13 +207,14 @@ def _normal_dot_J(i, Jt, C, n, out):
             sign = -1.0
         for k in range(n):
             acc = 0.0
-            for j in range(n):
+            for t in range(nnz[r]):
+                j = cols[r, t]
                 acc += Jt[k, j] * C[r, j]
             out[k] = sign * acc
 
 
 @numba.njit(cache=True)
-def _normal_dot(i, v, C, n):
+def _normal_dot(i, v, C, cols, nnz, n):
     """a_i^T v."""
     m = C.shape[0]
     if i < n:
@@ -192,8 +222,8 @@ def _normal_dot(i, v, C, n):
     if i < 2 * n:
         return -v[i - n]
     if i < 2 * n + m:
-        return _dot(C[i - 2 * n], v)
-    return -_dot(C[i - 2 * n - m], v)
+        return _row_dot(C, i - 2 * n, cols, nnz, v)
+    return -_row_dot(C, i - 2 * n - m, cols, nnz, v)
 
 
 @numba.njit(cache=True)
@@ -242,6 +272,8 @@ def _solve(Jt, g, C, l, u, lb, ub, tol, max_iter):
             acc += Jt[k, i] * Jtg[k]
         x[i] = -acc
     Cx = np.zeros(m)
+    # The rows are sparse (a ZMP row has a few of the n columns): their products skip the zeros.
+    cols, nnz = _nonzero_columns(C)
     R = np.zeros((n, n))
     active = np.zeros(n, dtype=np.int64)  # constraint index of each active column
     mult = np.zeros(n + 1)  # multipliers of the active set (+1 for the one being added)
@@ -256,7 +288,7 @@ def _solve(Jt, g, C, l, u, lb, ub, tol, max_iter):
         p = np.int64(-1)  # not the literal -1: numba compiled the helpers called with p for it too
         worst = -tol
         for row in range(m):
-            Cx[row] = _dot(C[row], x)
+            Cx[row] = _row_dot(C, row, cols, nnz, x)
         for i in range(n_con):
             if exists[i] and not is_active[i]:
                 if i < n:
@@ -278,7 +310,7 @@ def _solve(Jt, g, C, l, u, lb, ub, tol, max_iter):
             it += 1
             if it > max_iter:
                 return x, y, zb, it, 2
-            _normal_dot_J(p, Jt, C, n, d)
+            _normal_dot_J(p, Jt, C, cols, nnz, n, d)
             # Primal direction z = J2 d2, dual direction r = R^-1 d1.
             zdir[:] = 0.0
             for k in range(q, n):
@@ -298,8 +330,8 @@ def _solve(Jt, g, C, l, u, lb, ub, tol, max_iter):
                     if ratio < t1:
                         t1 = ratio
                         k_drop = j
-            zn = _normal_dot(p, zdir, C, n)
-            s_p = _constraint_value(p, x, C, lb, ub, l, u, n)
+            zn = _normal_dot(p, zdir, C, cols, nnz, n)
+            s_p = _constraint_value(p, x, C, cols, nnz, lb, ub, l, u, n)
             scale = 0.0
             for i in range(n):
                 scale = max(scale, abs(d[i]))
