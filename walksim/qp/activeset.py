@@ -144,7 +144,7 @@ def cholesky_solve(L, b, out):
         out[i] = acc / L[i, i]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")  # called for every row each iteration: a call passed 4 arrays
 def _row_dot(C, r, cols, nnz, v):
     """C[r]^T v over the row's nonzero columns cols[r, :nnz[r]], in order: a zero entry adds a
     zero product, which leaves the sum as it is (it starts at +0 and so is never -0), so this is
