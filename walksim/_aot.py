@@ -57,7 +57,7 @@ ENTRY_POINTS = {
         "(float64[:, ::1], float64[::1], float64[::1], float64, float64[:, ::1], float64[:, :])",
     "walksim.planning.mpc.objective:jerks_from_zmp":
         "(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])",
-    "walksim.planning.mpc.qp:_general_qp":
+    "walksim.planning.mpc.qp:general_qp":
         "(float64[:, ::1], float64[::1], float64[:, ::1], float64[:, ::1], float64[::1], float64[:, ::1],"
         " float64[:, ::1], boolean[::1], int64, float64[:, ::1], float64[:, ::1], float64[:, ::1], float64, float64,"
         " float64, boolean, boolean, boolean)",
@@ -70,7 +70,7 @@ ENTRY_POINTS = {
         " int64[:], float64[:, :], float64[:, :], float64[:, :])",
     "walksim.plants.contact_kernels:floor_touch": "(int32[:, :], int64, boolean[::1])",
     "walksim.qp.activeset:inverse_factor": "(float64[:, ::1],)",
-    "walksim.qp.activeset:_solve":
+    "walksim.qp.activeset:dual_solve":
         "(float64[:, ::1], float64[::1], float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1],"
         " float64, int64)",
 }

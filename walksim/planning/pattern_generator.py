@@ -48,8 +48,9 @@ class Plan:
         jerks: (N, 2) CoM jerks over the window [m/s^3].
         solution: the QP's solution.
         build_us, solve_us: time to build the window and QP, and to solve it [us] (a ``fixed``
-            iteration does all in one compiled call, counted in ``solve_us``).
-        window, qp: the problem, for inspection (a ``fixed`` iteration builds them only when they
+            iteration, and an ``l2``, ``l1`` or ``linf`` one solved by the dual active-set solver,
+            does all in one compiled call, counted in ``solve_us``).
+        window, qp: the problem, for inspection (a compiled iteration builds them only when they
             are asked for, from the inputs it was solved with).
         xi_bound: for ``l1`` and ``linf`` with ``PatternGenerator(xi_bound=True)``, the least xi
             that keeps every step of this window on its reference (Sec. V-E, ``mpc.xibound``; inf
@@ -286,7 +287,8 @@ class PatternGenerator:
         if variable is None:
             variable = variable_inputs(objective, self.gains)
             self._variable_static[objective.lipm.first_period] = variable
-        planned, touchdown, timeline = self.footholds.planned, self.footholds.touchdown, self.timeline  # never written in place
+        # Kept for the rebuilt window: footholds replaces its arrays, never writes them in place.
+        planned, touchdown, timeline = self.footholds.planned, self.footholds.touchdown, self.timeline
         state = np.ascontiguousarray(state, dtype=np.float64)
         swing_step = self.params.max_swing_speed * (self.lipm.T if swing_interval is None else swing_interval)
         x, y, z, iterations, ok, zmp, jerks, dF_map, steps = _call_solve_variable(

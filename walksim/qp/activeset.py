@@ -246,7 +246,7 @@ def inverse_factor(H):
 
 
 @numba.njit(cache=True)
-def _solve(Jt, g, C, l, u, lb, ub, tol, max_iter):
+def dual_solve(Jt, g, C, l, u, lb, ub, tol, max_iter):
     """The dual active-set iterations from any Jt = J^T with J J^T = H^-1 (modified in place)."""
     n = g.shape[0]
     m = C.shape[0]
@@ -405,4 +405,4 @@ def _solve(Jt, g, C, l, u, lb, ub, tol, max_iter):
 
 # What Python calls: the ahead-of-time compiled kernels where built (``walksim._aot``).
 _call_inverse_factor = compiled(inverse_factor)
-_call_solve = compiled(_solve)
+_call_solve = compiled(dual_solve)

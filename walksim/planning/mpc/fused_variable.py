@@ -15,9 +15,9 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ...qp.activeset import _solve
+from ...qp.activeset import dual_solve
 from .objective import gradient_z, jerks_from_zmp
-from .qp import _general_qp
+from .qp import general_qp
 from .window import Z_HI, Z_LO, Z_NEXT_VAR, Z_PREV_VAR, Z_YAW, ZMP_REF, window_arrays
 
 DUAL_TOL = 1e-10  # ``activeset.solve_qp``'s default, which ``Solver.solve`` uses
@@ -108,15 +108,16 @@ def solve_variable(per_sample, thetas, per_step_int, per_step, matrices, scalars
     g_block = gradient_z(P_c, velocity_gradient, velocity_ref, beta, state, samples[:, ZMP_REF : ZMP_REF + 2])
     for e in range(2 * N):
         g_block[e] = scale * g_block[e]
-    H, g, C, l, u, lb, ub, Z_map, dF_map, factor, factor_ok = _general_qp(
+    H, g, C, l, u, lb, ub, Z_map, dF_map, factor, factor_ok = general_qp(
         blocks[0], g_block, blocks[1], np.eye(2 * N), np.zeros(2 * N), samples, coef, ff, swing, swing_box,
         zone_table, S, weights[0], weights[1], weights[2], weights[3] != 0.0, weights[4] != 0.0, weights[5] != 0.0,
     )
     n, m = g.shape[0], C.shape[0]
     if not factor_ok:  # a zero weight: solve_qp would factor H itself; left to the separate calls
-        return np.full(n, np.nan), np.zeros(m), np.zeros(n), 0, False, np.zeros((N, 2)), np.zeros((N, 2)), dF_map, variable
+        nan = np.full(n, np.nan)
+        return nan, np.zeros(m), np.zeros(n), 0, False, np.zeros((N, 2)), np.zeros((N, 2)), dF_map, variable
     # solve_qp with a known factor: its copy is rotated in place (this one is not used again).
-    x, y, z, it, status = _solve(factor, g, C, l, u, lb, ub, DUAL_TOL, 10 * (n + m) + 10)
+    x, y, z, it, status = dual_solve(factor, g, C, l, u, lb, ub, DUAL_TOL, 10 * (n + m) + 10)
     ok = status == 0
     for i in range(n):
         ok = ok and np.isfinite(x[i])

@@ -21,7 +21,7 @@ Hessian but that of ``fixed`` is positive definite; with ``MpcParams.double_supp
 "two_theta" it is constrained to its polygon (``Window.ff_rows``, appended after the other rows),
 and ``fixed`` is then posed as ``fixed_general``. The Z-space cost is scaled by
 ``Objective.cost_scale``, the jerk one by ``Objective.jerk_scale``. The matrices are filled by
-compiled kernels (``_fixed_qp``, ``_general_qp``); the QP is rebuilt every sample.
+compiled kernels (``_fixed_qp``, ``general_qp``); the QP is rebuilt every sample.
 """
 
 from __future__ import annotations
@@ -174,7 +174,7 @@ def _with_polygon_rows(ff_rows, C, l, u, Z_block, Z_offset):
 
 
 @numba.njit(cache=True)
-def _general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef, ff, swing, swing_box, zones,
+def general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef, ff, swing, swing_box, zones,
                 S, mu, xi, nu, is_l1, is_linf, swing_rows):
     """(H, g, C, l, u, lb, ub, Z_map, dF_map, factor, factor_ok) of a formulation in Z or U.
 
@@ -311,4 +311,4 @@ def build_qp(window: Window, objective: Objective, state: np.ndarray, gains: Gai
 
 
 # What Python calls: the ahead-of-time compiled kernels where built (``walksim._aot``).
-_call_general_qp = compiled(_general_qp)
+_call_general_qp = compiled(general_qp)
