@@ -21,7 +21,6 @@ from .qp import general_qp
 from .window import Z_HI, Z_LO, Z_NEXT_VAR, Z_PREV_VAR, Z_YAW, ZMP_REF, window_arrays
 
 DUAL_TOL = 1e-10  # ``activeset.solve_qp``'s default, which ``Solver.solve`` uses
-WEIGHTS = 6  # entries of ``variable_inputs``' weights
 
 
 def variable_inputs(objective, gains) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
