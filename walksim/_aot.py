@@ -49,11 +49,15 @@ ENTRY_POINTS = {
     "walksim.planning.mpc.fused:solve_fixed":
         "(int64[:, ::1], float64[::1], int64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1], int64[::1],"
         " float64[:, ::1], float64[:, ::1], float64[::1], int64, int64)",
+    "walksim.planning.mpc.fused_variable:solve_variable":
+        "(int64[:, ::1], float64[::1], int64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1],"
+        " float64[:, :, ::1], float64[:, ::1], float64[::1], int64[::1], float64[:, ::1], float64[:, ::1], int64,"
+        " float64, float64)",
     "walksim.planning.mpc.objective:gradient_z":
         "(float64[:, ::1], float64[::1], float64[::1], float64, float64[:, ::1], float64[:, :])",
     "walksim.planning.mpc.objective:jerks_from_zmp":
         "(float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1])",
-    "walksim.planning.mpc.qp:_general_qp":
+    "walksim.planning.mpc.qp:general_qp":
         "(float64[:, ::1], float64[::1], float64[:, ::1], float64[:, ::1], float64[::1], float64[:, ::1],"
         " float64[:, ::1], boolean[::1], int64, float64[:, ::1], float64[:, ::1], float64[:, ::1], float64, float64,"
         " float64, boolean, boolean, boolean)",
@@ -72,7 +76,7 @@ ENTRY_POINTS = {
     "walksim.plants.servo_kernels:actuator_commands":
         "(float64[:, ::1], float64[:], float64[:], float64[:], float64[::1], float64[::1], float64, boolean)",
     "walksim.qp.activeset:inverse_factor": "(float64[:, ::1],)",
-    "walksim.qp.activeset:_solve":
+    "walksim.qp.activeset:dual_solve":
         "(float64[:, ::1], float64[::1], float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1],"
         " float64, int64)",
 }
