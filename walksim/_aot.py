@@ -61,6 +61,8 @@ ENTRY_POINTS = {
         "(float64[:, ::1], float64[::1], float64[:, ::1], float64[:, ::1], float64[::1], float64[:, ::1],"
         " float64[:, ::1], boolean[::1], int64, float64[:, ::1], float64[:, ::1], float64[:, ::1], float64, float64,"
         " float64, boolean, boolean, boolean)",
+    "walksim.planning.mpc.window:bound_swing_zone":
+        "(float64[:, ::1], int64, int64, float64[:, ::1], boolean[::1], float64, float64)",
     "walksim.planning.mpc.window:window_arrays":
         "(int64, int64, int64[::1], int64[::1], float64[::1], int64[::1], int64[::1], float64[:, ::1], float64[::1],"
         " boolean[::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], float64, float64, boolean, float64,"

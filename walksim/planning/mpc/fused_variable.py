@@ -18,7 +18,7 @@ import numpy as np
 from ...qp.activeset import dual_solve
 from .objective import gradient_z, jerks_from_zmp
 from .qp import general_qp
-from .window import Z_HI, Z_LO, Z_NEXT_VAR, Z_PREV_VAR, Z_YAW, ZMP_REF, window_arrays
+from .window import ZMP_REF, bound_swing_zone, window_arrays
 
 DUAL_TOL = 1e-10  # ``activeset.solve_qp``'s default, which ``Solver.solve`` uses
 
@@ -39,37 +39,6 @@ def variable_inputs(objective, gains) -> tuple[np.ndarray, np.ndarray, np.ndarra
     weights = np.array([scale * gains.mu, scale * gains.xi, scale * gains.nu, form == "l1", form == "linf", swing_rows],
                        dtype=np.float64)
     return blocks, np.ascontiguousarray(S, dtype=np.float64), weights
-
-
-@numba.njit(cache=True)
-def _py_max(a, b):
-    """Python's ``max(a, b)``: a unless b > a (the same zero's sign on a tie)."""
-    return b if b > a else a
-
-
-@numba.njit(cache=True)
-def _py_min(a, b):
-    """Python's ``min(a, b)``: a unless b < a."""
-    return b if b < a else a
-
-
-@numba.njit(cache=True)
-def bound_swing_zone(zone_table, swing, step, planned, left, reach, swing_step):
-    """``window._bound_swing_zone`` compiled, in its order of operations: the outward sideways
-    bound of the swing step's safety zone (rows of zone_table (n_z, 11), in place) tightened to
-    ``reach`` [m], not below the landing point's present distance less ``swing_step`` [m]."""
-    for z in range(zone_table.shape[0]):
-        if int(zone_table[z, Z_NEXT_VAR]) != swing or int(zone_table[z, Z_PREV_VAR]) >= 0:
-            continue
-        c, s = np.cos(zone_table[z, Z_YAW]), np.sin(zone_table[z, Z_YAW])
-        d0 = planned[step, 0] - planned[step - 1, 0]
-        d1 = planned[step, 1] - planned[step - 1, 1]
-        now = abs(-s * d0 + c * d1)
-        bound = _py_max(reach, now - swing_step)
-        if left[step - 1]:
-            zone_table[z, Z_LO + 1] = _py_min(_py_max(zone_table[z, Z_LO + 1], -bound), zone_table[z, Z_HI + 1])
-        else:
-            zone_table[z, Z_HI + 1] = _py_max(_py_min(zone_table[z, Z_HI + 1], bound), zone_table[z, Z_LO + 1])
 
 
 @numba.njit(cache=True)

@@ -239,8 +239,8 @@ def build_window(
         ff_rows = _ff_polygons(k, N, timeline, table, planned, params.double_support,
                                timeline.touchdown if touchdown is None else touchdown, samples, ff)
     if swing_reach is not None and swing >= 0:
-        _bound_swing_zone(zone_table, swing, int(variable[swing]), planned, table.left, swing_reach,
-                          params.max_swing_speed * T)
+        _call_bound_swing_zone(zone_table, swing, int(variable[swing]), planned, table.left, float(swing_reach),
+                               params.max_swing_speed * T)
     return Window(k, samples, coef, ff, params.theta_max, variable, table.reference[variable], swing, swing_box,
                   zone_table, ff_rows)
 
@@ -353,22 +353,37 @@ def _intersection_vertices(polygons: list[np.ndarray]) -> np.ndarray:
     return region
 
 
-def _bound_swing_zone(zone_table: np.ndarray, swing: int, step: int, planned: np.ndarray, left: np.ndarray,
-                      reach: float, swing_step: float) -> None:
+@numba.njit(cache=True)
+def _py_max(a, b):
+    """Python's ``max(a, b)``: a unless b > a (the same zero's sign on a tie)."""
+    return b if b > a else a
+
+
+@numba.njit(cache=True)
+def _py_min(a, b):
+    """Python's ``min(a, b)``: a unless b < a."""
+    return b if b < a else a
+
+
+@numba.njit(cache=True)
+def bound_swing_zone(zone_table, swing, step, planned, left, reach, swing_step):
     """Tighten, in place, the outward sideways bound of the safety zone between the stance step
-    (step - 1) and the step in swing (``step``, variable ``swing``) to ``reach`` [m], but not
-    below the landing point's present distance less ``swing_step`` [m] (how far it may move now)."""
-    for row in zone_table:
-        if int(row[Z_NEXT_VAR]) != swing or int(row[Z_PREV_VAR]) >= 0:
+    (step - 1) and the step in swing (``step``, variable ``swing``), rows of zone_table (n_z, 11),
+    to ``reach`` [m], but not below the landing point's present distance less ``swing_step`` [m]
+    (how far it may move now). One kernel for ``build_window`` and ``fused_variable``, so that the
+    two paths bound the zone with the same operations."""
+    for z in range(zone_table.shape[0]):
+        if int(zone_table[z, Z_NEXT_VAR]) != swing or int(zone_table[z, Z_PREV_VAR]) >= 0:
             continue
-        c, s = np.cos(row[Z_YAW]), np.sin(row[Z_YAW])
-        d = planned[step] - planned[step - 1]
-        now = abs(-s * d[0] + c * d[1])  # sideways distance of the current landing point, stance frame
-        bound = max(reach, now - swing_step)
-        if left[step - 1]:  # stance left, swing right: the outward side is -y
-            row[Z_LO + 1] = min(max(row[Z_LO + 1], -bound), row[Z_HI + 1])
+        c, s = np.cos(zone_table[z, Z_YAW]), np.sin(zone_table[z, Z_YAW])
+        d0 = planned[step, 0] - planned[step - 1, 0]
+        d1 = planned[step, 1] - planned[step - 1, 1]
+        now = abs(-s * d0 + c * d1)
+        bound = _py_max(reach, now - swing_step)
+        if left[step - 1]:
+            zone_table[z, Z_LO + 1] = _py_min(_py_max(zone_table[z, Z_LO + 1], -bound), zone_table[z, Z_HI + 1])
         else:
-            row[Z_HI + 1] = max(min(row[Z_HI + 1], bound), row[Z_LO + 1])
+            zone_table[z, Z_HI + 1] = _py_max(_py_min(zone_table[z, Z_HI + 1], bound), zone_table[z, Z_LO + 1])
 
 
 @numba.njit(cache=True)
@@ -531,3 +546,4 @@ def zmp_violation(window: Window, zmp: np.ndarray, dF: np.ndarray) -> float:
 
 # What Python calls: the ahead-of-time compiled kernels where built (``walksim._aot``).
 _call_window_arrays = compiled(window_arrays)
+_call_bound_swing_zone = compiled(bound_swing_zone)
