@@ -40,6 +40,7 @@ def test_a_late_sole_reads_late():
         assert step.touchdown_time == pytest.approx(step.scheduled_time)
         assert step.contact_time > step.scheduled_time + 0.015
         assert _touchdown_error(step, measured=True) == pytest.approx(step.contact_time - step.scheduled_time)
+    assert "met the floor 0.05 s late" in result.summary()
 
 
 def test_the_ideal_plant_lands_on_schedule():

@@ -226,9 +226,14 @@ def _shown_steps(steps: list[FootstepRecord]) -> list[int]:
 
 
 def _early(step: FootstepRecord) -> str:
-    """' early by 0.08 s' for a step that touched down more than a control tick early, else ''."""
+    """'  0.08 s early' for a step that touched down more than a control tick early, '  met the
+    floor 0.05 s late' for a sole that met it more than a tick after its schedule, else ''."""
     ahead = step.scheduled_time - step.touchdown_time
-    return f"  {ahead:.2f} s early" if ahead > 0.015 else ""
+    if ahead > 0.015:
+        return f"  {ahead:.2f} s early"
+    if step.contact_time is not None and step.contact_time - step.scheduled_time > 0.015:
+        return f"  met the floor {step.contact_time - step.scheduled_time:.2f} s late"
+    return ""
 
 
 def _slid(step: FootstepRecord) -> str:
