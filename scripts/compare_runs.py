@@ -8,7 +8,7 @@ again after it, and compare. A record holds, per (scenario, formulation), the ou
 and reason, simulated time, the minimum ZMP margin and every footstep (reference, planned,
 actual, touch-down time). ``compare`` prints one line per run that differs and a summary, and
 exits 1 when an outcome or fall time differs, or a footstep or the ZMP margin moves by more than
-``--tol`` metres, or a touch-down time by more than ``--tol`` seconds (an early touch-down's time
+``--tol`` metres, or a touch-down time (or, where both records have it, a contact time) by more than ``--tol`` seconds (an early touch-down's time
 is a sum of control periods, whose last bit depends on how it is summed).
 """
 
@@ -36,7 +36,8 @@ def _run(job: tuple[str, str]) -> dict:
     return {
         "scenario": Path(path).stem, "formulation": formulation, "fell": d["fell"], "fall_time": d["fall_time"],
         "fall_reason": d["fall_reason"], "sim_time": d["sim_time"], "zmp_margin_min": d["zmp_margin_min"],
-        "footsteps": [{k: s[k] for k in ("index", "side", "reference", "planned", "actual", "touchdown_time")}
+        "footsteps": [{k: s[k] for k in ("index", "side", "reference", "planned", "actual", "touchdown_time",
+                                         "contact_time") if k in s}
                       for s in d["footsteps"]],
     }
 
@@ -66,6 +67,10 @@ def _differences(a: dict, b: dict, tol: float) -> tuple[list[str], float]:
     for s, t in zip(a["footsteps"], b["footsteps"]):
         if abs(s["touchdown_time"] - t["touchdown_time"]) > tol:
             diffs.append(f"step {s['index']} touch-down {s['touchdown_time']} -> {t['touchdown_time']}")
+        if "contact_time" in s and "contact_time" in t:  # (records from before 2026-12-23 have none)
+            cs, ct = s["contact_time"], t["contact_time"]
+            if (cs is None) != (ct is None) or (cs is not None and abs(cs - ct) > tol):
+                diffs.append(f"step {s['index']} contact {cs} -> {ct}")
         for key in ("reference", "planned", "actual"):
             worst = max(worst, float(np.max(np.abs(np.subtract(s[key], t[key])))))
     if worst > tol:
