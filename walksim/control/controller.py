@@ -169,15 +169,18 @@ class WalkingController:
         sole was still in the air: the first control tick [s] from the second half of its swing on
         at which its sole carries ``CONTACT_SHARE`` of the weight [N in ``forces_by_side``]; a sole
         that swings again before it carried that gets none."""
+        awaiting = self._awaiting_contact
         swing = self.swing_step(t)
-        if swing is not None and self.footholds.swing_fraction(swing, t) >= 0.5:
-            self._awaiting_contact[self.footholds.side(swing)] = swing
-        for side, step in list(self._awaiting_contact.items()):
-            if step in self.footholds.contact_time or (swing is not None and swing != step and self.footholds.side(swing) == side):
-                del self._awaiting_contact[side]
-            elif forces_by_side.get(side, 0.0) >= self.contact_force:
+        if swing is not None and swing not in self.footholds.contact_time:
+            side = self.footholds.side(swing)
+            if awaiting.get(side) != swing and self.footholds.swing_fraction(swing, t) >= 0.5:
+                awaiting[side] = swing  # (replacing a step of that side that met no floor)
+            elif side in awaiting and awaiting[side] != swing:
+                del awaiting[side]  # that side swings again: its last step met no floor
+        for side, step in list(awaiting.items()):
+            if forces_by_side.get(side, 0.0) >= self.contact_force:
                 self.footholds.contact_time[step] = t
-                del self._awaiting_contact[side]
+                del awaiting[side]
 
     def _blend_to(self, step: int, t: float) -> None:
         """The sole of a step held at a new pose from time t [s]: its IK target blends there from
