@@ -11,7 +11,7 @@ import pytest
 
 from walksim.control import tree_kernels as tk
 from walksim.control.ik import IkTargets, WholeBodyIK
-from walksim.control.ik_kernels import normal_equations
+from walksim.control.ik_kernels import normal_equations, yaw_rotation
 from walksim.control.tree import KinematicTree
 from walksim.plants.robot import Robot
 
@@ -140,6 +140,44 @@ def test_solves_equal_the_pinocchio_paths(name):
     a, b = compiled.solve(q_ref, far), reference.solve(q_ref, far)
     _assert_same_result(a, b)
     assert a.iterations == 12 and not a.converged
+
+
+def test_yaw_rotation_is_pinocchios_rpy_to_matrix_to_the_bit():
+    """``ik_kernels.yaw_rotation`` equals ``pin.rpy.rpyToMatrix(0, 0, yaw)`` bit for bit, zeros'
+    signs included, over yaws of every size and sign (the IK's flat-sole targets rely on it)."""
+    rng = np.random.default_rng(7)
+    yaws = np.concatenate([rng.uniform(-10.0, 10.0, 4000), rng.normal(0.0, 1e-3, 500), rng.uniform(-1e4, 1e4, 500),
+                           [0.0, -0.0, np.pi, -np.pi, 2 * np.pi, -2 * np.pi, 1e-300, -1e-300, 5e-324]])
+    out = np.zeros((3, 3))
+    for yaw in yaws:
+        yaw_rotation(float(yaw), out)
+        assert out.tobytes() == pin.rpy.rpyToMatrix(0.0, 0.0, float(yaw)).tobytes(), yaw
+
+
+@pytest.mark.parametrize("kinematics", ["compiled", "pinocchio"])
+def test_solve_poses_is_solve_with_the_targets_built(kinematics):
+    """``solve_poses`` (flat soles as x, y, z, yaw and a torso yaw) gives what ``solve`` gives with
+    the SE3 and rotations built by Pinocchio, to the bit, along a walk of yawing soles."""
+    model, q_ref, feet, torso = _nao()
+    ik = WholeBodyIK(model, feet, torso, q_ref, kinematics=kinematics)
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q_ref)
+    com0 = pin.centerOfMass(model, data, q_ref)
+    poses0 = [np.r_[data.oMf[model.getFrameId(f)].translation, 0.0] for f in feet]
+    q_a = q_b = q_ref.copy()
+    for k in range(40):
+        t = k / 40
+        com = com0 + np.array([0.02 * t, 0.03 * np.sin(2 * np.pi * t), -0.005 * np.sin(np.pi * t)])
+        poses = np.array([p + np.array([0.04 * t * (n == 0), 0.0, 0.02 * np.sin(np.pi * t) * (n == 0), 0.3 * t - 0.1 * n])
+                          for n, p in enumerate(poses0)])
+        yaw = float(poses[:, 3].sum() / 2)
+        targets = IkTargets(com, {f: pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, p[3]), p[:3]) for f, p in zip(feet, poses)},
+                            pin.rpy.rpyToMatrix(0.0, 0.0, yaw))
+        a, b = ik.solve_poses(q_a, com, poses, yaw), ik.solve(q_b, targets)
+        assert a.q.tobytes() == b.q.tobytes() and a.iterations == b.iterations
+        assert (a.com_error, a.foot_position_error, a.foot_orientation_error, a.torso_error) == \
+            (b.com_error, b.foot_position_error, b.foot_orientation_error, b.torso_error)
+        q_a, q_b = a.q, b.q
 
 
 def test_a_wrong_configuration_size_is_refused():

@@ -37,6 +37,10 @@ ENTRY_POINTS = {
         "(float64[::1], int64[:, ::1], float64[:, :, ::1], float64[:, ::1], int64[::1], float64[:, :, ::1], float64[::1],"
         " float64[:, :, ::1], float64[:, ::1], float64[::1], float64, float64, float64[::1], float64[::1], float64[::1],"
         " float64, int64, float64[::1], float64[::1])",
+    "walksim.control.ik_kernels:ik_solve_poses":
+        "(float64[::1], int64[:, ::1], float64[:, :, ::1], float64[:, ::1], int64[::1], float64[:, :, ::1], float64[::1],"
+        " float64[:, ::1], float64, float64[::1], float64, float64, float64[::1], float64[::1], float64[::1],"
+        " float64, int64, float64[::1], float64[::1])",
     "walksim.control.tick_kernels:contact_torques":
         "(float64[::1], int64[:, ::1], float64[:, :, ::1], float64[:, ::1], int64[::1], float64[:, :, ::1], float64[::1],"
         " int64[::1], int64[::1], float64[::1], float64[::1], float64[::1], float64, float64, float64[:, :, ::1],"

@@ -115,6 +115,8 @@ class WalkingController:
         self._correction_weight: tuple[int, float] = (-1, 1.0)  # (swing step, its gate's weight so far)
         self._soles: dict[str, np.ndarray] | None = None  # sole_poses of the last estimate, once computed
         self._sole_targets: dict[str, tuple[bytes, pin.SE3]] = {}  # side -> (its target's bytes, its SE3): _sole_target
+        # whether swing_correction can move the swing sole's target (else the IK takes the soles' poses)
+        self._corrects_swing = sim.swing_trunk_correction != "off" or sim.swing_leg_correction != 0.0
         self._awaiting_contact: dict[str, int] = {}  # side -> step whose sole's contact is not yet measured
         self.contact_force = CONTACT_SHARE * robot.mass * 9.81
         _, _, soles = self.estimate(measurement)
@@ -504,20 +506,24 @@ class WalkingController:
         else:
             com_ik = com.copy()
         feet = self.feet_targets(t)
-        soles = {side: self._sole_target(side, f) for side, f in feet.items()}
         swing_step = self.swing_step(t)
         swing = None if swing_step is None else self.footholds.side(swing_step)
-        if swing is not None:
-            corrected = self.swing_correction(swing_step, soles[swing], planned)
-            if corrected is not soles[swing]:  # (else feet[swing] already holds its translation)
-                soles[swing] = corrected
-                feet[swing] = np.array([*corrected.translation, feet[swing][3]])  # a touch-down blends from here
+        if self._corrects_swing:  # the swing sole's target as an SE3, moved by swing_correction
+            soles = {side: self._sole_target(side, f) for side, f in feet.items()}
+            if swing is not None:
+                corrected = self.swing_correction(swing_step, soles[swing], planned)
+                if corrected is not soles[swing]:  # (else feet[swing] already holds its translation)
+                    soles[swing] = corrected
+                    feet[swing] = np.array([*corrected.translation, feet[swing][3]])  # a touch-down blends from here
         self.feet_commanded = feet
         yaw = sum(float(f[3]) for f in feet.values()) / len(feet)
-        targets = IkTargets(com_ik, {SOLE_FRAMES[side]: pose for side, pose in soles.items()},
-                            pin.rpy.rpyToMatrix(0.0, 0.0, yaw))
         start = time.perf_counter()
-        result = self.ik.solve(self.q_ik, targets)
+        if self._corrects_swing:
+            targets = IkTargets(com_ik, {SOLE_FRAMES[side]: pose for side, pose in soles.items()},
+                                pin.rpy.rpyToMatrix(0.0, 0.0, yaw))
+            result = self.ik.solve(self.q_ik, targets)
+        else:  # flat soles at their (x, y, z, yaw): the IK builds their rotations as rpyToMatrix does
+            result = self.ik.solve_poses(self.q_ik, com_ik, np.array([feet[side] for side in SOLE_FRAMES]), yaw)
         ik_us = (time.perf_counter() - start) * 1e6
         targets = result.q[self.robot.pin_q_index]
         # Joint velocity over the last re-plan interval (a whole number of control periods): each

@@ -28,12 +28,13 @@ import pinocchio as pin
 import proxsuite
 
 from .._aot import compiled
-from .ik_kernels import ik_solve, ik_step, log3, normal_equations, task_errors, workspace_size  # noqa: F401 (log3: API)
+from .ik_kernels import ik_solve, ik_solve_poses, ik_step, log3, normal_equations, task_errors, workspace_size  # noqa: F401 (log3: API)
 from .tree import KinematicTree
 
 _call_task_errors = compiled(task_errors)
 _call_ik_step = compiled(ik_step)
 _call_ik_solve = compiled(ik_solve)
+_call_ik_solve_poses = compiled(ik_solve_poses)
 _normal_equations = normal_equations  # the proxsuite path's (numba's JIT: that path is the slow one anyway)
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -258,3 +259,26 @@ class WholeBodyIK:
             np.ascontiguousarray(targets.torso_rotation, dtype=float), self._task_weights, w.damping, w.posture,
             self.q_reference, self.lower, self.upper, self.tolerance, self.max_iterations, self._work, q_out)
         return IkResult(q_out, com, pos, rot, torso, it, converged)
+
+    def solve_poses(self, q: np.ndarray, com: np.ndarray, sole_poses: np.ndarray, torso_yaw: float) -> IkResult:
+        """``solve`` towards flat soles and an upright torso: the CoM at ``com`` (3,) [m], each foot
+        frame's sole at ``sole_poses`` (n_feet, 4) x, y, z [m], yaw [rad] in the world (in the order
+        of ``foot_frames``), the torso's yaw ``torso_yaw`` [rad]: the targets of
+        ``IkTargets(com, {frame: SE3(rpyToMatrix(0, 0, yaw), xyz)}, rpyToMatrix(0, 0, torso_yaw))``,
+        without building them (the compiled kinematics in one call; the Pinocchio path builds them)."""
+        if self.tree is None:
+            rotation = pin.rpy.rpyToMatrix
+            feet = {name: pin.SE3(rotation(0.0, 0.0, p[3]), np.array(p[:3])) for name, p in zip(self.foot_ids, sole_poses)}
+            return self.solve(q, IkTargets(np.asarray(com, dtype=float), feet, rotation(0.0, 0.0, torso_yaw)))
+        sole_poses = np.ascontiguousarray(sole_poses, dtype=float)
+        if q.shape != self.q_reference.shape or sole_poses.shape != (len(self.foot_ids), 4):  # (unchecked by the kernel)
+            raise ValueError(f"q has shape {q.shape} and sole_poses {sole_poses.shape}; expected "
+                             f"{self.q_reference.shape} and ({len(self.foot_ids)}, 4)")
+        t, w = self.tree, self.weights
+        q, com = np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(com, dtype=float)
+        q_out = np.empty(q.shape[0])
+        com_error, pos, rot, torso, it, converged = _call_ik_solve_poses(
+            q, t.joints, t.placements, t.inertias, t.frame_joints, t.frame_placements, com, sole_poses,
+            float(torso_yaw), self._task_weights, w.damping, w.posture, self.q_reference, self.lower, self.upper,
+            self.tolerance, self.max_iterations, self._work, q_out)
+        return IkResult(q_out, com_error, pos, rot, torso, it, converged)

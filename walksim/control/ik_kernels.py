@@ -8,7 +8,8 @@ import numba
 import numpy as np
 
 from ..qp.boxqp import BOX_MAX_ITER, BOX_TOL, solve_box_compiled
-from .tree_kernels import center_of_mass, com_jacobian, forward_kinematics, frame_jacobian, integrate, joint_jacobians, se3_mul
+from .tree_kernels import (center_of_mass, com_jacobian, forward_kinematics, frame_jacobian, integrate, joint_jacobians,
+                           quaternion_matrix, se3_mul)
 
 
 @numba.njit(cache=True)
@@ -223,3 +224,42 @@ def ik_solve(q0, joints, placements, inertias, frame_joints, frame_placements, c
     kept[0] = 1.0
     q_out[:] = q
     return res[0], res[1], res[2], res[3], it, converged
+
+
+@numba.njit(cache=True)
+def _quaternion_product(ax, ay, az, aw, bx, by, bz, bw):
+    """a b (x, y, z, w), summed as Eigen's SSE2 quaternion product (``tree_kernels.integrate``'s)."""
+    return ((aw * bx + ay * bz) - (az * by - ax * bw), (aw * by + ay * bw) + (az * bx - ax * bz),
+            (aw * bz - ay * bx) + (az * bw + ax * by), (aw * bw - ay * by) - (az * bz + ax * bx))
+
+
+@numba.njit(cache=True)
+def yaw_rotation(yaw, out):
+    """The rotation about z by yaw [rad] into out[:3, :3], as Pinocchio's ``rpyToMatrix(0, 0, yaw)``
+    computes it, zeros' signs included: the quaternion of AngleAxis(yaw, z) (sin and cos of yaw / 2,
+    the axis' zeros times the sine) times those of the two zero angles, then toRotationMatrix."""
+    s, c = np.sin(0.5 * yaw), np.cos(0.5 * yaw)
+    x, y, z, w = _quaternion_product(s * 0.0, s * 0.0, s * 1.0, c, 0.0, 0.0, 0.0, 1.0)
+    x, y, z, w = _quaternion_product(x, y, z, w, 0.0, 0.0, 0.0, 1.0)
+    quaternion_matrix(x, y, z, w, out)
+
+
+@numba.njit(cache=True)
+def ik_solve_poses(q0, joints, placements, inertias, frame_joints, frame_placements, com_target, sole_poses,
+                   torso_yaw, task_weights, damping, posture, q_reference, lower, upper, tolerance, max_iterations,
+                   work, q_out):
+    """``ik_solve`` with the soles' targets as poses (n_feet, 4) x, y, z [m], yaw [rad] in the world
+    (each sole flat: its rotation ``yaw_rotation``) and the torso's as a yaw [rad]: the SE3 and
+    rotation matrices that ``ik_solve`` takes, built here as Pinocchio builds them."""
+    n_feet = sole_poses.shape[0]
+    feet_target = np.zeros((n_feet, 4, 4))
+    for f in range(n_feet):
+        yaw_rotation(sole_poses[f, 3], feet_target[f])
+        for a in range(3):
+            feet_target[f, a, 3] = sole_poses[f, a]
+        feet_target[f, 3, 3] = 1.0
+    torso_rotation = np.empty((3, 3))
+    yaw_rotation(torso_yaw, torso_rotation)
+    return ik_solve(q0, joints, placements, inertias, frame_joints, frame_placements, com_target, feet_target,
+                    torso_rotation, task_weights, damping, posture, q_reference, lower, upper, tolerance,
+                    max_iterations, work, q_out)
