@@ -203,7 +203,8 @@ class WalkingController:
         in the world) at time t [s]: if it is farther than ``sim.support_relocalise`` from where
         the controller has it (it slid, or re-landed after a bounce), the MPC fixes the step there
         and the sole's IK target moves there in ``sim.touchdown_blend``. Returns whether it moved."""
-        if np.hypot(*(sole_pose_in_world[:2] - self.footholds.landed_pose[step][:2])) <= self.sim.support_relocalise:
+        (x, y, _), (lx, ly, _) = sole_pose_in_world.tolist(), self.footholds.landed_pose[step].tolist()
+        if np.hypot(x - lx, y - ly) <= self.sim.support_relocalise:  # (numpy's hypot: libm's; math.hypot rounds otherwise)
             return False
         self._blend_to(step, t)
         self.footholds.fix(step, sole_pose_in_world)
@@ -387,11 +388,12 @@ class WalkingController:
         if tick % self.ticks_per_sample == 0:
             self._scheduled_touchdowns(tick // self.ticks_per_sample, t)
         self.record_contacts(t, measurement.sole_force)
-        summary = PlanSummary(plan=self.plan, footholds=self.footholds)
         if tick % self.replan_ticks == 0:
             if tick > 0 and self.sim.relocalise_supports:
                 self.relocalise_supports(t, measurement.sole_force, self.sole_poses())
             summary = self.replan(t, com, com_velocity)
+        else:
+            summary = PlanSummary(plan=self.plan, footholds=self.footholds)
         out = self.control(t, com)
         summary.com_in_world, summary.zmp_in_world = out.com_target_in_world, out.zmp_target_in_world
         summary.ik_us, summary.ik_residual = out.ik_us, out.ik_residual
@@ -469,9 +471,11 @@ class WalkingController:
         (2, 2) by 1 - (1 - w)^(interval / T); the measurement with zero acceleration at the start."""
         if predicted is None:
             return np.vstack([measured, np.zeros((1, 2))])
-        state = predicted.copy()
-        state[:2] += (1.0 - (1.0 - weight_per_T) ** (interval / self.lipm.T)) * (measured - predicted[:2])
-        return state
+        w = 1.0 - (1.0 - weight_per_T) ** (interval / self.lipm.T)
+        # Python floats: elementwise numpy's operations (p + w (m - p)), at a fraction of their cost
+        (p0, p1), (v0, v1), acceleration = predicted.tolist()
+        (m0, m1), (n0, n1) = measured.tolist()
+        return np.array([[p0 + w * (m0 - p0), p1 + w * (m1 - p1)], [v0 + w * (n0 - v0), v1 + w * (n1 - v1)], acceleration])
 
     def _sole_target(self, side: str, target: np.ndarray) -> pin.SE3:
         """The SE3 in the world of a sole's (x, y, z, yaw) target (4,): the last one of that side

@@ -76,4 +76,6 @@ class MeasuredKinematics:
                 soles[side] = np.array([t[0], t[1], np.arctan2(R[1, 0], R[0, 0])])
             return soles
         # (numpy's arctan2, as on the placement's numpy scalars: libm's atan2 differs in the last bit)
-        return {side: np.array([s[0], s[1], np.arctan2(s[2], s[3])]) for side, s in zip(self.sole_frame_ids, self._soles)}
+        # (on Python floats: the same ufunc loop as on the array's scalars)
+        return {side: np.array([x, y, np.arctan2(r10, r00)])
+                for side, (x, y, r10, r00) in zip(self.sole_frame_ids, self._soles.tolist())}

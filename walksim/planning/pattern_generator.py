@@ -115,6 +115,7 @@ class PatternGenerator:
         self.timing_choices: list[TimingChoice] = []
         self.objective = Objective(lipm, params)
         self._objectives: dict[float, Objective] = {lipm.T: self.objective}  # by first period
+        self._objective_of: dict[float | None, Objective] = {}  # objective_for's answers, by the period asked for
         self.solver = solver or Solver()
         self.table = StepTable.build(self.steps, params)
         self.footholds = Footholds(self.steps, self.table.reference, self.timeline, lipm.T, origin_in_world)
@@ -146,10 +147,13 @@ class PatternGenerator:
 
     def objective_for(self, first_period: float | None) -> Objective:
         """The objective of a window whose first period lasts ``first_period`` seconds (None: T)."""
-        T1 = self.lipm.T if first_period is None else round(float(first_period), 9)
-        if T1 not in self._objectives:
-            self._objectives[T1] = Objective(replace(self.lipm, first_period=T1), self.params)
-        return self._objectives[T1]
+        objective = self._objective_of.get(first_period)  # (the re-plans ask for a few periods, many times)
+        if objective is None:
+            T1 = self.lipm.T if first_period is None else round(float(first_period), 9)
+            if T1 not in self._objectives:
+                self._objectives[T1] = Objective(replace(self.lipm, first_period=T1), self.params)
+            objective = self._objective_of[first_period] = self._objectives[T1]
+        return objective
 
     def window(self, k: int, swing_interval: float | None = None, feet_fixed: bool = False,
                swing_reach: float | None = None) -> Window:
