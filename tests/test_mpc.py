@@ -359,3 +359,26 @@ def test_xi_bound_is_where_the_penalty_becomes_exact(gains):
             checked += 1
         plant.integrate(k * lipm.T, plan.jerks[0])
     assert checked > 10
+
+
+def test_equal_parameters_share_one_objective_per_process():
+    """Pattern generators of equal parameters (to the bit) use the same ``Objective`` objects, so
+    its matrices are computed once per process; other parameters, or a -0.0 where 0.0 was, get
+    their own, and a plan from a shared objective equals one from a fresh ``Objective``."""
+    from dataclasses import replace
+
+    from walksim.planning.mpc.objective import Objective, shared_objective
+
+    lipm, params = Lipm(), MpcParams()
+    a = PatternGenerator(lipm, params, Gains("fixed"), Gait())
+    b = PatternGenerator(Lipm(), MpcParams(), Gains("l1"), Gait())
+    assert a.objective is b.objective and a.objective_for(0.06) is b.objective_for(0.06)
+    assert shared_objective(replace(lipm, com_height=lipm.com_height * 1.01), params) is not a.objective
+    assert shared_objective(lipm, replace(params, com_velocity_ref=(-0.0, 0.0))) is not a.objective
+    state = np.array([[0.0, 0.01], [0.1, 0.0], [0.0, 0.0]])
+    shared = a.plan(0, state, 0.06, feet_fixed=True)
+    fresh = PatternGenerator(lipm, params, Gains("fixed"), Gait())
+    fresh._objectives = {lipm.T: Objective(lipm, params)}  # (the objective of a process that never shared one)
+    fresh._objective_of = {0.06: Objective(replace(lipm, first_period=0.06), params)}
+    alone = fresh.plan(0, state, 0.06, feet_fixed=True)
+    assert shared.zmp.tobytes() == alone.zmp.tobytes() and shared.jerks.tobytes() == alone.jerks.tobytes()

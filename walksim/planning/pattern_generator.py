@@ -20,7 +20,7 @@ from .._aot import compiled
 from .footholds import Footholds
 from .footsteps import Footstep, Gait, Timeline, reference_footsteps
 from .lipm import Lipm
-from .mpc.objective import Objective
+from .mpc.objective import Objective, shared_objective
 from .mpc.params import Gains, MpcParams
 from .mpc.fused import fused_inputs, shifted_start, solve_fixed
 from .mpc.fused_variable import solve_variable, variable_inputs
@@ -113,7 +113,7 @@ class PatternGenerator:
         self.timeline = Timeline.build(gait, len(self.steps), tail_samples=lipm.N)
         self.timing = timing
         self.timing_choices: list[TimingChoice] = []
-        self.objective = Objective(lipm, params)
+        self.objective = shared_objective(lipm, params)
         self._objectives: dict[float, Objective] = {lipm.T: self.objective}  # by first period
         self._objective_of: dict[float | None, Objective] = {}  # objective_for's answers, by the period asked for
         self.solver = solver or Solver()
@@ -151,7 +151,7 @@ class PatternGenerator:
         if objective is None:
             T1 = self.lipm.T if first_period is None else round(float(first_period), 9)
             if T1 not in self._objectives:
-                self._objectives[T1] = Objective(replace(self.lipm, first_period=T1), self.params)
+                self._objectives[T1] = shared_objective(replace(self.lipm, first_period=T1), self.params)
             objective = self._objective_of[first_period] = self._objectives[T1]
         return objective
 

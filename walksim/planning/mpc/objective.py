@@ -141,6 +141,24 @@ class Objective:
         return np.kron(self.lipm.P_zu, np.eye(2))
 
 
+_SHARED: dict[tuple[str, str], Objective] = {}  # shared_objective's, by the parameters' reprs
+_SHARED_MAX = 64  # objectives kept at most (a controller asks for one per first period: five at 50 Hz)
+
+
+def shared_objective(lipm: Lipm, params: MpcParams) -> Objective:
+    """The ``Objective(lipm, params)`` of this process for these parameters (equal to the bit: keyed
+    on their reprs, which round-trip every float), so that its matrices are computed once per
+    process rather than once per run (about 3 ms of a run's set-up). An objective is an immutable
+    value: its matrices are computed on first use and never written."""
+    key = (repr(lipm), repr(params))
+    objective = _SHARED.get(key)
+    if objective is None:
+        if len(_SHARED) >= _SHARED_MAX:
+            _SHARED.clear()
+        objective = _SHARED[key] = Objective(lipm, params)
+    return objective
+
+
 @numba.njit(cache=True)
 def gradient_z(P_c, velocity_gradient, velocity_ref, beta, state, zmp_ref):
     """g = P_c c_hat - beta Z_ref + velocity_gradient C_dot_ref, interleaved (2N,) (see Objective.g)."""
