@@ -31,7 +31,7 @@ from .ik import IkTargets, WholeBodyIK
 from .load import ContactLoads, weight_shares
 from .reach import LateralReach, lateral_reach
 from .sole_speed import swing_sole_speed
-from .swing import swing_pose
+from .swing import swing_target
 
 _call_propagate = compiled(propagate)
 
@@ -110,6 +110,7 @@ class WalkingController:
         self.feet_commanded: dict[str, np.ndarray] = {}  # side -> (4,) last target sent to the IK
         self.blend_from: dict[int, tuple[float, np.ndarray]] = {}  # step -> (touch-down time [s], (4,) target then)
         self._tick = 0
+        self._sample_of: tuple[float, int] = (math.nan, 0)  # _sample's last (t [s], sample)
         self.q_measured: np.ndarray | None = None  # Pinocchio q of the last estimate (swing_correction)
         self.com_measured, self.com_velocity_measured = np.zeros(3), np.zeros(3)  # [m, m/s] in the world, of the last estimate
         self._correction_weight: tuple[int, float] = (-1, 1.0)  # (swing step, its gate's weight so far)
@@ -154,8 +155,10 @@ class WalkingController:
         return self._soles
 
     def _sample(self, t: float) -> int:
-        """The MPC sample that time t [s] belongs to."""
-        return math.floor(t / self.lipm.T + 1e-9)
+        """The MPC sample that time t [s] belongs to (kept for the last t: a tick asks several times)."""
+        if t != self._sample_of[0]:
+            self._sample_of = (t, math.floor(t / self.lipm.T + 1e-9))
+        return self._sample_of[1]
 
     # -- footsteps --------------------------------------------------------------------------
     def land(self, step: int, sole_pose_in_world: np.ndarray, t: float, early: bool = False) -> None:
@@ -225,17 +228,16 @@ class WalkingController:
     def _landed_target(self, m: int, t: float) -> np.ndarray:
         """(x, y, z, yaw) IK target in the world of landed step m at time t: its landed pose on
         the floor, reached from the target at touch-down along a smoothstep."""
-        pose = self.footholds.landed_pose[m]
-        target = np.array([pose[0], pose[1], 0.0, pose[2]])
+        x, y, yaw = self.footholds.landed_pose[m].tolist()
         if m in self.blend_from and self.sim.touchdown_blend > 0.0:
             t0, start = self.blend_from[m]
             a = min(max((t - t0) / self.sim.touchdown_blend, 0.0), 1.0)
-            if a < 1.0:
+            if a < 1.0:  # (Python floats: numpy's elementwise operations, its float % included)
                 a = a * a * (3.0 - 2.0 * a)
-                start = start.copy()
-                start[3] = target[3] + (start[3] - target[3] + np.pi) % (2 * np.pi) - np.pi
-                target = start + a * (target - start)
-        return target
+                x0, y0, z0, yaw0 = start.tolist()
+                yaw0 = yaw + (yaw0 - yaw + np.pi) % (2 * np.pi) - np.pi
+                return np.array([x0 + a * (x - x0), y0 + a * (y - y0), z0 + a * (0.0 - z0), yaw0 + a * (yaw - yaw0)])
+        return np.array([x, y, 0.0, yaw])
 
     def feet_targets(self, t: float) -> dict[str, np.ndarray]:
         """Target (x, y, z, yaw) in the world of each sole at time t."""
@@ -248,8 +250,8 @@ class WalkingController:
             if m in self.footholds.landed_pose:
                 targets[self.footholds.steps[m].side] = self._landed_target(m, t)
             else:
-                pose = self.footholds.pose_in_world(m)
-                targets[self.footholds.steps[m].side] = np.array([pose[0], pose[1], 0.0, pose[2]])
+                x, y, yaw = self.footholds.pose_in_world(m).tolist()
+                targets[self.footholds.steps[m].side] = np.array([x, y, 0.0, yaw])
         if kind == SS and (i + 1) in self.footholds.landed_pose:  # touched down early: held where it landed
             targets[self.footholds.steps[i + 1].side] = self._landed_target(i + 1, t)
         elif kind == SS:
@@ -270,8 +272,8 @@ class WalkingController:
             s_height = None
             if self.sim.landing_delay > 0.0:  # the height reaches the floor landing_delay after the schedule
                 s_height = s * duration / (duration + self.sim.landing_delay)
-            xyz, yaw = swing_pose(start[:2], start[2], target[:2], target[2], s, self.sim.swing_height, descent, s_height)
-            targets[self.footholds.steps[swing].side] = np.array([xyz[0], xyz[1], xyz[2], yaw])
+            targets[self.footholds.steps[swing].side] = swing_target(start, target, s, self.sim.swing_height, descent,
+                                                                      s_height)
         return targets
 
     def early_touchdown(self, t: float, forces_by_side: dict[str, float]) -> int | None:

@@ -22,10 +22,26 @@ def swing_pose(start_xy: np.ndarray, start_yaw: float, target_xy: np.ndarray, ta
     whose time a sole a millimetre low moves by tens of ms), so the sole lands flat on the target.
     ``s_height`` (default s): the fraction the height follows, where it runs behind s.
     """
-    s = float(s)  # (Python floats: the same operations as numpy's scalars, at a fraction of their cost)
-    p = min_jerk(s)
     (x0, y0), (x1, y1) = np.asarray(start_xy).tolist(), np.asarray(target_xy).tolist()
+    x, y, z, yaw = _swing_values(x0, y0, float(start_yaw), x1, y1, float(target_yaw), s, height, descent, s_height)
+    return np.array([x, y, z]), yaw
+
+
+def swing_target(start_pose: np.ndarray, target_pose: np.ndarray, s: float, height: float, descent: float = 0.0,
+                 s_height: float | None = None) -> np.ndarray:
+    """``swing_pose`` from the lift-off pose to the target, each (3,) x, y [m], yaw [rad] in the
+    world, as one (4,) x, y, z [m], yaw [rad] (the IK's target of the sole)."""
+    x0, y0, yaw0 = start_pose.tolist()
+    x1, y1, yaw1 = target_pose.tolist()
+    return np.array(_swing_values(x0, y0, yaw0, x1, y1, yaw1, s, height, descent, s_height))
+
+
+def _swing_values(x0: float, y0: float, yaw0: float, x1: float, y1: float, yaw1: float, s: float, height: float,
+                  descent: float, s_height: float | None) -> tuple[float, float, float, float]:
+    """``swing_pose``'s x, y, z [m] and yaw [rad] on Python floats (the same operations as numpy's
+    scalars, at a fraction of their cost)."""
+    s = float(s)
+    p = min_jerk(s)
     s = min(max(s if s_height is None else float(s_height), 0.0), 1.0)
     z = height * 16 * s * s * (1 - s) ** 2 + descent * s * s * (1 - s)
-    yaw = (1 - p) * float(start_yaw) + p * float(target_yaw)
-    return np.array([(1 - p) * x0 + p * x1, (1 - p) * y0 + p * y1, z]), yaw
+    return (1 - p) * x0 + p * x1, (1 - p) * y0 + p * y1, z, (1 - p) * yaw0 + p * yaw1
