@@ -159,3 +159,32 @@ def test_standing_at_step_width_the_legs_do_not_touch_and_a_crossing_leg_does(ro
     mujoco.mj_forward(m, d)
     pairs = {frozenset((m.geom(c.geom1).name, m.geom(c.geom2).name)) for c in d.contact[: d.ncon]}
     assert any(p <= set(LEFT_LEG + RIGHT_LEG) and len(p & set(LEFT_LEG)) == 1 for p in pairs), pairs
+
+
+def test_each_load_has_its_own_models_equal_to_a_fresh_compile(tmp_path):
+    """``Robot.load`` compiles a folder once per process and hands out copies: each robot's models
+    are its own (a change to one reaches no other) and equal a fresh compile of the files, and a
+    folder whose file changed is compiled again."""
+    import shutil
+
+    from walksim.resources import model_folder, robot_file
+
+    a, b = Robot.load("nao_scale"), Robot.load("nao_scale")
+    assert a.mj_model is not b.mj_model and a.pin_model is not b.pin_model
+    folder = model_folder("nao_scale")
+    fresh_mj = mujoco.MjModel.from_xml_path(str(folder / "scene.xml"))
+    fresh_pin = pin.buildModelFromMJCF(str(robot_file(folder)))
+    for field in ("body_mass", "body_inertia", "geom_size", "actuator_gainprm", "dof_damping", "qpos0", "key_qpos"):
+        assert getattr(a.mj_model, field).tobytes() == getattr(fresh_mj, field).tobytes(), field
+    assert a.mj_model.opt.timestep == fresh_mj.opt.timestep and a.joint_names == b.joint_names
+    assert a.pin_model == fresh_pin
+    a.mj_model.body_mass[1] += 1.0
+    assert b.mj_model.body_mass[1] == fresh_mj.body_mass[1] == Robot.load("nao_scale").mj_model.body_mass[1]
+    copy = tmp_path / "nao_scale"
+    shutil.copytree(folder, copy)
+    assert Robot.load(str(copy)).mj_model.opt.timestep == fresh_mj.opt.timestep
+    scene = copy / "scene.xml"
+    text = scene.read_text()
+    assert "<option" not in text  # (the option added below is the edit)
+    scene.write_text(text.replace("</mujoco>", '  <option timestep="0.004"/>\n</mujoco>'))
+    assert Robot.load(str(copy)).mj_model.opt.timestep == 0.004

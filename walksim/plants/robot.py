@@ -9,6 +9,7 @@ expects it (the angular velocity is in the base frame in both).
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -20,6 +21,20 @@ import pinocchio as pin
 from ..resources import model_folder, robot_file
 
 SOLE_FRAMES = {"left": "l_sole", "right": "r_sole"}  # side -> the sole's site and geom
+
+
+# Robot.load's compiled models, by _folder_stamp: MuJoCo's compiler and Pinocchio's MJCF parser
+# took about 2 ms of every run's set-up; a copy of each takes a tenth of that.
+_COMPILED: dict[tuple, tuple[mujoco.MjModel, pin.Model, list[str]]] = {}
+_COMPILED_MAX = 16
+
+
+def _folder_stamp(folder: Path) -> tuple:
+    """The model folder's path and, per file below it, its path, size and modification time [ns]:
+    an edited file (the MJCF, an included one, a mesh) makes it another folder for ``Robot.load``."""
+    folder = folder.resolve()
+    files = sorted(p for p in folder.rglob("*") if p.is_file())
+    return (str(folder), *((str(p.relative_to(folder)), st.st_size, st.st_mtime_ns) for p in files for st in [p.stat()]))
 
 
 def model_dir(name: str) -> Path:
@@ -45,12 +60,20 @@ class Robot:
 
     @classmethod
     def load(cls, name: str = "nao_scale") -> "Robot":
-        """The shipped model ``name``, or the model folder at the path ``name``."""
+        """The shipped model ``name``, or the model folder at the path ``name``: its own copies of
+        the two models, compiled once per process while the folder's files are unchanged."""
         folder = model_dir(name)
-        mj_model = mujoco.MjModel.from_xml_path(str(folder / "scene.xml"))
-        pin_model = pin.buildModelFromMJCF(str(robot_file(folder)))
-        joints = [mj_model.joint(mj_model.actuator_trnid[a, 0]).name for a in range(mj_model.nu)]
-        return cls(folder.name, mj_model, pin_model, joints)
+        key = _folder_stamp(folder)
+        compiled_models = _COMPILED.get(key)
+        if compiled_models is None:
+            mj_model = mujoco.MjModel.from_xml_path(str(folder / "scene.xml"))
+            pin_model = pin.buildModelFromMJCF(str(robot_file(folder)))
+            joints = [mj_model.joint(mj_model.actuator_trnid[a, 0]).name for a in range(mj_model.nu)]
+            if len(_COMPILED) >= _COMPILED_MAX:
+                _COMPILED.clear()
+            compiled_models = _COMPILED[key] = (mj_model, pin_model, joints)  # (never handed out: copied)
+        mj_model, pin_model, joints = compiled_models
+        return cls(folder.name, copy.copy(mj_model), pin.Model(pin_model), list(joints))
 
     # Index maps: MuJoCo qpos / qvel addresses and Pinocchio q / v indices of each actuated joint.
     @cached_property
