@@ -53,7 +53,7 @@ PARTS = {
     "swing": [("walksim.control.controller", "WalkingController",
                ["feet_targets", "swing_step", "swing_correction"])],
     "IK targets": [("walksim.control.controller", "WalkingController", ["control", "_ik_targets"])],
-    "IK": [("walksim.control.ik", "WholeBodyIK", ["solve"])],
+    "IK": [("walksim.control.ik", "WholeBodyIK", ["solve", "solve_poses"])],
     "falls": [("walksim.plants.mujoco_plant", "MujocoPlant", ["fallen"])],
 }
 

@@ -423,7 +423,8 @@ class WalkingController:
         T = self.lipm.T
         k = self._sample(t)
         first_period = (k + 1) * T - t
-        measured = np.array([self.footholds.from_world(com[:2]), com_velocity[:2]])
+        (cx, cy, _), (vx, vy, _), (ox, oy) = com.tolist(), com_velocity.tolist(), self.footholds.origin_in_world.tolist()
+        measured = np.array([[cx - ox, cy - oy], [vx, vy]])  # (from_world on Python floats)
         predicted = self.predicted_state(t)
         interval = T if self.plan is None else t - self.plan_time
         us, failures, bound, bound_us = 0.0, 0, None, 0.0
@@ -461,12 +462,15 @@ class WalkingController:
         swing = self.swing_step_at(k)
         if swing is None:
             return None
-        stance = self.footholds.pose_in_world(swing - 1)
-        com_plan = self.footholds.to_world(predicted[0])
-        com_ik = com_plan + self.sim.com_feedback * (com_plan - com[:2])
+        sx, sy, yaw = self.footholds.pose_in_world(swing - 1).tolist()
+        # Python floats: numpy's elementwise operations (to_world, the feedback), numpy's sin and cos
+        (px, py), (ox, oy) = predicted[0].tolist(), self.footholds.origin_in_world.tolist()
+        px, py = px + ox, py + oy
+        (cx, cy, _), feedback = com.tolist(), self.sim.com_feedback
         towards_swing = 1.0 if self.footholds.side(swing) == "left" else -1.0
-        lateral = towards_swing * np.array([-np.sin(stance[2]), np.cos(stance[2])])
-        return self.reach(float(lateral.dot(com_ik - stance[:2])))  # (ndarray.dot: @'s BLAS call, at less cost)
+        lateral = np.array([towards_swing * -np.sin(yaw), towards_swing * np.cos(yaw)])
+        offset = np.array([px + feedback * (px - cx) - sx, py + feedback * (py - cy) - sy])
+        return self.reach(float(lateral.dot(offset)))  # (ndarray.dot: @'s BLAS call, at less cost)
 
     def _blend(self, predicted: np.ndarray | None, measured: np.ndarray, weight_per_T: float, interval: float) -> np.ndarray:
         """(3, 2) state: ``predicted`` with its position and velocity moved towards ``measured``
