@@ -30,6 +30,8 @@ def _copies(args: tuple) -> tuple:
 
 
 def _same(a, b) -> bool:
+    if a is None or b is None:  # (a kernel that fills its outputs returns nothing)
+        return a is b
     if isinstance(a, tuple):
         return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
     return np.array_equal(np.asarray(a), np.asarray(b), equal_nan=True)
