@@ -111,6 +111,7 @@ class WalkingController:
         self.blend_from: dict[int, tuple[float, np.ndarray]] = {}  # step -> (touch-down time [s], (4,) target then)
         self._tick = 0
         self._sample_of: tuple[float, int] = (math.nan, 0)  # _sample's last (t [s], sample)
+        self._swing_of: tuple = (None, None, -1, None)  # swing_step_at's last (k, timeline, landed steps, swing)
         self.q_measured: np.ndarray | None = None  # Pinocchio q of the last estimate (swing_correction)
         self.com_measured, self.com_velocity_measured = np.zeros(3), np.zeros(3)  # [m, m/s] in the world, of the last estimate
         self._correction_weight: tuple[int, float] = (-1, 1.0)  # (swing step, its gate's weight so far)
@@ -291,11 +292,18 @@ class WalkingController:
         return self.swing_step_at(self._sample(t))
 
     def swing_step_at(self, k: int) -> int | None:
-        """The step in swing at sample k (single support, not landed yet), else None."""
-        kind, i, _ = self.pg.timeline.phase(k)
+        """The step in swing at sample k (single support, not landed yet), else None (kept for the
+        last sample, timeline and number of landed steps: a tick asks three times, and only a
+        re-timing or a landing, which only adds steps, changes the answer)."""
+        timeline, landed = self.pg.timeline, self.footholds.landed_pose
+        kept = self._swing_of
+        if kept[0] == k and kept[1] is timeline and kept[2] == len(landed):
+            return kept[3]
+        kind, i, _ = timeline.phase(k)
         swing = i + 1
-        if kind != SS or swing >= len(self.footholds.steps) or swing in self.footholds.landed_pose:
-            return None
+        if kind != SS or swing >= len(self.footholds.steps) or swing in landed:
+            swing = None
+        self._swing_of = (k, timeline, len(landed), swing)
         return swing
 
     def swing_correction(self, swing: int, target: pin.SE3, planned: np.ndarray) -> pin.SE3:

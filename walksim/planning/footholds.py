@@ -61,6 +61,8 @@ class Footholds:
         self.measured = False
         self.swing_anchor: dict[int, tuple[float, float]] = {}
         self.scheduled_at_touchdown: dict[int, int] = {}
+        # swing_fraction's last (step, t [s], timeline, anchor, fraction): a re-timing replaces both
+        self._fraction_of: tuple = (None, None, None, None, 0.0)
 
     def side(self, step: int) -> str:
         """"left" or "right"."""
@@ -124,9 +126,14 @@ class Footholds:
     def swing_fraction(self, step: int, t: float) -> float:
         """Fraction (not clipped) at time t [s] of the swing that lands step ``step``, by the
         timeline (from the lift-off of step - 2 to the touch-down of ``step``) and any re-timing."""
-        timeline = self.timeline  # (Python ints: numpy's int64 times a float costs microseconds)
-        return swing_fraction(t, int(timeline.liftoff[step - 2]) * self.T, int(timeline.touchdown[step]) * self.T,
-                              self.swing_anchor.get(step))
+        timeline, anchor = self.timeline, self.swing_anchor.get(step)
+        kept = self._fraction_of  # (the controller asks up to three times a tick)
+        if kept[0] == step and kept[1] == t and kept[2] is timeline and kept[3] is anchor:
+            return kept[4]
+        # (Python ints: numpy's int64 times a float costs microseconds)
+        s = swing_fraction(t, int(timeline.liftoff[step - 2]) * self.T, int(timeline.touchdown[step]) * self.T, anchor)
+        self._fraction_of = (step, t, timeline, anchor, s)
+        return s
 
     def retime(self, timeline: Timeline, step: int, shift: int, t: float, s_now: float) -> None:
         """The touch-down of step ``step`` (in swing, not landed) and of every later step moves by
