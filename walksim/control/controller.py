@@ -26,6 +26,7 @@ from ..planning.timing import TimingBounds
 from ..plants.base import Command, Measurement, PlanSummary
 from ..plants.robot import SOLE_FRAMES, Robot
 from ..scenario import Scenario
+from .command import JointCommand
 from .estimate import MeasuredKinematics
 from .ik import IkTargets, WholeBodyIK
 from .load import ContactLoads, weight_shares
@@ -46,7 +47,7 @@ class ControlOutput:
     zmp_target_in_world: np.ndarray  # (2,) [m] the plan's ZMP now
     feet_targets_in_world: dict[str, np.ndarray]  # side -> (4,) x, y, z, yaw
     ik_residual: float  # [m]
-    ik_us: float
+    ik_us: float  # [us] the IK's solve (with the joint command and the loads' torques where one compiled call gives both)
     joint_torques: np.ndarray | None = None  # (nu,) [N m] that carry the planned contact force (sim.load_feedforward)
 
 
@@ -91,6 +92,8 @@ class WalkingController:
         sim = scenario.sim
         self.sim = sim
         self.loads = ContactLoads(model, self.sole_frame_ids, robot.pin_v_index, self.ik.kinematics) if sim.load_feedforward else None
+        # the IK, the joint targets, their velocities and the loads' torques in one compiled call (flat soles)
+        self.command = JointCommand(self.ik, self.loads, robot.pin_q_index) if self.ik.kinematics == "compiled" else None
         self.control_period = 1.0 / sim.control_rate
         self.ticks_per_sample = int(round(self.lipm.T / period))
         self.replan_ticks = int(round(sim.control_rate / sim.replan_rate))  # whole: checked by the loader
@@ -535,23 +538,29 @@ class WalkingController:
                     feet[swing] = np.array([*corrected.translation, feet[swing][3]])  # a touch-down blends from here
         self.feet_commanded = feet
         yaw = sum(float(f[3]) for f in feet.values()) / len(feet)
-        start = time.perf_counter()
-        if self._corrects_swing:
-            targets = IkTargets(com_ik, {SOLE_FRAMES[side]: pose for side, pose in soles.items()},
-                                pin.rpy.rpyToMatrix(0.0, 0.0, yaw))
-            result = self.ik.solve(self.q_ik, targets)
-        else:  # flat soles at their (x, y, z, yaw): the IK builds their rotations as rpyToMatrix does
-            result = self.ik.solve_poses(self.q_ik, com_ik, np.array([feet[side] for side in SOLE_FRAMES]), yaw)
-        ik_us = (time.perf_counter() - start) * 1e6
-        targets = result.q[self.robot.pin_q_index]
         # Joint velocity over the last re-plan interval (a whole number of control periods): each
         # re-plan moves the CoM target a little, and a window of one interval holds exactly one such
         # move, so the velocity does not alternate between ticks at the re-planning rate.
-        velocities = (targets - self.q_history[0]) / (len(self.q_history) * self.control_period)
-        self.q_history.append(targets)
-        self.q_ik = result.q
-        torques = None
+        span = len(self.q_history) * self.control_period
+        shares = None
         if self.loads is not None:
             stance = None if swing is None else ("right" if swing == "left" else "left")
-            torques = self.loads.torques(result.q, zmp, planned[2], weight_shares(zmp, feet, stance))
+            shares = weight_shares(zmp, feet, stance)
+        start = time.perf_counter()
+        if self.command is not None and not self._corrects_swing:  # flat soles: one compiled call
+            result, targets, velocities, torques = self.command.solve(
+                self.q_ik, com_ik, np.array([feet[side] for side in SOLE_FRAMES]), yaw, self.q_history[0], span, zmp,
+                planned[2], shares)
+            ik_us = (time.perf_counter() - start) * 1e6  # (the IK's solve, and the command and torques it gives)
+        else:
+            soles = soles if self._corrects_swing else {side: self._sole_target(side, f) for side, f in feet.items()}
+            targets = IkTargets(com_ik, {SOLE_FRAMES[side]: pose for side, pose in soles.items()},
+                                pin.rpy.rpyToMatrix(0.0, 0.0, yaw))
+            result = self.ik.solve(self.q_ik, targets)
+            ik_us = (time.perf_counter() - start) * 1e6
+            targets = result.q[self.robot.pin_q_index]
+            velocities = (targets - self.q_history[0]) / span
+            torques = None if self.loads is None else self.loads.torques(result.q, zmp, planned[2], shares)
+        self.q_history.append(targets)
+        self.q_ik = result.q
         return ControlOutput(targets, velocities, com, zmp, feet, result.residual, ik_us, torques)

@@ -155,6 +155,18 @@ class WholeBodyIK:
         if self.tree is not None:  # ik_solve's scratch, and the kinematics of its last q
             self._work = np.zeros(workspace_size(model.njoints, nv, len(self._frame_ids)))
 
+    @property
+    def task_weights(self) -> np.ndarray:
+        """(3 + 6 n_feet + 3,) the weight of each task row (CoM, each foot's position and
+        orientation, torso), in the order of the stacked task errors."""
+        return self._task_weights
+
+    @property
+    def workspace(self) -> np.ndarray | None:
+        """The compiled solve's workspace (``ik_kernels.workspace_size``; None with Pinocchio's
+        kinematics): it keeps the last solve's final kinematics for a warm start from its q."""
+        return self._work if self.tree is not None else None
+
     def _errors(self, q: np.ndarray, targets: IkTargets):
         """Forward kinematics at q; the stacked task errors e (3 + 6 n_feet + 3,) and the residuals
         (com, worst foot position, worst foot orientation, torso)."""

@@ -59,6 +59,13 @@ class ContactLoads:
             self._frame_of = {side: k for k, side in enumerate(sole_frame_ids)}
             self._frames: dict[tuple[str, ...], np.ndarray] = {}
 
+    def frames(self, sides: tuple[str, ...]) -> np.ndarray:
+        """(k,) int64 the tree frames of these sides' soles (compiled kinematics; kept per tuple)."""
+        frames = self._frames.get(sides)
+        if frames is None:  # (two or three keys: kept)
+            frames = self._frames[sides] = np.array([self._frame_of[s] for s in sides], dtype=np.int64)
+        return frames
+
     def torques(self, q: np.ndarray, zmp_in_world: np.ndarray, com_acceleration: np.ndarray,
                 shares: dict[str, float]) -> np.ndarray:
         """(nu,) [N m] at Pinocchio configuration ``q``; ``zmp_in_world`` (2,) [m] and the CoM's
@@ -97,10 +104,7 @@ class ContactLoads:
     def _compiled_torques(self, q: np.ndarray, zmp_in_world: np.ndarray, com_acceleration: np.ndarray,
                           shares: dict[str, float]) -> np.ndarray:
         """``torques`` in one compiled call."""
-        sides = tuple(shares)
-        frames = self._frames.get(sides)
-        if frames is None:  # (two or three keys: kept)
-            frames = self._frames[sides] = np.array([self._frame_of[s] for s in sides], dtype=np.int64)
+        frames = self.frames(tuple(shares))
         joints, placements, inertias, frame_joints, frame_placements, gravity, v_index = self._tree_args
         liMi, oMi, J6, J = self._scratch
         out = np.empty(v_index.shape[0])

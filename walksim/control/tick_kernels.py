@@ -1,6 +1,7 @@
 """Compiled kernels of the controller's tick on ``tree.KinematicTree``'s arrays: the measured
 state's kinematics (``measured_state``: Pinocchio's q and v, the CoM and its velocity, the soles'
-placements) and the contact loads' joint torques (``contact_torques``), each one call.
+placements) and the contact loads' joint torques (``contact_torques``), each one call, and the IK's
+solve with the joint command it gives (``joint_command``: targets, velocities, those torques).
 
 Each quantity is computed as the Python code it replaces computed it (``Robot.pinocchio_state``,
 ``pin.centerOfMass``, ``ContactLoads`` on Pinocchio), in its order of operations, found by
@@ -17,6 +18,7 @@ import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
+from .ik_kernels import ik_solve_poses
 from .tree_kernels import (center_of_mass, com_velocity, forward_kinematics, frame_jacobian, generalized_gravity,
                            joint_jacobians, quaternion_matrix, se3_mul)
 
@@ -137,3 +139,67 @@ def contact_torques(q, joints, placements, inertias, frame_joints, frame_placeme
         frame_jacobian(joints, frame_joints[frames[s]], oMf[s], J6, J, 0, False)
         for k in range(v_index.shape[0]):
             out[k] -= _blas_dot6(J, v_index[k], wrench)
+
+
+@numba.njit(cache=True)
+def _unpack(ints, floats, scratch):
+    """The arrays that ``joint_command``'s packed arguments hold (``command.JointCommand`` packs
+    them): ints = (n, n_frames, nu, n_limits, n_tasks, joints (n, 5), frame_joints (n_frames,),
+    q_index (nu,), v_index (nu,)), floats = (damping, posture, mass, g, gravity (3,), placements
+    (n, 3, 4), inertias (n, 4), frame_placements (n_frames, 3, 4), task_weights (n_tasks,),
+    q_reference (nq,), lower, upper (n_limits,)); scratch: liMi, oMi (n, 3, 4), J6, J (6, nv)."""
+    n, n_frames, nu, n_limits, n_tasks = ints[0], ints[1], ints[2], ints[3], ints[4]
+    nq = n_limits + 7
+    nv = nq - 1
+    a = 5
+    joints = ints[a:a + 5 * n].reshape((n, 5))
+    a += 5 * n
+    frame_joints = ints[a:a + n_frames]
+    a += n_frames
+    q_index = ints[a:a + nu]
+    a += nu
+    v_index = ints[a:a + nu]
+    b = 7
+    placements = floats[b:b + 12 * n].reshape((n, 3, 4))
+    b += 12 * n
+    inertias = floats[b:b + 4 * n].reshape((n, 4))
+    b += 4 * n
+    frame_placements = floats[b:b + 12 * n_frames].reshape((n_frames, 3, 4))
+    b += 12 * n_frames
+    task_weights = floats[b:b + n_tasks]
+    b += n_tasks
+    q_reference = floats[b:b + nq]
+    b += nq
+    lower = floats[b:b + n_limits]
+    b += n_limits
+    upper = floats[b:b + n_limits]
+    c = 12 * n
+    liMi, oMi = scratch[:c].reshape((n, 3, 4)), scratch[c:2 * c].reshape((n, 3, 4))
+    J6, J = scratch[2 * c:2 * c + 6 * nv].reshape((6, nv)), scratch[2 * c + 6 * nv:2 * c + 12 * nv].reshape((6, nv))
+    return (joints, frame_joints, q_index, v_index, placements, inertias, frame_placements, task_weights, q_reference,
+            lower, upper, floats[4:7], liMi, oMi, J6, J)
+
+
+@numba.njit(cache=True)
+def joint_command(q0, ints, floats, work, scratch, com_target, sole_poses, torso_yaw, tolerance, max_iterations,
+                  q_oldest, span, load_frames, shares, zmp, com_acceleration, q_out, targets, velocities, torques):
+    """A tick's joint command in one call: ``ik_kernels.ik_solve_poses`` from q0 (nq,) towards
+    com_target (3,), sole_poses (n_feet, 4) and torso_yaw (its arguments; the IK's workspace
+    ``work``) into q_out (nq,); the joint targets (nu,) [rad] q_out[q_index] into ``targets`` and
+    their velocity (targets - q_oldest) / span [rad/s] (span [s]) into ``velocities``; and, if
+    load_frames (k,) is not empty, ``contact_torques`` at q_out (the soles load_frames, the IK's
+    first frames, with their shares (k,), the plan's zmp (2,) [m] and com_acceleration (2,)
+    [m/s^2]) into ``torques`` (nu,) [N m]. The constant arrays come packed (``_unpack``).
+    Returns ik_solve's residuals, iterations and convergence."""
+    (joints, frame_joints, q_index, v_index, placements, inertias, frame_placements, task_weights, q_reference, lower,
+     upper, gravity, liMi, oMi, J6, J) = _unpack(ints, floats, scratch)
+    res = ik_solve_poses(q0, joints, placements, inertias, frame_joints, frame_placements, com_target, sole_poses,
+                         torso_yaw, task_weights, floats[0], floats[1], q_reference, lower, upper, tolerance,
+                         max_iterations, work, q_out)
+    for k in range(q_index.shape[0]):
+        targets[k] = q_out[q_index[k]]
+        velocities[k] = (targets[k] - q_oldest[k]) / span
+    if load_frames.shape[0] > 0:
+        contact_torques(q_out, joints, placements, inertias, frame_joints, frame_placements, gravity, v_index,
+                        load_frames, shares, zmp, com_acceleration, floats[2], floats[3], liMi, oMi, J6, J, torques)
+    return res
