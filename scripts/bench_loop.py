@@ -16,7 +16,8 @@ time is printed separately: it is paid once per process), and prints:
   the timeline's bookkeeping), MPC (re-plans; ``MPC glue``: the controller's share of a
   re-plan beyond the pattern generator), swing (the feet's targets), IK targets (the rest of
   ``control``: the CoM and ZMP targets, the soles' SE3, the torso's rotation, the joint
-  velocities), IK, falls (the fall criteria), and ``Python overhead``: the loop, the
+  velocities), IK (with the loads' torques and the joint command where one compiled call gives
+  them, ``control.command``), falls (the fall criteria), and ``Python overhead``: the loop, the
   records and everything not in a part. The timers cost a little (``timers``: the instrumented
   run's wall time less the plain runs' median, shown apart; it is what the instrumented run's
   parts sum to beyond a plain run);
@@ -53,7 +54,8 @@ PARTS = {
     "swing": [("walksim.control.controller", "WalkingController",
                ["feet_targets", "swing_step", "swing_correction"])],
     "IK targets": [("walksim.control.controller", "WalkingController", ["control", "_ik_targets"])],
-    "IK": [("walksim.control.ik", "WholeBodyIK", ["solve", "solve_poses"])],
+    "IK": [("walksim.control.ik", "WholeBodyIK", ["solve", "solve_poses"]),
+           ("walksim.control.command", "JointCommand", ["solve"])],  # (with the loads' torques: one call)
     "falls": [("walksim.plants.mujoco_plant", "MujocoPlant", ["fallen"])],
 }
 
