@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from walksim.control.ik import IkTargets, WholeBodyIK, log3
+from walksim.control.ik import IkTargets, IkWeights, WholeBodyIK, lm_damping, log3, merit
 from walksim.plants.robot import Robot
 
 FEET = ["l_sole", "r_sole"]
@@ -77,11 +77,13 @@ def _walking_targets(com0, feet0, t):
     return IkTargets(com, {"l_sole": left, "r_sole": feet0["r_sole"].copy()})
 
 
-def test_tracks_a_walking_trajectory_within_limits(nao):
+@pytest.mark.parametrize("lm", [0.0, 10.0])
+def test_tracks_a_walking_trajectory_within_limits(nao, lm):
     """Along a walking-like trajectory at 100 Hz, warm-started: CoM and feet within 1 mm, feet and
-    torso orientations within 1 mrad, joint limits never exceeded."""
+    torso orientations within 1 mrad, joint limits never exceeded; with and without the
+    Levenberg-Marquardt damping (it acts only while a target is missed)."""
     model, q_home = nao
-    ik = WholeBodyIK(model, FEET, "torso", q_home)
+    ik = WholeBodyIK(model, FEET, "torso", q_home, IkWeights(lm_damping=lm))
     com0, feet0 = _poses(model, q_home)
     q = q_home.copy()
     for k in range(101):
@@ -109,6 +111,75 @@ def test_unreachable_target_is_met_as_closely_as_limits_allow(nao, case):
     assert np.all(result.q[7:] >= model.lowerPositionLimit[7:] - 1e-12)
     assert np.all(result.q[7:] <= model.upperPositionLimit[7:] + 1e-12)
     assert not result.converged and result.residual > 0.01
+
+
+def test_levenberg_marquardt_damping_is_the_weighted_squared_error():
+    """mu = damping + lm sum_i w_i e_i^2, and exactly ``damping`` with lm = 0 (the undamped IK)."""
+    e, w = np.array([0.01, -0.02, 0.003]), np.array([100.0, 100.0, 30.0])
+    assert lm_damping(e, w, 1e-8, 0.0) == 1e-8
+    assert lm_damping(e, w, 1e-8, 10.0) == pytest.approx(1e-8 + 10.0 * (100 * 1e-4 + 100 * 4e-4 + 30 * 9e-6), rel=1e-12)
+
+
+def _sidestep_targets(model, q_home):
+    """121 targets at 100 Hz: the CoM moves 0.045 m over the left sole in 0.6 s, then the right
+    sole lifts 0.02 m and moves 0.1 m outwards in 0.6 s, flat: beyond what the right leg reaches
+    with a flat sole (its ankle roll's bound)."""
+    com0, feet0 = _poses(model, q_home)
+    for k in range(121):
+        right = feet0["r_sole"].copy()
+        b = max(0.0, (k - 60) / 60)
+        right.translation = right.translation + np.array([0.0, -0.10 * b, 0.02 * min(1.0, 3 * b)])
+        com = com0 + np.array([0.0, 0.045 * min(k / 60, 1.0), 0.0])
+        yield IkTargets(com, {"l_sole": feet0["l_sole"].copy(), "r_sole": right})
+
+
+def _sidestep_solutions(model, q_home, lm):
+    """Joint solutions (121, nu) [rad] and residuals [m] along ``_sidestep_targets``, warm-started."""
+    ik = WholeBodyIK(model, FEET, "torso", q_home, IkWeights(lm_damping=lm))
+    q, joints, residuals = q_home.copy(), [], []
+    for targets in _sidestep_targets(model, q_home):
+        result = ik.solve(q, targets)
+        q = result.q
+        joints.append(q[7:].copy())
+        residuals.append(result.residual)
+    return np.array(joints), np.array(residuals)
+
+
+def test_an_unreachable_target_moving_smoothly_gives_a_smooth_compromise(nao):
+    """With the Levenberg-Marquardt damping (lm 10), once the right sole's target is out of reach
+    (residual over 1 cm) the solution moves by at most 0.05 rad a tick while the target moves
+    1.7 mm a tick (the reachable part of the motion moves the joints by about 0.012 rad a tick):
+    no jumps between ticks. Gauss-Newton steps alone (lm 0) jump by over 0.3 rad there: the IK
+    chatter that made the stance sole of the 0.08 m + 0.04 m sideways gait hop
+    (docs/gait_envelope.md)."""
+    model, q_home = nao
+    for lm, jumps in ((10.0, False), (0.0, True)):
+        joints, residuals = _sidestep_solutions(model, q_home, lm)
+        moves = np.abs(np.diff(joints, axis=0)).max(axis=1)  # per tick k -> k + 1
+        out_of_reach = np.flatnonzero(residuals[:-1] > 0.01)
+        assert out_of_reach.size > 20, residuals.max()
+        assert bool(moves[out_of_reach].max() > 0.3) is jumps, (lm, moves[out_of_reach].max())
+        if not jumps:
+            assert moves[out_of_reach].max() <= 0.05, moves[out_of_reach]
+
+
+def test_the_line_search_never_raises_the_cost_of_a_solve(nao):
+    """With the line search (4 halvings) no solve ends at a higher cost (``merit``: the weighted
+    squared task errors and the posture term) than it started from, along the side step whose
+    right sole goes out of reach; whole Gauss-Newton steps (0 halvings) do raise it there."""
+    model, q_home = nao
+    raised = {}
+    for halvings in (4, 0):
+        ik = WholeBodyIK(model, FEET, "torso", q_home, halvings=halvings)
+        q, worst = q_home.copy(), -np.inf
+        for targets in _sidestep_targets(model, q_home):
+            e, _ = ik._errors(q, targets)
+            before = merit(e, ik._task_weights, ik.weights.posture, ik.q_reference, q)
+            q = ik.solve(q, targets).q
+            e, _ = ik._errors(q, targets)
+            worst = max(worst, merit(e, ik._task_weights, ik.weights.posture, ik.q_reference, q) - before)
+        raised[halvings] = worst
+    assert raised[4] <= 1e-12 and raised[0] > 1e-6, raised  # (1e-12: the compiled and Pinocchio kinematics round apart)
 
 
 def _erd_robots():

@@ -10,7 +10,7 @@ import pinocchio as pin
 import pytest
 
 from walksim.control import tree_kernels as tk
-from walksim.control.ik import IkTargets, WholeBodyIK
+from walksim.control.ik import IkTargets, IkWeights, WholeBodyIK
 from walksim.control.ik_kernels import normal_equations
 from walksim.control.tree import KinematicTree
 from walksim.plants.robot import Robot
@@ -108,14 +108,17 @@ def _assert_same_result(a, b):
         assert getattr(a, key) == pytest.approx(getattr(b, key), rel=0, abs=ROUND_OFF), key
 
 
+@pytest.mark.parametrize("lm", [0.0, 10.0])
 @pytest.mark.parametrize("name", ROBOTS)
-def test_solves_equal_the_pinocchio_paths(name):
+def test_solves_equal_the_pinocchio_paths(name, lm):
     """Whole solves: warm-started along a walking trajectory (the compiled solve then reuses its last
     kinematics), then from random configurations (it recomputes them) and towards an unreachable
-    target (iterations at the cap, bounds active): the same q, residuals and iterations."""
+    target (iterations at the cap, bounds active): the same q, residuals and iterations, with and
+    without the Levenberg-Marquardt damping."""
     model, q_ref, feet, torso = ROBOTS[name]()
-    compiled = WholeBodyIK(model, feet, torso, q_ref)
-    reference = WholeBodyIK(model, feet, torso, q_ref, kinematics="pinocchio")
+    weights = IkWeights(lm_damping=lm)
+    compiled = WholeBodyIK(model, feet, torso, q_ref, weights)
+    reference = WholeBodyIK(model, feet, torso, q_ref, weights, kinematics="pinocchio")
     assert compiled.kinematics == "compiled" and reference.kinematics == "pinocchio"
     data = model.createData()
     pin.framesForwardKinematics(model, data, q_ref)

@@ -35,8 +35,8 @@ ENTRY_POINTS = {
         " float64[::1], float64[:, ::1], float64[::1], float64[::1], float64[::1], float64[::1])",
     "walksim.control.ik_kernels:ik_solve":
         "(float64[::1], int64[:, ::1], float64[:, :, ::1], float64[:, ::1], int64[::1], float64[:, :, ::1], float64[::1],"
-        " float64[:, :, ::1], float64[:, ::1], float64[::1], float64, float64, float64[::1], float64[::1], float64[::1],"
-        " float64, int64, float64[::1], float64[::1])",
+        " float64[:, :, ::1], float64[:, ::1], float64[::1], float64, float64, float64, float64[::1], float64[::1],"
+        " float64[::1], float64, int64, int64, float64[::1], float64[::1])",
     "walksim.control.tick_kernels:contact_torques":
         "(float64[::1], int64[:, ::1], float64[:, :, ::1], float64[:, ::1], int64[::1], float64[:, :, ::1], float64[::1],"
         " int64[::1], int64[::1], float64[::1], float64[::1], float64[::1], float64, float64, float64[:, :, ::1],"

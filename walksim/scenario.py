@@ -141,6 +141,8 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "touchdown_force": Key("float", 0.2, "Fraction of the robot's weight on a sole that counts as carrying it (early touch-downs, re-localised supports).", "", 0.01, 1.0),
         "touchdown_blend": Key("float", 0.1, "Time over which a landed sole's IK target moves from its target at touch-down to the pose it landed in (0: at once).", "s", 0.0, 1.0),
         "landing_freeze": Key("float", 0.8, "Fraction of the swing after which the landing point stops changing.", "", 0.0, 1.0),
+        "ik_lm_damping": Key("float", 0.0, "Levenberg-Marquardt damping of the whole-body IK's steps, times the weighted squared task error (as pink's and mink's lm_damping): an unreachable target (a swing sole whose flat landing needs an ankle beyond its joint range) then gives a compromise that moves smoothly from tick to tick rather than jumping (0: Gauss-Newton steps, damped by 1e-8 only).", "", 0.0, 1e6),
+        "ik_line_search": Key("int", 0, "Halvings of a whole-body IK step that raises its cost (a backtracking line search; where none lowers it the tick's iterations stop): an unreachable target (a swing sole whose flat landing needs an ankle beyond its joint range) then gives a compromise that moves smoothly from tick to tick rather than jumping (0: every Gauss-Newton step whole).", "", 0, 30),
         "ik_max_iterations": Key("int", 8, "Largest number of Gauss-Newton iterations of the whole-body IK per control tick (warm-started from the last tick's solution; it stops once within 0.1 mm and 0.1 mrad of its targets).", "", 1, 1000),
         "relocalise_supports": Key("bool", True, "A landed sole that carries sim.touchdown_force of the weight and is measured farther than sim.support_relocalise from where the controller has it is re-localised there (MPC and IK) at the next re-plan."),
         "support_relocalise": Key("float", 0.002, "Distance beyond which a supporting sole is re-localised (sim.relocalise_supports).", "m", 0.0, 0.1),
@@ -193,6 +195,8 @@ class SimParams:
     touchdown_blend: float = 0.1
     landing_freeze: float = 0.8
     ik_max_iterations: int = 8
+    ik_lm_damping: float = 0.0
+    ik_line_search: int = 0
     relocalise_supports: bool = True
     support_relocalise: float = 0.002
     xi_bound: bool = False

@@ -5,7 +5,8 @@ formulation for ``n_steps`` steps without a push, on the scenario's plant (defau
 defaults, the MuJoCo robot). It reports whether the robot fell, the touch-down timing error (the
 measured touch-down minus the scheduled one, over the landed steps: median and largest magnitude)
 and the landing error (planar distance from where the step was planned at touch-down to where the
-sole landed: median and largest) and how far the formulation moved a step from its reference.
+sole landed: median and largest), how far the formulation moved a step from its reference, and
+how long the robot was airborne (neither sole on the floor: a walk is never; on the robot only).
 
 The measured touch-down is the first control tick, from the second half of the swing on, at which
 the landing sole carries 5 % of the weight (``FootstepRecord.contact_time``), before its schedule
@@ -27,6 +28,7 @@ from dataclasses import asdict, dataclass
 from statistics import median
 
 from ..errors import ScenarioError
+from ..simulate import Observer
 from ..outputs import atomic_write, check_output, write_text
 from ..result import json_safe
 from .sweep import output_paths
@@ -55,13 +57,16 @@ class EnvelopeGait:
 
 #: The default grid: each limit of the envelope alone, and forward with turning and with sideways,
 #: at the middle single support (0.4 s with T = 0.1 s); the fastest and slowest single supports at
-#: the corners that load the legs most.
+#: the corners that load the legs most. At 0.5 s the sideways step is 0.02 m: with 0.04 m the swing
+#: ankle roll sits at its joint bound and the robot hops (docs/gait_envelope.md, "The sideways
+#: corner at 0.5 s").
 def default_grid() -> list[EnvelopeGait]:
     axes = [(-0.04, 0.0, 0.0), (0.0, 0.0, 0.0), (0.08, 0.0, 0.0), (0.0, 0.04, 0.0), (0.0, -0.04, 0.0),
             (0.0, 0.0, 0.4), (0.0, 0.0, -0.4), (0.08, 0.0, 0.4), (0.08, 0.0, -0.4), (0.08, 0.04, 0.0),
             (0.04, 0.0, 0.2), (0.04, 0.02, 0.0)]
     grid = [EnvelopeGait(x, y, t, 4) for x, y, t in axes]
-    grid += [EnvelopeGait(x, y, t, ss) for ss in (3, 5) for x, y, t in [(0.08, 0.0, 0.0), (0.0, 0.0, 0.4), (0.08, 0.04, 0.0)]]
+    grid += [EnvelopeGait(x, y, t, ss) for ss, sideways in ((3, 0.04), (5, 0.02))
+             for x, y, t in [(0.08, 0.0, 0.0), (0.0, 0.0, 0.4), (0.08, sideways, 0.0)]]
     return grid
 
 
@@ -98,6 +103,7 @@ class EnvelopeCell:
     detail: str
     wall_time: float
     cpu_time: float
+    airborne_time: float | None = None  # control periods with neither sole touching the floor (a hop), unpushed
 
 
 def cell_scenario(gait: EnvelopeGait, base: str | None, overrides: list[str], n_steps: int):
@@ -128,8 +134,9 @@ def _cell(job) -> EnvelopeCell:
     except ScenarioError as exc:
         return EnvelopeCell(gait.step_length, gait.step_lateral, gait.yaw_per_step, ss_time, formulation,
                             "refused", None, 0, None, None, None, None, None, str(exc), 0.0, 0.0)
+    flight = _Airborne()
     try:
-        r = simulate(scenario, formulation, push=False)
+        r = simulate(scenario, formulation, observers=[flight], push=False)
     except Exception as exc:  # a crashing run is a cell of the map, not a crash of the map
         return EnvelopeCell(gait.step_length, gait.step_lateral, gait.yaw_per_step, ss_time, formulation, "error", None,
                             0, None, None, None, None, None, f"{type(exc).__name__}: {exc}",
@@ -144,7 +151,20 @@ def _cell(job) -> EnvelopeCell:
         len(r.footsteps), median(timing) if timing else None, max(timing, key=abs) if timing else None,
         median(landing) if landing else None, max(landing) if landing else None, max(moved) if moved else None,
         r.fall_reason or "", time.perf_counter() - start, time.process_time() - start_cpu,
+        flight.seconds if measured else None,
     )
+
+
+class _Airborne(Observer):
+    """The time [s] after which neither sole touched the floor, summed over the control ticks (a
+    walk has a sole on the floor at every instant; a hop does not)."""
+
+    def __init__(self):
+        self.seconds = 0.0
+
+    def tick(self, record) -> None:
+        if record.contact is not None and not any(f > 0.0 for f in record.after.sole_force.values()):
+            self.seconds += record.time - record.start
 
 
 def _touchdown_error(step, measured: bool) -> float:
@@ -269,7 +289,8 @@ def _figure(cells: list[EnvelopeCell], path: str) -> None:
 def format_table(cells: list[EnvelopeCell]) -> str:
     """One line per cell: gait, formulation, outcome, timing and landing errors."""
     head = (f"{'x [m]':>6} {'y [m]':>6} {'yaw':>5} {'ss [s]':>6}  {'form':<6}{'outcome':<9}{'fall [s]':>8}"
-            f"{'td med [ms]':>12}{'td max [ms]':>12}{'land med [mm]':>14}{'land max [mm]':>14}{'moved [mm]':>11}")
+            f"{'td med [ms]':>12}{'td max [ms]':>12}{'land med [mm]':>14}{'land max [mm]':>14}{'moved [mm]':>11}"
+            f"{'airborne [s]':>13}")
     lines = [head]
 
     def ms(v, scale=1e3):
@@ -279,5 +300,5 @@ def format_table(cells: list[EnvelopeCell]) -> str:
         lines.append(f"{c.step_length:>6.2f} {c.step_lateral:>6.2f} {c.yaw_per_step:>5.1f} {c.single_support:>6.1f}  "
                      f"{c.formulation:<6}{c.outcome:<9}{'-' if c.fall_time is None else f'{c.fall_time:.2f}':>8}"
                      f"{ms(c.touchdown_error_median):>12}{ms(c.touchdown_error_max):>12}{ms(c.landing_error_median):>14}"
-                     f"{ms(c.landing_error_max):>14}{ms(c.step_moved_max):>11}")
+                     f"{ms(c.landing_error_max):>14}{ms(c.step_moved_max):>11}{ms(c.airborne_time, 1.0):>13}")
     return "\n".join(lines)

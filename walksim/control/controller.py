@@ -27,7 +27,7 @@ from ..plants.base import Command, Measurement, PlanSummary
 from ..plants.robot import SOLE_FRAMES, Robot
 from ..scenario import Scenario
 from .estimate import MeasuredKinematics
-from .ik import IkTargets, WholeBodyIK
+from .ik import IkTargets, IkWeights, WholeBodyIK
 from .load import ContactLoads, weight_shares
 from .reach import LateralReach, lateral_reach
 from .sole_speed import swing_sole_speed
@@ -85,7 +85,8 @@ class WalkingController:
                                    origin_in_world=origin, xi_bound=scenario.sim.xi_bound, timing=timing)
         self.footholds = self.pg.footholds
         self.com_height = float(pin.centerOfMass(model, self.data, q0)[2])
-        self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0, max_iterations=scenario.sim.ik_max_iterations)
+        self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0, IkWeights(lm_damping=scenario.sim.ik_lm_damping),
+                              max_iterations=scenario.sim.ik_max_iterations, halvings=scenario.sim.ik_line_search)
         self.q_ik = q0
         self.measured = MeasuredKinematics(robot, self.sole_frame_ids, self.ik.kinematics)  # (the IK's: the same tree)
         sim = scenario.sim

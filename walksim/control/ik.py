@@ -4,12 +4,17 @@ Tasks, all in the world frame: CoM position (3), each sole's pose (6 + 6), torso
 and a posture regularisation towards a reference configuration. Each iteration solves the
 weighted least-squares step
 
-    minimize_dv   sum_i w_i |J_i dv - e_i|^2 + w_post |dq_joints - (q_ref - q)_joints|^2 + damping |dv|^2
-    subject to    q_min <= q_joints + dv_joints <= q_max
+    minimize_dv   sum_i w_i |J_i dv - e_i|^2 + w_post |dq_joints - (q_ref - q)_joints|^2 + mu |dv|^2
+    subject to    q_min <= q_joints + dv_joints <= q_max,    mu = damping + lm_damping sum_i w_i |e_i|^2
 
 a bound-constrained QP (solved exactly by ``boxqp``), so joint limits hold at every iterate,
 whatever the targets. An unreachable target is met as closely as the limits allow; the
-residuals are reported. Warm-started from the previous tick, it converges in a few iterations.
+residuals are reported. A target that a joint at its bound makes unreachable is a problem whose
+cost stays large at its minimum, where whole Gauss-Newton steps can raise the cost and the
+solution jump from tick to tick; two remedies, both off by default: the Levenberg-Marquardt part
+of mu (pink's and mink's ``lm_damping``), large only while the targets are not met, and a
+backtracking line search (``halvings``): a step that raises the cost that the QP models at
+dv = 0 (``ik_kernels.merit``) is halved, and where no halving lowers it the iterations stop. Warm-started from the previous tick, it converges in a few iterations.
 
 Two implementations of the same iterations: ``kinematics="compiled"`` (the default with the box
 QP) runs the whole solve in one compiled call (``ik_kernels.ik_solve``) on the model's tree read
@@ -28,7 +33,7 @@ import pinocchio as pin
 import proxsuite
 
 from .._aot import compiled
-from .ik_kernels import ik_solve, ik_step, log3, normal_equations, task_errors, workspace_size  # noqa: F401 (log3: API)
+from .ik_kernels import ik_solve, ik_step, lm_damping, log3, merit, normal_equations, task_errors, workspace_size  # noqa: F401 (log3: API)
 from .tree import KinematicTree
 
 _call_task_errors = compiled(task_errors)
@@ -50,6 +55,7 @@ class IkWeights:
     torso: float = 10.0
     posture: float = 1e-4
     damping: float = 1e-8
+    lm_damping: float = 0.0  # times the weighted squared task error, added to damping (module docstring)
 
 
 @dataclass
@@ -97,6 +103,7 @@ class WholeBodyIK:
         tolerance: convergence threshold on the position [m] and orientation [rad] residuals.
         max_iterations: Gauss-Newton iterations at most per solve.
         qp_solver: the step QP's solver, "box" (``boxqp``) or "proxsuite".
+        halvings: the line search's halvings of a step that raises the cost (0: none, every step whole).
         kinematics: "compiled" (the whole solve in one compiled call; box QP only; ValueError for
             a model with joints other than a free-flyer root and revolute x/y/z joints) or
             "pinocchio" (Pinocchio's algorithms from Python). None: "compiled" with the box QP,
@@ -105,7 +112,7 @@ class WholeBodyIK:
 
     def __init__(self, model: pin.Model, foot_frames: list[str], torso_frame: str, q_reference: np.ndarray,
                  weights: IkWeights = IkWeights(), tolerance: float = 1e-4, max_iterations: int = 8,
-                 qp_solver: str = "box", kinematics: str | None = None):
+                 qp_solver: str = "box", kinematics: str | None = None, halvings: int = 0):
         self.model = model
         self.data = model.createData()
         for name in [*foot_frames, torso_frame]:
@@ -117,6 +124,7 @@ class WholeBodyIK:
         self.weights = weights
         self.tolerance = tolerance
         self.max_iterations = max_iterations
+        self.halvings = int(halvings)
         nv = model.nv
         # Joint limits as bounds on the joint part of dv (the free flyer's 6 are unbounded).
         self.lower = model.lowerPositionLimit[7:].copy()
@@ -228,21 +236,33 @@ class WholeBodyIK:
         while not converged and it < self.max_iterations:
             J = self._jacobian(q)
             H, g, lb, ub = self._H, self._g, self._lb, self._ub
+            damping = lm_damping(e, self._task_weights, w.damping, w.lm_damping)
             if box:  # normal equations and box solve in one compiled call
-                dv, ok = _call_ik_step(J, e, self._task_weights, w.damping, w.posture, self.q_reference, q, self.lower,
+                dv, ok = _call_ik_step(J, e, self._task_weights, damping, w.posture, self.q_reference, q, self.lower,
                                   self.upper, H, g, lb, ub, self._zeros)
                 if not ok:
                     break
             else:
-                _normal_equations(J, e, self._task_weights, w.damping, w.posture, self.q_reference, q, self.lower,
+                _normal_equations(J, e, self._task_weights, damping, w.posture, self.q_reference, q, self.lower,
                                   self.upper, H, g, lb, ub)
                 dv = self._proxsuite_step(H, g, lb, ub)
                 if dv is None:
                     break
             it += 1
-            q = pin.integrate(self.model, q, dv)
-            q[7:] = np.minimum(np.maximum(q[7:], self.lower), self.upper)  # round-off only: the QP kept the bounds
-            e, res = self._errors_at(q, com_target)
+            cost = merit(e, self._task_weights, w.posture, self.q_reference, q) if self.halvings else 0.0
+            for trial in range(self.halvings + 1):
+                if trial > 0:
+                    dv = dv * 0.5
+                q_next = pin.integrate(self.model, q, dv)
+                q_next[7:] = np.minimum(np.maximum(q_next[7:], self.lower), self.upper)  # round-off only: the QP kept the bounds
+                e, res = self._errors_at(q_next, com_target)
+                if not self.halvings or merit(e, self._task_weights, w.posture, self.q_reference, q_next) <= cost:
+                    break
+            else:  # no step along dv lowers the cost
+                it -= 1
+                e, res = self._errors_at(q, com_target)
+                break
+            q = q_next
             converged = max(res[0], res[1]) < self.tolerance and max(res[2], res[3]) < self.tolerance
         return IkResult(q, res[0], res[1], res[2], res[3], it, converged)
 
@@ -255,6 +275,6 @@ class WholeBodyIK:
         com, pos, rot, torso, it, converged = _call_ik_solve(
             q, t.joints, t.placements, t.inertias, t.frame_joints, t.frame_placements,
             np.ascontiguousarray(targets.com, dtype=float), np.array([feet[name].homogeneous for name in self.foot_ids]),
-            np.ascontiguousarray(targets.torso_rotation, dtype=float), self._task_weights, w.damping, w.posture,
-            self.q_reference, self.lower, self.upper, self.tolerance, self.max_iterations, self._work, q_out)
+            np.ascontiguousarray(targets.torso_rotation, dtype=float), self._task_weights, w.damping, w.lm_damping, w.posture,
+            self.q_reference, self.lower, self.upper, self.tolerance, self.max_iterations, self.halvings, self._work, q_out)
         return IkResult(q_out, com, pos, rot, torso, it, converged)

@@ -72,7 +72,8 @@ def task_errors(e, com_target, com, positions_target, rotations_target, frames):
 @numba.njit(cache=True)
 def normal_equations(J, e, task_weights, damping, posture, q_reference, q, lower, upper, H, g, lb, ub):
     """Fill the step QP of the module docstring: H = J^T W J + damping I + posture on the joints,
-    g = -J^T W e - posture (q_ref - q)_joints, and the joint-limit bounds on dv (free flyer: 6 free)."""
+    g = -J^T W e - posture (q_ref - q)_joints, and the joint-limit bounds on dv (free flyer: 6 free).
+    ``damping``: the diagonal term (``lm_damping``: its part that grows with the error)."""
     n_tasks, nv = J.shape
     # J is sparse (a foot's rows have the base's and its leg's columns only): each row's products
     # over its nonzero columns only. Every entry of H and g is still the sum over the tasks in
@@ -106,6 +107,33 @@ def normal_equations(J, e, task_weights, damping, posture, q_reference, q, lower
         g[i] -= posture * (q_reference[i + 1] - q[i + 1])
         lb[i] = min(lower[i - 6] - q[i + 1], 0.0)
         ub[i] = max(upper[i - 6] - q[i + 1], 0.0)
+
+
+@numba.njit(cache=True)
+def lm_damping(e, task_weights, damping, lm_scale):
+    """The step's damping: ``damping`` plus ``lm_scale`` times the weighted squared error
+    sum_t w_t e_t^2 (Levenberg-Marquardt, as pink's and mink's ``lm_damping``: large only while
+    the targets are not met, so an unreachable target gives a smooth compromise rather than
+    full Gauss-Newton steps that jump between ticks). ``lm_scale`` 0: ``damping`` itself."""
+    if lm_scale == 0.0:
+        return damping
+    total = 0.0
+    for t in range(e.shape[0]):
+        total += task_weights[t] * e[t] * e[t]
+    return damping + lm_scale * total
+
+
+@numba.njit(cache=True)
+def merit(e, task_weights, posture, q_reference, q):
+    """The cost that each step's QP models at dv = 0: sum_t w_t e_t^2 + posture |q_ref - q|^2
+    over the joints (q (nq,): the free flyer's 7, then the joints)."""
+    total = 0.0
+    for t in range(e.shape[0]):
+        total += task_weights[t] * e[t] * e[t]
+    for i in range(7, q.shape[0]):
+        d = q_reference[i] - q[i]
+        total += posture * d * d
+    return total
 
 
 @numba.njit(cache=True)
@@ -161,8 +189,8 @@ def _kinematics(q, joints, placements, inertias, frame_joints, frame_placements,
 
 @numba.njit(cache=True)
 def ik_solve(q0, joints, placements, inertias, frame_joints, frame_placements, com_target, feet_target,
-             torso_rotation, task_weights, damping, posture, q_reference, lower, upper, tolerance, max_iterations,
-             work, q_out):
+             torso_rotation, task_weights, damping, lm_scale, posture, q_reference, lower, upper, tolerance,
+             max_iterations, halvings, work, q_out):
     """``WholeBodyIK.solve`` in one compiled call: Gauss-Newton iterations from q0 (nq,) on the
     tree of ``tree.KinematicTree`` (its arrays; frames: the feet, then the torso), each step the box
     QP of ``ik_step``, until the position and orientation residuals are below ``tolerance`` [m, rad]
@@ -171,7 +199,9 @@ def ik_solve(q0, joints, placements, inertias, frame_joints, frame_placements, c
     zeros at first), which keeps the final kinematics for the next solve (warm-started from its q,
     it skips the forward kinematics). The solution q goes into q_out (nq,) (filled here: returning
     an array costs more than passing one). Returns the com, worst foot position, worst foot
-    orientation and torso residuals, the iterations and whether it converged."""
+    orientation and torso residuals, the iterations and whether it converged. ``halvings`` > 0: a
+    step that raises the cost (``merit``) is halved up to that many times, and the iterations stop
+    where none lowers it (0: every Gauss-Newton step is taken whole)."""
     n, nq = joints.shape[0], q0.shape[0]
     nv = nq - 1
     n_frames = frame_joints.shape[0]
@@ -204,20 +234,33 @@ def ik_solve(q0, joints, placements, inertias, frame_joints, frame_placements, c
         com_jacobian(joints, inertias, oMi, J6, J[:3])
         for f in range(n_frames):
             frame_jacobian(joints, frame_joints[f], frames[f], J6, J, 3 + 6 * f, f == n_frames - 1)
-        dv, ok = ik_step(J, e, task_weights, damping, posture, q_reference, q, lower, upper, H, g, lb, ub, x0)
+        dv, ok = ik_step(J, e, task_weights, lm_damping(e, task_weights, damping, lm_scale), posture, q_reference, q,
+                         lower, upper, H, g, lb, ub, x0)
         if not ok:
             break
         it += 1
+        cost = merit(e, task_weights, posture, q_reference, q) if halvings > 0 else 0.0
         q_next = np.empty(nq)
-        integrate(joints, q, dv, q_next)
-        for i in range(7, nq):  # round-off only: the QP kept the bounds (as np.minimum(np.maximum(...)))
-            if q_next[i] < lower[i - 7]:
-                q_next[i] = lower[i - 7]
-            if q_next[i] > upper[i - 7]:
-                q_next[i] = upper[i - 7]
+        step = dv
+        for trial in range(halvings + 1):
+            if trial > 0:  # (a copy: dv may be the box solver's own array)
+                step = step * 0.5
+            integrate(joints, q, step, q_next)
+            for i in range(7, nq):  # round-off only: the QP kept the bounds (as np.minimum(np.maximum(...)))
+                if q_next[i] < lower[i - 7]:
+                    q_next[i] = lower[i - 7]
+                if q_next[i] > upper[i - 7]:
+                    q_next[i] = upper[i - 7]
+            _kinematics(q_next, joints, placements, inertias, frame_joints, frame_placements, liMi, oMi, frames, com)
+            res = task_errors(e, com_target, com, positions_target, rotations_target, frames)
+            if halvings == 0 or merit(e, task_weights, posture, q_reference, q_next) <= cost:
+                break
+        else:  # no step along dv lowers the cost: q is where the iterations stop
+            it -= 1
+            _kinematics(q, joints, placements, inertias, frame_joints, frame_placements, liMi, oMi, frames, com)
+            res = task_errors(e, com_target, com, positions_target, rotations_target, frames)
+            break
         q = q_next
-        _kinematics(q, joints, placements, inertias, frame_joints, frame_placements, liMi, oMi, frames, com)
-        res = task_errors(e, com_target, com, positions_target, rotations_target, frames)
         converged = max(res[0], res[1]) < tolerance and max(res[2], res[3]) < tolerance
     q_kept[:] = q
     kept[0] = 1.0
