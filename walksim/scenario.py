@@ -127,7 +127,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
     "sim": {
         "control_rate": Key("float", 100.0, "Rate of the controller (swing feet, IK, joint targets) on the MuJoCo plant: its period a whole number of the model's physics steps (0.002 s for nao_scale: 500, 250, 166.67, 125, 100, ... Hz), lipm.T a whole number of its periods.", "Hz", 20.0, 1000.0),
         "swing_height": Key("float", 0.02, "Apex height of the swing foot.", "m", 0.0, 0.2),
-        "landing_delay": Key("float", 0.0, "The swing sole's height target reaches the floor this long after the scheduled touch-down (its horizontal motion ends on schedule): a sole that the stance leg's give and the swing leg's lag carry down early lands nearer its schedule.", "s", 0.0, 0.1),
+        "landing_delay": Key("float", 0.005, "The swing sole's height target reaches the floor this long after the scheduled touch-down (its horizontal motion ends on schedule): a sole that the stance leg's give and the swing leg's lag carry down early lands nearer its schedule (0: on the schedule; docs/gait_envelope.md).", "s", 0.0, 0.1),
         "landing_speed": Key("float", 0.05, "Vertical speed of the swing sole's target as it reaches the floor (0: a tangential landing, whose time a sole a millimetre low moves by tens of ms).", "m/s", 0.0, 1.0),
         "replan_rate": Key("float", 50.0, "Rate of the MPC re-planning; above 1 / lipm.T the first period of the window is shortened. A whole number of control periods per re-plan, a whole number of re-plans per lipm.T.", "Hz", 1.0, 1000.0),
         "state_feedback": Key("float", 0.3, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state, per lipm.T (1: measured only); re-planning n times per T applies 1 - (1 - w)^(1/n) each time.", "", 0.0, 1.0),
@@ -181,7 +181,7 @@ class SimParams:
     control_rate: float = 100.0
     swing_height: float = 0.02
     landing_speed: float = 0.05
-    landing_delay: float = 0.0
+    landing_delay: float = 0.005
     replan_rate: float = 50.0
     state_feedback: float = 0.3
     footstep_feedback: bool = True
