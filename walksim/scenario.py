@@ -127,7 +127,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
     "sim": {
         "control_rate": Key("float", 100.0, "Rate of the controller (swing feet, IK, joint targets) on the MuJoCo plant: its period a whole number of the model's physics steps (0.002 s for nao_scale: 500, 250, 166.67, 125, 100, ... Hz), lipm.T a whole number of its periods.", "Hz", 20.0, 1000.0),
         "swing_height": Key("float", 0.02, "Apex height of the swing foot.", "m", 0.0, 0.2),
-        "landing_delay": Key("float", 0.0, "The swing sole's height target reaches the floor this long after the scheduled touch-down (its horizontal motion ends on schedule): a sole that the stance leg's give and the swing leg's lag carry down early lands nearer its schedule.", "s", 0.0, 0.1),
+        "landing_delay": Key("float", 0.005, "The swing sole's height profile runs this much behind the swing, so that at the scheduled touch-down its target is still landing_speed times this above the floor (its horizontal motion ends on schedule; the step then lands and its target goes down with the touch-down blend): a sole that the stance leg's give and the swing leg's lag carry down early lands nearer its schedule (0: the profile reaches the floor on the schedule; docs/gait_envelope.md).", "s", 0.0, 0.1),
         "landing_speed": Key("float", 0.05, "Vertical speed of the swing sole's target as it reaches the floor (0: a tangential landing, whose time a sole a millimetre low moves by tens of ms).", "m/s", 0.0, 1.0),
         "replan_rate": Key("float", 50.0, "Rate of the MPC re-planning; above 1 / lipm.T the first period of the window is shortened. A whole number of control periods per re-plan, a whole number of re-plans per lipm.T.", "Hz", 1.0, 1000.0),
         "state_feedback": Key("float", 0.3, "Weight of the measured CoM position and velocity against the plan's prediction in the MPC's initial state, per lipm.T (1: measured only); re-planning n times per T applies 1 - (1 - w)^(1/n) each time.", "", 0.0, 1.0),
@@ -141,6 +141,8 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "touchdown_force": Key("float", 0.2, "Fraction of the robot's weight on a sole that counts as carrying it (early touch-downs, re-localised supports).", "", 0.01, 1.0),
         "touchdown_blend": Key("float", 0.1, "Time over which a landed sole's IK target moves from its target at touch-down to the pose it landed in (0: at once).", "s", 0.0, 1.0),
         "landing_freeze": Key("float", 0.8, "Fraction of the swing after which the landing point stops changing.", "", 0.0, 1.0),
+        "ik_lm_damping": Key("float", 0.0, "Levenberg-Marquardt damping of the whole-body IK's steps, times the weighted squared task error (as pink's and mink's lm_damping): an unreachable target (a swing sole whose flat landing needs an ankle beyond its joint range) then gives a compromise that moves smoothly from tick to tick rather than jumping (0: Gauss-Newton steps, damped by 1e-8 only).", "", 0.0, 1e6),
+        "ik_line_search": Key("int", 0, "Halvings of a whole-body IK step that raises its cost (a backtracking line search; where none lowers it the tick's iterations stop): an unreachable target (a swing sole whose flat landing needs an ankle beyond its joint range) then gives a compromise that moves smoothly from tick to tick rather than jumping (0: every Gauss-Newton step whole).", "", 0, 30),
         "ik_max_iterations": Key("int", 8, "Largest number of Gauss-Newton iterations of the whole-body IK per control tick (warm-started from the last tick's solution; it stops once within 0.1 mm and 0.1 mrad of its targets).", "", 1, 1000),
         "relocalise_supports": Key("bool", True, "A landed sole that carries sim.touchdown_force of the weight and is measured farther than sim.support_relocalise from where the controller has it is re-localised there (MPC and IK) at the next re-plan."),
         "support_relocalise": Key("float", 0.002, "Distance beyond which a supporting sole is re-localised (sim.relocalise_supports).", "m", 0.0, 0.1),
@@ -179,7 +181,7 @@ class SimParams:
     control_rate: float = 100.0
     swing_height: float = 0.02
     landing_speed: float = 0.05
-    landing_delay: float = 0.0
+    landing_delay: float = 0.005
     replan_rate: float = 50.0
     state_feedback: float = 0.3
     footstep_feedback: bool = True
@@ -193,6 +195,8 @@ class SimParams:
     touchdown_blend: float = 0.1
     landing_freeze: float = 0.8
     ik_max_iterations: int = 8
+    ik_lm_damping: float = 0.0
+    ik_line_search: int = 0
     relocalise_supports: bool = True
     support_relocalise: float = 0.002
     xi_bound: bool = False

@@ -78,7 +78,8 @@ class JointCommand:
             frames, shares_array, torques, zmp, acceleration = _NONE, _EMPTY, _EMPTY, _EMPTY, _EMPTY
         com_error, pos, rot, torso, it, converged = _call_joint_command(
             q, self._ints, self._floats, ik.workspace, self._scratch, np.ascontiguousarray(com, dtype=float), sole_poses,
-            float(torso_yaw), float(ik.tolerance), int(ik.max_iterations), q_oldest, float(span), frames, shares_array,
+            float(torso_yaw), float(ik.tolerance), int(ik.max_iterations), float(ik.weights.lm_damping), int(ik.halvings),
+            q_oldest, float(span), frames, shares_array,
             zmp, acceleration, q_out, targets, velocities, torques)
         return IkResult(q_out, com_error, pos, rot, torso, it, converged), targets, velocities, (
             torques if loads is not None else None)

@@ -182,10 +182,12 @@ def _unpack(ints, floats, scratch):
 
 @numba.njit(cache=True)
 def joint_command(q0, ints, floats, work, scratch, com_target, sole_poses, torso_yaw, tolerance, max_iterations,
-                  q_oldest, span, load_frames, shares, zmp, com_acceleration, q_out, targets, velocities, torques):
+                  lm_scale, halvings, q_oldest, span, load_frames, shares, zmp, com_acceleration, q_out, targets,
+                  velocities, torques):
     """A tick's joint command in one call: ``ik_kernels.ik_solve_poses`` from q0 (nq,) towards
-    com_target (3,), sole_poses (n_feet, 4) and torso_yaw (its arguments; the IK's workspace
-    ``work``) into q_out (nq,); the joint targets (nu,) [rad] q_out[q_index] into ``targets`` and
+    com_target (3,), sole_poses (n_feet, 4) and torso_yaw (its arguments, with the IK's tolerance,
+    iterations, Levenberg-Marquardt scale and line-search halvings; the IK's workspace ``work``)
+    into q_out (nq,); the joint targets (nu,) [rad] q_out[q_index] into ``targets`` and
     their velocity (targets - q_oldest) / span [rad/s] (span [s]) into ``velocities``; and, if
     load_frames (k,) is not empty, ``contact_torques`` at q_out (the soles load_frames, the IK's
     first frames, with their shares (k,), the plan's zmp (2,) [m] and com_acceleration (2,)
@@ -194,8 +196,8 @@ def joint_command(q0, ints, floats, work, scratch, com_target, sole_poses, torso
     (joints, frame_joints, q_index, v_index, placements, inertias, frame_placements, task_weights, q_reference, lower,
      upper, gravity, liMi, oMi, J6, J) = _unpack(ints, floats, scratch)
     res = ik_solve_poses(q0, joints, placements, inertias, frame_joints, frame_placements, com_target, sole_poses,
-                         torso_yaw, task_weights, floats[0], floats[1], q_reference, lower, upper, tolerance,
-                         max_iterations, work, q_out)
+                         torso_yaw, task_weights, floats[0], lm_scale, floats[1], q_reference, lower, upper, tolerance,
+                         max_iterations, halvings, work, q_out)
     for k in range(q_index.shape[0]):
         targets[k] = q_out[q_index[k]]
         velocities[k] = (targets[k] - q_oldest[k]) / span
