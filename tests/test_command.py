@@ -10,6 +10,8 @@ from walksim.control.ik import WholeBodyIK
 from walksim.control.load import ContactLoads, weight_shares
 from walksim.plants.robot import SOLE_FRAMES, Robot
 
+from test_ik_compiled import walking_poses
+
 
 @pytest.mark.parametrize("with_loads", [True, False])
 def test_one_call_gives_the_separate_calls_bits(with_loads):
@@ -31,10 +33,7 @@ def test_one_call_gives_the_separate_calls_bits(with_loads):
     oldest = q_home[robot.pin_q_index].copy()
     for k in range(40):
         t = k / 40
-        com = com0 + np.array([0.02 * t, 0.03 * np.sin(2 * np.pi * t), -0.005 * np.sin(np.pi * t)])
-        poses = np.array([p + np.array([0.04 * t * (n == 0), 0.0, 0.02 * np.sin(np.pi * t) * (n == 0), 0.3 * t - 0.1 * n])
-                          for n, p in enumerate(poses0)])
-        yaw = float(poses[:, 3].sum() / 2)
+        com, poses, yaw = walking_poses(com0, poses0, t)
         zmp, acceleration = com[:2] + np.array([0.01, -0.02]) * t, np.array([0.3, -0.2]) * t
         feet = dict(zip(SOLE_FRAMES, poses))
         shares = weight_shares(zmp, feet, None if k % 3 == 0 else ("left", "right")[k % 2]) if with_loads else None

@@ -157,6 +157,16 @@ def test_yaw_rotation_is_pinocchios_rpy_to_matrix_to_the_bit():
         assert out.tobytes() == pin.rpy.rpyToMatrix(0.0, 0.0, float(yaw)).tobytes(), yaw
 
 
+def walking_poses(com0, poses0, t):
+    """At t in [0, 1]: the CoM (3,) [m] swaying from com0, the soles' (x, y, z, yaw) poses (n, 4)
+    from poses0, the first lifting 0.02 m and moving 0.04 m ahead, each yawing, and the torso's yaw
+    [rad] between them."""
+    com = com0 + np.array([0.02 * t, 0.03 * np.sin(2 * np.pi * t), -0.005 * np.sin(np.pi * t)])
+    poses = np.array([p + np.array([0.04 * t * (n == 0), 0.0, 0.02 * np.sin(np.pi * t) * (n == 0), 0.3 * t - 0.1 * n])
+                      for n, p in enumerate(poses0)])
+    return com, poses, float(poses[:, 3].sum() / 2)
+
+
 @pytest.mark.parametrize("kinematics", ["compiled", "pinocchio"])
 def test_solve_poses_is_solve_with_the_targets_built(kinematics):
     """``solve_poses`` (flat soles as x, y, z, yaw and a torso yaw) gives what ``solve`` gives with
@@ -169,11 +179,7 @@ def test_solve_poses_is_solve_with_the_targets_built(kinematics):
     poses0 = [np.r_[data.oMf[model.getFrameId(f)].translation, 0.0] for f in feet]
     q_a = q_b = q_ref.copy()
     for k in range(40):
-        t = k / 40
-        com = com0 + np.array([0.02 * t, 0.03 * np.sin(2 * np.pi * t), -0.005 * np.sin(np.pi * t)])
-        poses = np.array([p + np.array([0.04 * t * (n == 0), 0.0, 0.02 * np.sin(np.pi * t) * (n == 0), 0.3 * t - 0.1 * n])
-                          for n, p in enumerate(poses0)])
-        yaw = float(poses[:, 3].sum() / 2)
+        com, poses, yaw = walking_poses(com0, poses0, k / 40)
         targets = IkTargets(com, {f: pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, p[3]), p[:3]) for f, p in zip(feet, poses)},
                             pin.rpy.rpyToMatrix(0.0, 0.0, yaw))
         a, b = ik.solve_poses(q_a, com, poses, yaw), ik.solve(q_b, targets)
