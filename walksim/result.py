@@ -129,6 +129,7 @@ class RunResult:
     expected: str | None = None
     timing: dict[str, float] = field(default_factory=dict)  # wall seconds: physics, control, mpc, ik, setup; loop_realtime_factor
     xi_bound: dict[str, Any] = field(default_factory=dict)  # l1, linf on the LIPM plant: see XiBoundStats
+    airborne_time: float | None = None  # [s] control periods after which neither sole touched the floor (a hop); None without soles
 
     @property
     def outcome(self) -> str:
@@ -168,6 +169,8 @@ class RunResult:
         ]
         if self.zmp_margin_min is not None:
             lines.append(f"minimum ZMP margin inside the support polygon: {round(self.zmp_margin_min * 1e3, 1) + 0.0:.1f} mm")
+        if self.airborne_time:
+            lines.append(f"airborne {self.airborne_time:.2f} s: neither sole on the floor (a hop, not a walk)")
         lines.append(
             f"MPC: {self.mpc.solves} re-plans, {self.mpc.failures} QP failures, per re-plan median {self.mpc.solve_us_median:.0f} us, p99 {self.mpc.solve_us_p99:.0f} us"
         )

@@ -136,6 +136,8 @@ def simulate(scenario: Scenario, formulation: str = "l1", controller: Controller
     consecutive = failures = 0
     mpc_us, ik_us, ik_res, margins, bounds, bound_us = [], [], [], [], [], []
     physics_s = control_s = 0.0
+    airborne = 0.0  # [s] neither sole on the floor
+    has_soles = False
     setup_s = None  # wall time until the end of the first tick (model, controller, first kernel calls)
     tick = 0
     for tick in range(n_ticks):
@@ -165,8 +167,12 @@ def simulate(scenario: Scenario, formulation: str = "l1", controller: Controller
         control_s += c1 - c0
         physics_s += c2 - c1
         contact = plant.contact()
-        if contact is not None and contact.margin is not None:
-            margins.append(contact.margin)
+        if contact is not None:
+            has_soles = True
+            if contact.margin is not None:
+                margins.append(contact.margin)
+            if not any(f > 0.0 for f in contact.force_by_side.values()):
+                airborne += period
         reason = plant.fallen()
         if observers:  # (the record is for them alone)
             record = TickRecord(tick, t, (tick + 1) * period, measurement, command, after, contact, plant)
@@ -209,6 +215,7 @@ def simulate(scenario: Scenario, formulation: str = "l1", controller: Controller
         pushes=[p.to_dict() for p in plant.pushes],
         expected=scenario.expect.get(formulation) if own else None,
         xi_bound=asdict(XiBoundStats.from_samples(scenario.gains[formulation].xi, bounds, bound_us)) if bounds else {},
+        airborne_time=airborne if has_soles else None,
         timing={"physics_s": physics_s, "control_s": control_s, "mpc_s": sum(mpc_us) * 1e-6,
                 "ik_s": sum(ik_us) * 1e-6, "setup_s": wall if setup_s is None else setup_s,
                 "loop_realtime_factor": loop_rtf},

@@ -28,7 +28,6 @@ from dataclasses import asdict, dataclass
 from statistics import median
 
 from ..errors import ScenarioError
-from ..simulate import Observer
 from ..outputs import atomic_write, check_output, write_text
 from ..result import json_safe
 from .sweep import output_paths
@@ -134,9 +133,8 @@ def _cell(job) -> EnvelopeCell:
     except ScenarioError as exc:
         return EnvelopeCell(gait.step_length, gait.step_lateral, gait.yaw_per_step, ss_time, formulation,
                             "refused", None, 0, None, None, None, None, None, str(exc), 0.0, 0.0)
-    flight = _Airborne()
     try:
-        r = simulate(scenario, formulation, observers=[flight], push=False)
+        r = simulate(scenario, formulation, push=False)
     except Exception as exc:  # a crashing run is a cell of the map, not a crash of the map
         return EnvelopeCell(gait.step_length, gait.step_lateral, gait.yaw_per_step, ss_time, formulation, "error", None,
                             0, None, None, None, None, None, f"{type(exc).__name__}: {exc}",
@@ -151,20 +149,8 @@ def _cell(job) -> EnvelopeCell:
         len(r.footsteps), median(timing) if timing else None, max(timing, key=abs) if timing else None,
         median(landing) if landing else None, max(landing) if landing else None, max(moved) if moved else None,
         r.fall_reason or "", time.perf_counter() - start, time.process_time() - start_cpu,
-        flight.seconds if measured else None,
+        r.airborne_time,
     )
-
-
-class _Airborne(Observer):
-    """The time [s] after which neither sole touched the floor, summed over the control ticks (a
-    walk has a sole on the floor at every instant; a hop does not)."""
-
-    def __init__(self):
-        self.seconds = 0.0
-
-    def tick(self, record) -> None:
-        if record.contact is not None and not any(f > 0.0 for f in record.after.sole_force.values()):
-            self.seconds += record.time - record.start
 
 
 def _touchdown_error(step, measured: bool) -> float:
