@@ -8,7 +8,7 @@
 Each gait is ``walksim envelope``'s (step_length [m], step_lateral [m], yaw_per_step [rad],
 single support in samples of lipm.T) on the schema's defaults. Prints the outcome, the control
 ticks at which either ankle roll's IK target is at its joint bound (within 0.1 mrad: the IK's box
-holds it there), and the time airborne (neither sole touching the floor, as the envelope's
+holds it there), and the time airborne (neither sole touching the floor: the run's
 ``airborne_time``).
 """
 
@@ -27,14 +27,12 @@ class AnkleRollProbe(walksim.Observer):
         names = plant.robot.joint_names
         self.index = [names.index(n) for n in ANKLE_ROLLS]
         self.lower, self.upper = plant.robot.joint_lower, plant.robot.joint_upper
-        self.at_bound, self.airborne = 0, 0.0
+        self.at_bound = 0
 
     def tick(self, record):
         q = record.command.joint_targets
         if any(q[i] <= self.lower[i] + 1e-4 or q[i] >= self.upper[i] - 1e-4 for i in self.index):
             self.at_bound += 1
-        if not any(f > 0.0 for f in record.after.sole_force.values()):
-            self.airborne += record.time - record.start
 
 
 def main() -> None:
@@ -52,7 +50,7 @@ def main() -> None:
             r = walksim.simulate(scenario, formulation, observers=[probe], push=False)
             ticks = round(r.sim_time * scenario.sim.control_rate)
             print(f"{gait.label:28} {formulation:5} {r.outcome:8} ankle roll target at its bound {probe.at_bound:4d} of "
-                  f"{ticks} ticks; airborne {probe.airborne:.2f} s")
+                  f"{ticks} ticks; airborne {r.airborne_time:.2f} s")
 
 
 if __name__ == "__main__":

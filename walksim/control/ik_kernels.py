@@ -9,7 +9,7 @@ import numpy as np
 
 from ..qp.boxqp import BOX_MAX_ITER, BOX_TOL, solve_box_compiled
 from .tree_kernels import (center_of_mass, com_jacobian, forward_kinematics, frame_jacobian, integrate, joint_jacobians,
-                           quaternion_matrix, se3_mul)
+                           quaternion_matrix, quaternion_product, se3_mul)
 
 
 @numba.njit(cache=True)
@@ -118,19 +118,23 @@ def lm_damping(e, task_weights, damping, lm_scale):
     full Gauss-Newton steps that jump between ticks). ``lm_scale`` 0: ``damping`` itself."""
     if lm_scale == 0.0:
         return damping
+    return damping + lm_scale * weighted_squared_error(e, task_weights)
+
+
+@numba.njit(cache=True)
+def weighted_squared_error(e, task_weights):
+    """sum_t w_t e_t^2 over the stacked task errors."""
     total = 0.0
     for t in range(e.shape[0]):
         total += task_weights[t] * e[t] * e[t]
-    return damping + lm_scale * total
+    return total
 
 
 @numba.njit(cache=True)
 def merit(e, task_weights, posture, q_reference, q):
     """The cost that each step's QP models at dv = 0: sum_t w_t e_t^2 + posture |q_ref - q|^2
     over the joints (q (nq,): the free flyer's 7, then the joints)."""
-    total = 0.0
-    for t in range(e.shape[0]):
-        total += task_weights[t] * e[t] * e[t]
+    total = weighted_squared_error(e, task_weights)
     for i in range(7, q.shape[0]):
         d = q_reference[i] - q[i]
         total += posture * d * d
@@ -270,20 +274,13 @@ def ik_solve(q0, joints, placements, inertias, frame_joints, frame_placements, c
 
 
 @numba.njit(cache=True)
-def _quaternion_product(ax, ay, az, aw, bx, by, bz, bw):
-    """a b (x, y, z, w), summed as Eigen's SSE2 quaternion product (``tree_kernels.integrate``'s)."""
-    return ((aw * bx + ay * bz) - (az * by - ax * bw), (aw * by + ay * bw) + (az * bx - ax * bz),
-            (aw * bz - ay * bx) + (az * bw + ax * by), (aw * bw - ay * by) - (az * bz + ax * bx))
-
-
-@numba.njit(cache=True)
 def yaw_rotation(yaw, out):
     """The rotation about z by yaw [rad] into out[:3, :3], as Pinocchio's ``rpyToMatrix(0, 0, yaw)``
     computes it, zeros' signs included: the quaternion of AngleAxis(yaw, z) (sin and cos of yaw / 2,
     the axis' zeros times the sine) times those of the two zero angles, then toRotationMatrix."""
     s, c = np.sin(0.5 * yaw), np.cos(0.5 * yaw)
-    x, y, z, w = _quaternion_product(s * 0.0, s * 0.0, s * 1.0, c, 0.0, 0.0, 0.0, 1.0)
-    x, y, z, w = _quaternion_product(x, y, z, w, 0.0, 0.0, 0.0, 1.0)
+    x, y, z, w = quaternion_product(s * 0.0, s * 0.0, s * 1.0, c, 0.0, 0.0, 0.0, 1.0)
+    x, y, z, w = quaternion_product(x, y, z, w, 0.0, 0.0, 0.0, 1.0)
     quaternion_matrix(x, y, z, w, out)
 
 

@@ -218,6 +218,13 @@ def frame_jacobian(joints, frame_joint, oMf, J6, J, row, angular_only):
 
 
 @numba.njit(cache=True)
+def quaternion_product(ax, ay, az, aw, bx, by, bz, bw):
+    """a b (x, y, z, w), summed as Eigen's SSE2 quaternion product does."""
+    return ((aw * bx + ay * bz) - (az * by - ax * bw), (aw * by + ay * bw) + (az * bx - ax * bz),
+            (aw * bz - ay * bx) + (az * bw + ax * by), (aw * bw - ay * by) - (az * bz + ax * bx))
+
+
+@numba.njit(cache=True)
 def integrate(joints, q, dv, out):
     """out (nq,) = q (+) dv (nv,): the free flyer moved by the exponential of the twist dv[:6]
     (linear, angular; in the base frame), the revolute angles by dv (Pinocchio's integrate, with
@@ -263,10 +270,7 @@ def integrate(joints, q, dv, out):
         out[iq + 2] = (e2 + aw * u2 + (ax * u1 - ay * u0)) + q[iq + 2]
         # orientation: a b as Eigen's SSE2 quaternion product (its order of the sums), the sign
         # towards a, first-order renormalised with the squared norm summed as Eigen's packets do
-        rx = (aw * bx + ay * bz) - (az * by - ax * bw)
-        ry = (aw * by + ay * bw) + (az * bx - ax * bz)
-        rz = (aw * bz - ay * bx) + (az * bw + ax * by)
-        rw = (aw * bw - ay * by) - (az * bz + ax * bx)
+        rx, ry, rz, rw = quaternion_product(ax, ay, az, aw, bx, by, bz, bw)
         if (rx * ax + rz * az) + (ry * ay + rw * aw) < 0.0:
             rx, ry, rz, rw = -rx, -ry, -rz, -rw
         n2 = (rx * rx + rz * rz) + (ry * ry + rw * rw)
