@@ -313,6 +313,32 @@ def test_linf_with_more_directions_is_kkt_exact_and_moves_feet_along_them():
     assert dev.max() > 0.01
 
 
+def test_linf_per_direction_bounds_each_direction_by_its_own_w():
+    """(21) with one w per direction of S (``Gains.per_direction``): every solve of a pushed walk
+    satisfies the KKT conditions (1e-6, scaled) and keeps the ZMP in its boxes (1e-9 m); each w_b is
+    the largest |dV_jb| along its direction (to the solver's row tolerance, 1e-9 m: xi > 0 prices
+    any slack), and the push moves steps."""
+    lipm = Lipm()
+    gains = Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, per_direction=True)
+    pg = PatternGenerator(lipm, MpcParams(), gains, Gait(n_steps=8))
+    plant = LipmPlant(lipm, 5.3, [Push(np.array([0.0, PAPER_PUSH / 0.1, 0.0]), 0.5, 0.1)])
+    for k in range(pg.timeline.duration_samples + 10):
+        plan = pg.plan(k, plant.state)
+        assert plan.found, k
+        res = kkt_residual(plan.qp, plan.solution)
+        assert res["stationarity"] < 1e-6 and res["primal"] < 1e-9 and res["complementarity"] < 1e-6, (k, res)
+        m_v = len(plan.window.variable_steps)
+        if m_v:
+            assert plan.qp.n == 2 * lipm.N + 2 * m_v + 2
+            dV = plan.solution.x[2 * lipm.N : 2 * lipm.N + 2 * m_v].reshape(-1, 2)
+            w = plan.solution.x[2 * lipm.N + 2 * m_v :]
+            np.testing.assert_allclose(w, np.abs(dV).max(axis=0), atol=1e-9)
+            dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
+            assert zmp_violation(plan.window, plan.zmp, dF) < 1e-9, k
+        plant.integrate(k * lipm.T, plan.jerks[0])
+    assert np.linalg.norm(pg.planned - pg.reference, axis=1).max() > 0.01
+
+
 def test_linf_directions_must_span_the_plane():
     """Gains("linf") takes S = I by default and refuses fewer than two directions, non-unit ones,
     or directions that do not span the plane."""
@@ -330,8 +356,9 @@ def _eight():
 
 
 @pytest.mark.parametrize("gains", [Gains.paper("l1"), Gains.paper("linf"), Gains("l1", mu=1000.0, xi=4000.0, directions=_eight()),
-                                   Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, directions=_eight())],
-                         ids=["l1", "linf", "l1_eight", "linf_eight"])
+                                   Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, directions=_eight()),
+                                   Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, per_direction=True)],
+                         ids=["l1", "linf", "l1_eight", "linf_eight", "linf_per_direction"])
 def test_xi_bound_is_where_the_penalty_becomes_exact(gains):
     """Sec. V-E: at windows of a pushed walk, (20) or (21) with xi 1 % above the bound computed
     from the fixed-feet QP's multipliers keeps every step on its reference (1e-8 m: with eight

@@ -23,6 +23,8 @@ GAINS = {
     "linf": Gains.paper("linf"),
     "linf_eight": Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, directions=EIGHT),  # swing box as rows
     "l1_eight": Gains("l1", mu=1000.0, xi=4000.0, directions=EIGHT),  # dF sums several terms
+    "linf_per_direction": Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, per_direction=True),  # one w per axis
+    "linf_eight_per_direction": Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, directions=EIGHT, per_direction=True),
 }
 
 

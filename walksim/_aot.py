@@ -68,7 +68,7 @@ ENTRY_POINTS = {
     "walksim.planning.mpc.qp:general_qp":
         "(float64[:, ::1], float64[::1], float64[:, ::1], float64[:, ::1], float64[::1], float64[:, ::1],"
         " float64[:, ::1], boolean[::1], int64, float64[:, ::1], float64[:, ::1], float64[:, ::1], float64, float64,"
-        " float64, boolean, boolean, boolean)",
+        " float64, boolean, int64, boolean)",
     "walksim.planning.mpc.window:bound_swing_zone":
         "(float64[:, ::1], int64, int64, float64[:, ::1], boolean[::1], float64, float64)",
     "walksim.planning.mpc.window:window_arrays":

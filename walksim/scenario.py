@@ -122,6 +122,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
             "xi": Key("float", 8000.0, "Weight of w in (21) (the paper's Fig. 5: 4000, as in scenarios/paper.toml). One w bounds every coordinate of the window, so the plan stays on the references while the l1 norm of the cost's gradient over them is below xi, against each coordinate's below xi for l1: with 4000 the unpushed gaits of the walk envelope move steps by up to 10 mm on the ideal plant, with 8000 by none (docs/gait_envelope.md).", "", 0.0, 1e15),
             "nu": Key("float", 0.001, "Weight of w^2 in (21).", "", 0.0, 1e15),
             "directions": Key("directions", [[1, 0], [0, 1]], "Columns of S in (21) (the paper: S = I; more directions shape other norms).", size=2),
+            "per_direction": Key("bool", False, "One w per direction of S in (21) (the penalty is xi times the sum over the directions of the largest |dV| along each: for S = I, |dF_x|_inf + |dF_y|_inf over the window) instead of the paper's one w for the whole window, under which every coordinate below the largest costs only mu: docs/push_recovery.md, linf's free coordinates."),
         },
     },
     "sim": {
@@ -430,7 +431,7 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
         gains["l2"] = Gains("l2", mu=f["l2"]["mu"])
         gains["l1"] = Gains("l1", mu=f["l1"]["mu"], xi=f["l1"]["xi"], directions=np.array(f["l1"]["directions"]).T)
         gains["linf"] = Gains("linf", mu=f["linf"]["mu"], xi=f["linf"]["xi"], nu=f["linf"]["nu"],
-                              directions=np.array(f["linf"]["directions"]).T)
+                              directions=np.array(f["linf"]["directions"]).T, per_direction=f["linf"]["per_direction"])
     except ConfigError as exc:
         raise ScenarioError(f"{path}: formulations: {exc}") from None
     timeline = Timeline.build(gait, len(reference_footsteps(gait)), tail_samples=1)

@@ -28,15 +28,15 @@ def variable_inputs(objective, gains) -> tuple[np.ndarray, np.ndarray, np.ndarra
 
     Returns blocks (2, 2N, 2N): the scaled Z-space Hessian cost_scale H and its factor L^-1
     (``Objective.factor``); S (2, s) the directions of dF = S dV (I for ``l2``); weights (6,):
-    cost_scale times mu, xi and nu, and 1.0 / 0.0 for l1, linf and the swing box as rows
-    (``qp.build_general``'s flags).
+    cost_scale times mu, xi and nu, 1.0 / 0.0 for l1, the number of w of linf (``Gains.linf_groups``)
+    and 1.0 / 0.0 for the swing box as rows (``qp.build_general``'s flags).
     """
     form = gains.formulation
     scale = objective.cost_scale
     S = gains.directions if form in ("l1", "linf") else np.eye(2)
     swing_rows = form == "l1" or (form == "linf" and not np.array_equal(S, np.eye(2)))
     blocks = np.stack([scale * objective.H, objective.factor])  # scale * H: build_general's product
-    weights = np.array([scale * gains.mu, scale * gains.xi, scale * gains.nu, form == "l1", form == "linf", swing_rows],
+    weights = np.array([scale * gains.mu, scale * gains.xi, scale * gains.nu, form == "l1", gains.linf_groups, swing_rows],
                        dtype=np.float64)
     return blocks, np.ascontiguousarray(S, dtype=np.float64), weights
 
@@ -78,7 +78,7 @@ def solve_variable(per_sample, thetas, per_step_int, per_step, matrices, scalars
         g_block[e] = scale * g_block[e]
     H, g, C, l, u, lb, ub, Z_map, dF_map, factor, factor_ok = general_qp(
         blocks[0], g_block, blocks[1], np.eye(2 * N), np.zeros(2 * N), samples, coef, ff, swing, swing_box,
-        zone_table, S, weights[0], weights[1], weights[2], weights[3] != 0.0, weights[4] != 0.0, weights[5] != 0.0,
+        zone_table, S, weights[0], weights[1], weights[2], weights[3] != 0.0, int(weights[4]), weights[5] != 0.0,
     )
     n, m = g.shape[0], C.shape[0]
     if not factor_ok:  # a zero weight: solve_qp would factor H itself; left to the separate calls

@@ -103,6 +103,8 @@ class Gains:
         nu: weight of w^2 in (21).
         directions: (2, s) unit directions of S: for (20) s >= 3 spanning the plane positively
             (default {x, y, -x, -y}); for (21) s >= 2 spanning it (default S = I, the paper's).
+        per_direction: for (21), one w per direction of S (the term is the sum over the directions
+            of the largest |dV| along each) instead of the paper's one w for the whole window.
     """
 
     formulation: str = "fixed"
@@ -110,6 +112,14 @@ class Gains:
     xi: float = 0.0
     nu: float = 0.0
     directions: np.ndarray | None = None
+    per_direction: bool = False
+
+    @property
+    def linf_groups(self) -> int:
+        """How many w (21) has: 0 outside linf, 1 (the paper's), or one per direction of S."""
+        if self.formulation != "linf":
+            return 0
+        return self.directions.shape[1] if self.per_direction else 1
 
     def __post_init__(self) -> None:
         if self.formulation not in FORMULATIONS:

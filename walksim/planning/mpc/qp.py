@@ -13,7 +13,8 @@ with maps back to the quantities of the paper: ``Z = Z_map x + Z_offset`` (inter
 - ``l2`` (18): x = (Z, dF), penalty mu/2 |dF|^2.
 - ``l1`` (20): x = (Z, dV >= 0), dF_j = S dV_j, penalty mu/2 |dV|^2 + xi 1^T dV.
 - ``linf`` (21): x = (Z, dV, w), dF_j = S dV_j (S = I unless more directions are given),
-  -w <= dV <= w, penalty mu/2 |dV|^2 + nu/2 w^2 + xi w.
+  -w <= dV <= w, penalty mu/2 |dV|^2 + nu/2 w^2 + xi w; with ``Gains.per_direction`` one w_b
+  per direction b of S, -w_b <= dV_jb <= w_b, penalty mu/2 |dV|^2 + sum_b (nu/2 w_b^2 + xi w_b).
 
 In the formulations with general constraints an F-F sample is constrained to its exact swept box
 (``Window.hull_*`` and ``slab_*``: bounds plus one slab row) instead of a free theta, so that every
@@ -152,7 +153,7 @@ def build_general(
     H, g, C, l, u, lb, ub, Z_map, dF_map, factor, ok = _call_general_qp(
         scale * H_block, scale * g_block, factor_block, Z_block, Z_offset, window.samples, coef, window.ff,
         window.swing if feet else -1, window.swing_box, window.zone_table, S, scale * gains.mu, scale * gains.xi,
-        scale * gains.nu, form == "l1", form == "linf", swing_rows,
+        scale * gains.nu, form == "l1", gains.linf_groups, swing_rows,
     )
     if len(window.ff_rows):
         C, l, u = _with_polygon_rows(window.ff_rows, C, l, u, Z_block, Z_offset)
@@ -175,10 +176,11 @@ def _with_polygon_rows(ff_rows, C, l, u, Z_block, Z_offset):
 
 @numba.njit(cache=True)
 def general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef, ff, swing, swing_box, zones,
-                S, mu, xi, nu, is_l1, is_linf, swing_rows):
+                S, mu, xi, nu, is_l1, linf_groups, swing_rows):
     """(H, g, C, l, u, lb, ub, Z_map, dF_map, factor, factor_ok) of a formulation in Z or U.
 
-    x = (block (2N,), dV (s m_v,), w (0 or 1,)); Z = Z_block x[:2N] + Z_offset; dF_j = S dV_j.
+    x = (block (2N,), dV (s m_v,), w (linf_groups,)); Z = Z_block x[:2N] + Z_offset; dF_j = S dV_j;
+    with one w (the paper's (21)) it bounds every dV_jb, with s of them w_b bounds dV_jb.
     """
     yaw, centre = samples[:, YAW], samples[:, CENTRE : CENTRE + 2]
     box_lo, box_hi = samples[:, HULL_LO : HULL_LO + 2], samples[:, HULL_HI : HULL_HI + 2]
@@ -188,13 +190,13 @@ def general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef,
     m_v = coef.shape[1]
     s = S.shape[1]
     n_foot = s * m_v
-    n_w = 1 if is_linf and m_v > 0 else 0
+    n_w = linf_groups if m_v > 0 else 0
     n = 2 * N + n_foot + n_w
     i_w = 2 * N + n_foot
     ffs = np.flatnonzero(ff)
     n_z = zones.shape[0] if m_v > 0 else 0
     has_swing_rows = swing_rows and swing >= 0 and m_v > 0
-    m = 2 * N + ffs.shape[0] + (2 if has_swing_rows else 0) + 2 * n_foot * n_w + 2 * n_z
+    m = 2 * N + ffs.shape[0] + (2 if has_swing_rows else 0) + (2 * n_foot if n_w else 0) + 2 * n_z
     inf = np.inf
 
     H = np.zeros((n, n))
@@ -207,9 +209,9 @@ def general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef,
     for e in range(n_foot):
         H[2 * N + e, 2 * N + e] = mu
         g[2 * N + e] = xi if is_l1 else 0.0
-    if n_w:
-        H[i_w, i_w] = nu
-        g[i_w] = xi
+    for q in range(n_w):
+        H[i_w + q, i_w + q] = nu
+        g[i_w + q] = xi
     for e in range(2 * N, n):
         if H[e, e] > 0.0:
             factor[e, e] = 1.0 / np.sqrt(H[e, e])
@@ -219,8 +221,8 @@ def general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef,
     ub = np.full(n, inf)
     if is_l1:
         lb[2 * N : i_w] = 0.0
-    if n_w:
-        lb[i_w] = 0.0
+    for q in range(n_w):
+        lb[i_w + q] = 0.0
     Z_map = np.zeros((2 * N, n))
     Z_map[:, : 2 * N] = Z_block
     dF_map = np.zeros((2 * m_v, n))
@@ -271,11 +273,12 @@ def general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef,
             for a in range(2):
                 lb[2 * N + 2 * swing + a] = swing_lo[a]
                 ub[2 * N + 2 * swing + a] = swing_hi[a]
-    if n_w:  # -w <= dV_e <= w
+    if n_w:  # -w <= dV_e <= w, with w that of dV_e's direction if there are several
         for e in range(n_foot):
-            C[row, 2 * N + e], C[row, i_w] = 1.0, -1.0
+            i_e = i_w + (0 if n_w == 1 else e % s)
+            C[row, 2 * N + e], C[row, i_e] = 1.0, -1.0
             l[row], u[row] = -inf, 0.0
-            C[row + 1, 2 * N + e], C[row + 1, i_w] = 1.0, 1.0
+            C[row + 1, 2 * N + e], C[row + 1, i_e] = 1.0, 1.0
             l[row + 1], u[row + 1] = 0.0, inf
             row += 2
     # Safety zones (13): lo <= R_z^T (F_next - F_prev) <= hi.

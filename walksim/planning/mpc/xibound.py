@@ -17,7 +17,8 @@ with Z* the fixed-feet optimum. The quadratic terms mu, nu have no gradient at d
 is optimal in (20) exactly when xi >= max_j max_b s_b^T lambda_j (the dual of the gauge of S: the
 l-infinity norm of lambda for S = {x, y, -x, -y}), and in (21) exactly when
 xi >= sum_j |S^T lambda_j|_1 (the dual of the l-infinity norm of dV over the whole window: the
-l1 norm of lambda for S = I). Strictly above the bound the steps do not move; below it they do.
+l1 norm of lambda for S = I); with one w per direction of S (``Gains.per_direction``), exactly
+when xi >= max_b sum_j |s_b^T lambda_j|. Strictly above the bound the steps do not move; below it they do.
 
 dF = 0 may be infeasible (the landing point of the step in swing has already moved farther from
 its reference than it may move back in one period, or a safety zone (13) excludes it): then no
@@ -88,6 +89,8 @@ def dual_norm(gains: Gains, multipliers: np.ndarray) -> float:
     along = multipliers @ gains.directions  # (m_v, s): s_b^T lambda_j
     if gains.formulation == "l1":
         return float(max(along.max(), 0.0))
+    if gains.per_direction:
+        return float(np.abs(along).sum(axis=0).max())
     return float(np.abs(along).sum())
 
 
