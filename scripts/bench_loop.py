@@ -8,7 +8,10 @@ time is printed separately: it is paid once per process), and prints:
 
 - the real-time factor (simulated over wall seconds) of ``--repeats`` plain runs (median), with
   physics (the plant's step), MPC (the pattern generator's re-plans) and IK as the result's
-  ``timing`` has them, and the rest of the control tick;
+  ``timing`` has them, and the rest of the control tick. Each run's wall time includes its
+  set-up (the model's load, the controller's construction and the first tick: ``timing``'s
+  ``setup_s``), paid once per run; ``loop only`` is the factor of the ticks after it (``timing``'s
+  ``loop_realtime_factor``), what a longer run approaches;
 - one more run with every part of the tick timed apart (``Parts``: each method's own time,
   without the parts it calls), per simulated second: physics (``mj_step`` alone), sensing (the
   soles' contacts and the measurement the plant builds after its steps), estimate (the
@@ -138,7 +141,11 @@ def main() -> None:
     print(f"{'part':<14}{'ms per simulated s':>20}{'share':>8}")
     for name, seconds in (("physics", t["physics_s"]), ("MPC", t["mpc_s"]), ("IK", t["ik_s"]), ("rest", other)):
         print(f"{name:<14}{seconds / sim * 1e3:>20.1f}{seconds / wall * 100:>7.0f}%")
-    print(f"real-time factor {sim / wall:.1f} (wall {wall:.2f} s; runs {', '.join(f'{r.sim_time / r.wall_time:.1f}' for r in runs)})")
+    loop = t.get("loop_realtime_factor")  # (None for a run of one tick; older checkouts lack it)
+    loop_only = "" if loop is None else (f"; loop only {loop:.1f} (set-up {t['setup_s']:.3f} s per run: the model, "
+                                         f"the controller, the first tick)")
+    factors = ", ".join(f"{r.sim_time / r.wall_time:.1f}" for r in runs)
+    print(f"real-time factor {sim / wall:.1f} (wall {wall:.2f} s; runs {factors}){loop_only}")
 
     parts = Parts().install()
     try:
