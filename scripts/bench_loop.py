@@ -6,6 +6,8 @@
 Runs the scenario without logging, after a short first run that loads the compiled kernels (its
 time is printed separately: it is paid once per process), and prints:
 
+- which kernels ran (``walksim._aot.status()``): ``compiled`` (the ahead-of-time extension), or
+  why numba's JIT ran instead (``stale: ...``, ``disabled (WALKSIM_AOT=0)``, ``not built``);
 - the real-time factor (simulated over wall seconds) of ``--repeats`` plain runs (median), with
   physics (the plant's step), MPC (the pattern generator's re-plans) and IK as the result's
   ``timing`` has them, and the rest of the control tick. Each run's wall time includes its
@@ -131,6 +133,12 @@ def main() -> None:
     # A first short run loads the compiled kernels (numba's cache; compiles them if it is empty).
     warm = simulate(load_scenario(args.scenario, [*args.set, "duration=0.5"], pushes=False), args.formulation, push=False)
     print(f"first run in this process (loads or compiles the kernels): {warm.wall_time:.2f} s wall for 0.5 s")
+    try:
+        from walksim._aot import status
+    except ImportError:  # (an older checkout)
+        pass
+    else:
+        print(f"kernels: {status()}")
     scenario = load_scenario(args.scenario, [*args.set, f"duration={args.seconds}"], pushes=False)
     runs = [simulate(scenario, args.formulation, push=False) for _ in range(args.repeats)]
     result = sorted(runs, key=lambda r: r.wall_time)[len(runs) // 2]

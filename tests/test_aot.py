@@ -32,6 +32,7 @@ def test_every_entry_point_is_a_kernel_with_a_parseable_signature():
 def test_an_extension_is_used_only_if_built_from_the_loaded_sources(monkeypatch):
     """A checkout edited after its build (another digest) or WALKSIM_AOT=0 falls back to the dispatchers."""
     current = _aot.digest_value(_kernel_cache.package_digest())
+    monkeypatch.setattr(_aot, "_status", _aot._status)  # (restored with _loaded)
     for digest, env, used in ((current, "1", True), (current ^ 1, "1", False), (current, "0", False)):
         fake = types.ModuleType("walksim._kernels")
         fake.digest = lambda d=digest: d
@@ -39,6 +40,59 @@ def test_an_extension_is_used_only_if_built_from_the_loaded_sources(monkeypatch)
         monkeypatch.setenv("WALKSIM_AOT", env)
         monkeypatch.setattr(_aot, "_loaded", False)
         assert (_aot._extension() is fake) == used, (digest == current, env)
+
+
+def test_the_status_says_why_the_extension_is_not_used(monkeypatch, tmp_path, capsys):
+    """``status`` names the fallback (nothing rebuilt: the digest of the sources is changed), and
+    ``walksim --version`` prints it on stdout, nothing on stderr."""
+    from walksim.app.cli import main
+
+    monkeypatch.setattr(_aot, "_status", _aot._status)  # (restored with _loaded)
+    fake = types.ModuleType("walksim._kernels")
+    built_from = _aot.digest_value(_kernel_cache.package_digest())  # these sources
+    fake.digest = lambda: built_from
+    monkeypatch.setitem(sys.modules, "walksim._kernels", fake)
+    for env, status in (("1", "compiled"), ("0", "disabled (WALKSIM_AOT=0)")):
+        monkeypatch.setenv("WALKSIM_AOT", env)
+        monkeypatch.setattr(_aot, "_loaded", False)
+        assert _aot.status() == status
+    monkeypatch.setenv("WALKSIM_AOT", "1")
+    monkeypatch.setattr(_aot, "_loaded", False)
+    monkeypatch.setattr(_kernel_cache, "package_digest", lambda: "f" * 40)  # an edited kernel source
+    assert _aot.status().startswith("stale: ") and _aot._extension() is None
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    out = capsys.readouterr()
+    assert exit_.value.code == 0 and out.err == ""
+    assert out.out.splitlines()[1] == f"kernels: {_aot.status()}"
+
+    # A stale extension file: its name and the digest's files newer than it (in a package made
+    # here: its _aot.py and one kernel module), or its path if it is not the package's.
+    package = tmp_path / "walksim"
+    package.mkdir()
+    (package / "_aot.py").write_text("")
+    (package / "kernels.py").write_text("import numba\n\n@numba.njit\ndef f():\n    return 1\n")
+    (package / "other.py").write_text("")
+    built = package / "_kernels.so"
+    built.write_bytes(b"")
+    for old in (built, package / "other.py"):
+        os.utime(old, (0, 0))
+    fake.__file__ = str(built)
+    monkeypatch.setattr(_aot, "__file__", str(package / "_aot.py"))
+    monkeypatch.setattr(_aot, "_loaded", False)
+    assert _aot.status() == "stale: _kernels.so built from other kernel sources (newer than it: _aot.py, kernels.py)"
+    fake.__file__ = str(tmp_path / "_kernels.so")
+    monkeypatch.setattr(_aot, "_loaded", False)
+    assert _aot.status() == f"stale: {tmp_path / '_kernels.so'} built from other kernel sources (another checkout's)"
+
+    monkeypatch.setitem(sys.modules, "walksim._kernels", None)  # (import raises ModuleNotFoundError)
+    monkeypatch.setattr(_aot, "_loaded", False)
+    assert _aot.status() == "not built"
+    monkeypatch.delitem(sys.modules, "walksim._kernels")
+    monkeypatch.setattr(sys.modules["walksim"], "__path__", [str(package)])  # finds the empty _kernels.so first
+    monkeypatch.setattr(_aot, "_loaded", False)
+    assert _aot.status().startswith(f"not loadable: {built}")
 
 
 def test_without_the_extension_a_call_compiles_the_entry_points_signature_only():

@@ -8,6 +8,8 @@ missing (numba without ``numba.pycc``, a build that skipped it), was built from 
 sources than the ones loaded (an edited checkout: its digest is that of the kernel sources,
 ``_kernel_cache.kernel_digest``, so a stale extension is never used), or ``WALKSIM_AOT=0`` is set.
 The dispatcher then compiles on the first call into the kernel cache, as without the extension.
+That fallback is silent (no warning in a run); ``status()`` says which it was and why
+(``walksim --version`` and ``scripts/bench_loop.py`` print it).
 
 Kernels call one another as numba dispatchers; only the calls from Python go through here.
 """
@@ -104,25 +106,62 @@ def digest_value(digest: str) -> int:
 
 
 _loaded: object | None | bool = False  # False: not looked for yet
+_status = ""  # why _loaded is what it is (``status``), set with it
 
 
 def _extension():
     """The extension module if it was built from the kernel sources loaded now and
     ``WALKSIM_AOT`` is not ``0``, else None."""
-    global _loaded
+    global _loaded, _status
     if _loaded is False:
         from ._kernel_cache import package_digest
 
         module = None
-        if os.environ.get("WALKSIM_AOT", "1") != "0":
+        if os.environ.get("WALKSIM_AOT", "1") == "0":
+            _status = "disabled (WALKSIM_AOT=0)"
+        else:
             try:
                 module = importlib.import_module(f"walksim.{EXTENSION}")
-            except ImportError:
-                pass
-        if module is not None and module.digest() != digest_value(package_digest()):
-            module = None
+            except ModuleNotFoundError as exc:
+                _status = "not built" if exc.name == f"walksim.{EXTENSION}" else f"not loadable: {exc}"
+            except ImportError as exc:  # (a file for another Python, an undefined symbol)
+                _status = f"not loadable: {exc}"
+        if module is not None:
+            if module.digest() == digest_value(package_digest()):
+                _status = "compiled"
+            else:
+                _status = f"stale: {_stale(module)}"
+                module = None
         _loaded = module
     return _loaded
+
+
+def _stale(module) -> str:
+    """What a stale extension ``module`` is: its file and, if it is this package's, the files of
+    the digest modified after it (a hint: the extension records the digest of them all, not of
+    each). An editable install can find another checkout's (setuptools' finder, when this one has
+    none); its files' times say nothing of this checkout's."""
+    from ._kernel_cache import digested_files
+
+    path = getattr(module, "__file__", None)
+    if path is None:
+        return f"walksim.{EXTENSION} built from other kernel sources"
+    path, package = Path(path).resolve(), Path(__file__).resolve().parent
+    if path.parent != package:
+        return f"{path} built from other kernel sources (another checkout's)"
+    built = path.stat().st_mtime
+    newer = [p.relative_to(package).as_posix() for p in digested_files(package) if p.stat().st_mtime > built]
+    if len(newer) > 3:
+        newer[3:] = [f"{len(newer) - 3} more"]
+    return f"{path.name} built from other kernel sources" + (f" (newer than it: {', '.join(newer)})" if newer else "")
+
+
+def status() -> str:
+    """Which kernels Python calls: ``compiled`` (the extension's), or why the numba dispatchers
+    instead: ``stale: ...`` (built from other kernel sources than these; ``scripts/build_kernels.py``
+    rebuilds it), ``disabled (WALKSIM_AOT=0)``, ``not built``, or ``not loadable: <error>``."""
+    _extension()
+    return _status
 
 
 class _FirstCall:

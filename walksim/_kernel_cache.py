@@ -82,12 +82,18 @@ def kernel_sources(package: Path) -> list[Path]:
     return sorted(modules[m] for m in seen)
 
 
-def kernel_digest(package: Path) -> str:
-    """The sha1 (hex) of the relative path and contents of the kernel sources (``kernel_sources``)
-    under ``package`` and of its ``_aot.py`` (the entry points' signatures), if any."""
-    digest = hashlib.sha1()
+def digested_files(package: Path) -> list[Path]:
+    """The files ``kernel_digest`` hashes: the kernel sources (``kernel_sources``) under
+    ``package`` and its ``_aot.py`` (the entry points' signatures), if any. Sorted."""
     aot = [package / "_aot.py"] if (package / "_aot.py").exists() else []
-    for path in sorted({*kernel_sources(package), *aot}):
+    return sorted({*kernel_sources(package), *aot})
+
+
+def kernel_digest(package: Path) -> str:
+    """The sha1 (hex) of the relative path and contents of the files under ``package`` that the
+    compiled kernels depend on (``digested_files``)."""
+    digest = hashlib.sha1()
+    for path in digested_files(package):
         digest.update(str(path.relative_to(package)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()

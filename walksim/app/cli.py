@@ -57,6 +57,20 @@ stops every run and keeps the finished cells) --resume goes on from it, skipping
 without --resume a sweep starts OUT.cells.jsonl afresh."""
 
 
+class _Version(argparse.Action):
+    """``--version``: the version and which kernels run (``walksim._aot.status``), looked up only
+    when asked."""
+
+    def __init__(self, option_strings, dest, help=None):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from .._aot import status
+
+        print(f"walksim {__version__}\nkernels: {status()}")
+        parser.exit()
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="walksim",
@@ -64,7 +78,7 @@ def _parser() -> argparse.ArgumentParser:
         epilog=EXAMPLES,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--version", action="version", version=f"walksim {__version__}")
+    p.add_argument("--version", action=_Version, help="show the version and which kernels run, and exit")
     sub = p.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser(
