@@ -1,6 +1,6 @@
 """Record every shipped scenario with every formulation, and compare two such records.
 
-    python scripts/compare_runs.py record OUT.json [--jobs N]
+    python scripts/compare_runs.py record OUT.json [--jobs N] [--set KEY=VALUE ...]
     python scripts/compare_runs.py compare BEFORE.json AFTER.json [--tol 1e-9]
 
 A refactor or a speed-up must not change behaviour: record on the code before the change, record
@@ -10,6 +10,12 @@ actual, touch-down time). ``compare`` prints one line per run that differs and a
 exits 1 when an outcome or fall time differs, or a footstep or the ZMP margin moves by more than
 ``--tol`` metres, or a touch-down time (or, where both records have it, a contact time) by more than ``--tol`` seconds (an early touch-down's time
 is a sum of control periods, whose last bit depends on how it is summed).
+
+``--set KEY=VALUE`` (repeatable, as ``walksim run``'s) overrides every scenario's option (a
+key that a scenario rejects stops the record before any run, status 2), to check a change
+beyond the defaults. The record holds the sets (``{"sets": [...], "runs": [...]}``; a record
+from before the option is the bare list of runs, with no sets), and ``compare`` refuses two
+records made with different sets, in order (one line, status 2).
 """
 
 from __future__ import annotations
@@ -26,11 +32,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _run(job: tuple[str, str]) -> dict:
+def _run(job: tuple[str, str, list[str]]) -> dict:
     import walksim
 
-    path, formulation = job
-    scenario = walksim.load_scenario(path)
+    path, formulation, sets = job
+    scenario = walksim.load_scenario(path, sets)
     result = walksim.simulate(scenario, formulation)
     d = result.to_dict()
     return {
@@ -42,13 +48,29 @@ def _run(job: tuple[str, str]) -> dict:
     }
 
 
-def record(out: str, jobs: int | None) -> None:
+def record(out: str, jobs: int | None, sets: list[str]) -> int:
+    from walksim import WalksimError, load_scenario
+
     files = sorted((ROOT / "scenarios").glob("*.toml"))
-    work = [(str(f), form) for f in files for form in ("fixed", "l2", "l1", "linf")]
+    try:
+        for f in files:  # (a set that a scenario rejects, before any run)
+            load_scenario(f, sets)
+    except WalksimError as exc:
+        print(f"compare_runs: error: {exc}", file=sys.stderr)
+        return 2
+    work = [(str(f), form, sets) for f in files for form in ("fixed", "l2", "l1", "linf")]
     with ProcessPoolExecutor(max_workers=jobs or os.cpu_count() or 1) as pool:
         runs = list(pool.map(_run, work))
-    Path(out).write_text(json.dumps(runs, indent=1))
-    print(f"recorded {len(runs)} runs of {len(files)} scenarios to {out}")
+    Path(out).write_text(json.dumps({"sets": sets, "runs": runs}, indent=1))
+    with_sets = f" with --set {' '.join(sets)}" if sets else ""
+    print(f"recorded {len(runs)} runs of {len(files)} scenarios{with_sets} to {out}")
+    return 0
+
+
+def _load(path: str) -> tuple[list[str], list[dict]]:
+    """A record's sets and runs (a record from before ``--set``: a list of runs, no sets)."""
+    doc = json.loads(Path(path).read_text())
+    return ([], doc) if isinstance(doc, list) else (doc["sets"], doc["runs"])
 
 
 def _differences(a: dict, b: dict, tol: float) -> tuple[list[str], float]:
@@ -79,8 +101,13 @@ def _differences(a: dict, b: dict, tol: float) -> tuple[list[str], float]:
 
 
 def compare(before: str, after: str, tol: float) -> int:
-    a = {(r["scenario"], r["formulation"]): r for r in json.loads(Path(before).read_text())}
-    b = {(r["scenario"], r["formulation"]): r for r in json.loads(Path(after).read_text())}
+    (sets_a, runs_a), (sets_b, runs_b) = _load(before), _load(after)
+    if sets_a != sets_b:
+        print(f"compare_runs: error: records made with different --set: {before} {sets_a or 'none'}, "
+              f"{after} {sets_b or 'none'}", file=sys.stderr)
+        return 2
+    a = {(r["scenario"], r["formulation"]): r for r in runs_a}
+    b = {(r["scenario"], r["formulation"]): r for r in runs_b}
     bad, worst = 0, 0.0
     for key in sorted(a.keys() | b.keys()):
         if key not in a or key not in b:
@@ -104,14 +131,15 @@ def main() -> int:
     r = sub.add_parser("record")
     r.add_argument("out")
     r.add_argument("--jobs", type=int)
+    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="scenario override of every run (repeatable), kept in the record")
     c = sub.add_parser("compare")
     c.add_argument("before")
     c.add_argument("after")
     c.add_argument("--tol", type=float, default=1e-9)
     args = p.parse_args()
     if args.command == "record":
-        record(args.out, args.jobs)
-        return 0
+        return record(args.out, args.jobs, args.set)
     return compare(args.before, args.after, args.tol)
 
 
