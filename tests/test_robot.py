@@ -188,3 +188,43 @@ def test_each_load_has_its_own_models_equal_to_a_fresh_compile(tmp_path):
     assert "<option" not in text  # (the option added below is the edit)
     scene.write_text(text.replace("</mujoco>", '  <option timestep="0.004"/>\n</mujoco>'))
     assert Robot.load(str(copy)).mj_model.opt.timestep == 0.004
+
+
+def test_a_file_outside_the_folder_that_the_model_includes_is_part_of_its_cache_key(tmp_path):
+    """A model folder whose scene.xml includes a file outside it: an edit of that file (of the
+    same size) is compiled again, as an edit inside the folder is."""
+    import shutil
+
+    from walksim.resources import model_folder
+
+    folder = tmp_path / "robots" / "nao_scale"
+    shutil.copytree(model_folder("nao_scale"), folder)
+    shared = tmp_path / "shared" / "option.xml"
+    shared.parent.mkdir()
+    shared.write_text('<mujoco><option timestep="0.002"/></mujoco>\n')
+    scene = folder / "scene.xml"
+    scene.write_text(scene.read_text().replace("</mujoco>", '  <include file="../../shared/option.xml"/>\n</mujoco>'))
+    assert Robot.load(str(folder)).mj_model.opt.timestep == 0.002
+    shared.write_text('<mujoco><option timestep="0.004"/></mujoco>\n')
+    assert Robot.load(str(folder)).mj_model.opt.timestep == 0.004
+
+
+def test_the_key_names_the_asset_files_outside_the_folder(tmp_path):
+    """Meshes under a <compiler meshdir> outside the folder, a cube texture's faces, an absolute
+    path: each named file is stamped (none inside the folder, which _folder_stamp stamps)."""
+    from walksim.plants.robot import _outside_stamp
+
+    folder, meshes = tmp_path / "bot", tmp_path / "meshes"
+    folder.mkdir()
+    meshes.mkdir()
+    (meshes / "foot.stl").write_bytes(b"solid")
+    (tmp_path / "up.png").write_bytes(b"png")
+    (folder / "scene.xml").write_text('<mujoco>\n  <include file="bot.xml"/>\n</mujoco>\n')
+    (folder / "bot.xml").write_text(
+        '<mujoco>\n  <compiler meshdir="../meshes"/>\n  <asset>\n    <mesh name="foot" file="foot.stl"/>\n'
+        f'    <texture type="cube" fileup="{tmp_path / "up.png"}" fileleft=\'left.png\'/>\n  </asset>\n</mujoco>\n')
+    stamp = dict(_outside_stamp(folder))
+    assert stamp[str(meshes / "foot.stl")] == (5, (meshes / "foot.stl").stat().st_mtime_ns)
+    assert stamp[str(tmp_path / "up.png")][0] == 3
+    assert stamp[str(meshes / "left.png")] is None  # (a name with no file: a file made there is another model)
+    assert not any(path.startswith(str(folder) + "/") for path in stamp)

@@ -10,6 +10,8 @@ expects it (the angular velocity is in the base frame in both).
 from __future__ import annotations
 
 import copy
+import os
+import re
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -23,10 +25,16 @@ from ..resources import model_folder, robot_file
 SOLE_FRAMES = {"left": "l_sole", "right": "r_sole"}  # side -> the sole's site and geom
 
 
-# Robot.load's compiled models, by _folder_stamp: MuJoCo's compiler and Pinocchio's MJCF parser
+# Robot.load's compiled models, by _model_stamp: MuJoCo's compiler and Pinocchio's MJCF parser
 # took about 2 ms of every run's set-up; a copy of each takes a tenth of that.
 _COMPILED: dict[tuple, tuple[mujoco.MjModel, pin.Model, list[str]]] = {}
 _COMPILED_MAX = 16
+# In an MJCF file: a file* attribute and a *dir one (2: the value; each pattern starts with its
+# literal, which re finds fast), and the name of the element an attribute is in (1).
+_FILE = re.compile(r"""file\w*\s*=\s*(["'])(.*?)\1""", re.DOTALL)
+_DIR = re.compile(r"""dir\s*=\s*(["'])(.*?)\1""", re.DOTALL)
+_ELEMENT = re.compile(r"<\s*([\w:-]+)")
+_ASSET_DIRS = ("mesh", "texture", "asset")  # <compiler>'s meshdir, texturedir, assetdir
 
 
 def _folder_stamp(folder: Path) -> tuple:
@@ -35,6 +43,47 @@ def _folder_stamp(folder: Path) -> tuple:
     folder = folder.resolve()
     files = sorted(p for p in folder.rglob("*") if p.is_file())
     return (str(folder), *((str(p.relative_to(folder)), st.st_size, st.st_mtime_ns) for p in files for st in [p.stat()]))
+
+
+def _outside_stamp(folder: Path) -> tuple:
+    """The files outside the model folder that its MJCF files can name, stamped as
+    ``_folder_stamp`` stamps the folder's (path, size, modification time [ns]; None for a name
+    with no file). The MJCF files read are ``scene.xml``, the robot file and, transitively, the
+    files their ``include`` and ``model`` elements name; a named file is any ``file*`` attribute's
+    (an include, a mesh, a texture's faces, a height field, a skin), resolved against every folder
+    MuJoCo or Pinocchio could take it from (the model folder's, the naming file's, each with or
+    without a ``<compiler>`` asset folder): more files than are read, never fewer. (Found by
+    patterns, not an XML parser, which took longer than the copy of a compiled model: a name in
+    a comment only adds a file.)"""
+    join, norm = os.path.join, os.path.normpath
+    top = str(folder.resolve())
+    todo, read, names, dirs = [join(top, "scene.xml"), join(top, robot_file(folder).name)], set(), set(), {""}
+    while todo:
+        path = norm(todo.pop())
+        if path in read or not os.path.isfile(path):
+            continue
+        read.add(path)
+        with open(path, errors="replace") as f:
+            text = f.read()
+        dirs.update(m[2] for m in _DIR.finditer(text) if text.endswith(_ASSET_DIRS, 0, m.start()))
+        for m in _FILE.finditer(text):
+            names.add(m[2])
+            element = _ELEMENT.match(text, text.rfind("<", 0, m.start()))
+            if element is not None and element[1] in ("include", "model"):
+                todo.extend(join(base, m[2]) for base in (top, os.path.dirname(path)))
+    bases = {top, *(os.path.dirname(p) for p in read)}
+    candidates = {norm(join(base, d, name)) for name in names for base in bases for d in dirs} | read
+    stamp = []
+    for path in sorted(c for c in candidates if os.path.commonpath((c, top)) != top):
+        st = os.stat(path) if os.path.isfile(path) else None
+        stamp.append((path, None if st is None else (st.st_size, st.st_mtime_ns)))
+    return tuple(stamp)
+
+
+def _model_stamp(folder: Path) -> tuple:
+    """What ``Robot.load`` compiles a model folder from: its files (``_folder_stamp``) and those
+    outside it that its MJCF files name (``_outside_stamp``)."""
+    return _folder_stamp(folder) + _outside_stamp(folder)
 
 
 def model_dir(name: str) -> Path:
@@ -61,9 +110,10 @@ class Robot:
     @classmethod
     def load(cls, name: str = "nao_scale") -> "Robot":
         """The shipped model ``name``, or the model folder at the path ``name``: its own copies of
-        the two models, compiled once per process while the folder's files are unchanged."""
+        the two models, compiled once per process while the files they are compiled from are
+        unchanged (the folder's and those outside it that its MJCF files name: ``_model_stamp``)."""
         folder = model_dir(name)
-        key = _folder_stamp(folder)
+        key = _model_stamp(folder)
         compiled_models = _COMPILED.get(key)
         if compiled_models is None:
             mj_model = mujoco.MjModel.from_xml_path(str(folder / "scene.xml"))
