@@ -6,9 +6,14 @@
 Runs the scenario without logging, after a short first run that loads the compiled kernels (its
 time is printed separately: it is paid once per process), and prints:
 
+- which kernels ran (``walksim._aot.status()``): ``compiled`` (the ahead-of-time extension), or
+  why numba's JIT ran instead (``stale: ...``, ``disabled (WALKSIM_AOT=0)``, ``not built``);
 - the real-time factor (simulated over wall seconds) of ``--repeats`` plain runs (median), with
   physics (the plant's step), MPC (the pattern generator's re-plans) and IK as the result's
-  ``timing`` has them, and the rest of the control tick;
+  ``timing`` has them, and the rest of the control tick. Each run's wall time includes its
+  set-up (the model's load, the controller's construction and the first tick: ``timing``'s
+  ``setup_s``), paid once per run; ``loop only`` is the factor of the ticks after it (``timing``'s
+  ``loop_realtime_factor``), what a longer run approaches;
 - one more run with every part of the tick timed apart (``Parts``: each method's own time,
   without the parts it calls), per simulated second: physics (``mj_step`` alone), sensing (the
   soles' contacts and the measurement the plant builds after its steps), estimate (the
@@ -128,6 +133,12 @@ def main() -> None:
     # A first short run loads the compiled kernels (numba's cache; compiles them if it is empty).
     warm = simulate(load_scenario(args.scenario, [*args.set, "duration=0.5"], pushes=False), args.formulation, push=False)
     print(f"first run in this process (loads or compiles the kernels): {warm.wall_time:.2f} s wall for 0.5 s")
+    try:
+        from walksim._aot import status
+    except ImportError:  # (an older checkout)
+        pass
+    else:
+        print(f"kernels: {status()}")
     scenario = load_scenario(args.scenario, [*args.set, f"duration={args.seconds}"], pushes=False)
     runs = [simulate(scenario, args.formulation, push=False) for _ in range(args.repeats)]
     result = sorted(runs, key=lambda r: r.wall_time)[len(runs) // 2]
@@ -138,7 +149,11 @@ def main() -> None:
     print(f"{'part':<14}{'ms per simulated s':>20}{'share':>8}")
     for name, seconds in (("physics", t["physics_s"]), ("MPC", t["mpc_s"]), ("IK", t["ik_s"]), ("rest", other)):
         print(f"{name:<14}{seconds / sim * 1e3:>20.1f}{seconds / wall * 100:>7.0f}%")
-    print(f"real-time factor {sim / wall:.1f} (wall {wall:.2f} s; runs {', '.join(f'{r.sim_time / r.wall_time:.1f}' for r in runs)})")
+    loop = t.get("loop_realtime_factor")  # (None for a run of one tick; older checkouts lack it)
+    loop_only = "" if loop is None else (f"; loop only {loop:.1f} (set-up {t['setup_s']:.3f} s per run: the model, "
+                                         f"the controller, the first tick)")
+    factors = ", ".join(f"{r.sim_time / r.wall_time:.1f}" for r in runs)
+    print(f"real-time factor {sim / wall:.1f} (wall {wall:.2f} s; runs {factors}){loop_only}")
 
     parts = Parts().install()
     try:
