@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 
 from walksim.resources import scenarios_dir
-from walksim.control.swing import min_jerk
+from walksim.control.swing import cubic, min_jerk
 from walksim.errors import ScenarioError
 from walksim.planning.footsteps import DS, SS, Gait, Timeline
 from walksim.planning.lipm import Lipm
 from walksim.planning.mpc.params import Gains, MpcParams
 from walksim.planning.mpc.qp import build_qp
 from walksim.planning.pattern_generator import PatternGenerator
-from walksim.planning.timing import TimingBounds, peak_speed_factor, plan_cost, swing_fraction
+from walksim.planning.timing import TimingBounds, peak_slope, plan_cost, swing_fraction
 from walksim.scenario import load_scenario
 from walksim.simulate import simulate
 
@@ -77,14 +77,15 @@ def test_swing_fraction_continues_from_the_retiming_and_lands_at_the_new_time():
     assert swing_fraction(0.66, 0.4, land, (t0, s0)) == pytest.approx(s0 + (1 - s0) * 0.5, abs=1e-12)
 
 
+@pytest.mark.parametrize("profile", [min_jerk, cubic])
 @pytest.mark.parametrize("s0", [0.0, 0.2, 0.5, 0.7, 0.95, 1.0])
-def test_peak_speed_factor_is_the_largest_slope_of_the_rest_of_the_minimum_jerk(s0):
+def test_peak_slope_is_the_largest_slope_of_the_rest_of_the_profile(s0, profile):
     s = np.linspace(s0, 1.0, 20001)
     h = 1e-6
-    slope = (np.array([min_jerk(x + h) for x in s]) - np.array([min_jerk(x - h) for x in s])) / (2 * h)
+    slope = (np.array([profile(x + h) for x in s]) - np.array([profile(x - h) for x in s])) / (2 * h)
     inside = (s > h) & (s < 1 - h)
     expected = slope[inside].max() if inside.any() else 0.0
-    assert peak_speed_factor(s0) == pytest.approx(expected, abs=1e-6)
+    assert peak_slope(profile.__name__, s0) == pytest.approx(expected, abs=1e-6)
 
 
 @pytest.mark.parametrize("formulation", ["fixed", "l2"])

@@ -81,7 +81,7 @@ class WalkingController:
         origin = (feet["left"][:2] + feet["right"][:2]) / 2
         mpc = scenario.mpc
         timing = (TimingBounds(mpc.min_single_support, mpc.max_timing_shift, mpc.timing_hysteresis,
-                               swing_sole_speed(robot, q0)) if mpc.step_timing else None)
+                               swing_sole_speed(robot, q0), scenario.sim.swing_profile) if mpc.step_timing else None)
         self.pg = PatternGenerator(self.lipm, mpc, scenario.gains[formulation], scenario.gait,
                                    origin_in_world=origin, xi_bound=scenario.sim.xi_bound, timing=timing)
         self.footholds = self.pg.footholds
@@ -278,7 +278,7 @@ class WalkingController:
             if self.sim.landing_delay > 0.0:  # the height reaches the floor landing_delay after the schedule
                 s_height = s * duration / (duration + self.sim.landing_delay)
             targets[self.footholds.steps[swing].side] = swing_target(start, target, s, self.sim.swing_height, descent,
-                                                                      s_height)
+                                                                      s_height, self.sim.swing_profile)
         return targets
 
     def early_touchdown(self, t: float, forces_by_side: dict[str, float]) -> int | None:

@@ -51,12 +51,15 @@ class TimingBounds:
         hysteresis: the timing changes only for a plan that costs less than (1 - hysteresis) times
             the present timing's [1] (see the module docstring).
         sole_speed: largest speed of the swing sole [m/s] (inf: ideal feet, the LIPM plant).
+        swing_profile: the swing sole's horizontal profile (``control.swing.PROFILES``), whose
+            peak slope turns a re-timed swing into its sole's peak speed.
     """
 
     min_single_support: float
     max_shift: int
     hysteresis: float
     sole_speed: float = inf
+    swing_profile: str = "min_jerk"
 
 
 @dataclass(frozen=True)
@@ -115,12 +118,13 @@ def swing_fraction(t: float, t_lift: float, t_land: float, anchor: tuple[float, 
     return s0 + (1.0 - s0) * (t - t0) / (t_land - t0)
 
 
-def peak_speed_factor(s0: float) -> float:
-    """max over s in [s0, 1] of the slope of the minimum-jerk profile (``control.swing.min_jerk``),
-    30 s^2 (1 - s)^2: the swing sole's peak speed over the rest of a swing is this times its
-    horizontal distance from lift-off to landing times ds/dt."""
+def peak_slope(profile: str, s0: float) -> float:
+    """max over s in [s0, 1] of the slope of the swing profile ``profile`` (``control.swing``'s
+    ``min_jerk``, 30 s^2 (1 - s)^2, or ``cubic``, 6 s (1 - s); both peak at s = 1/2 and fall after
+    it): the swing sole's peak speed over the rest of a swing is this times its horizontal
+    distance from lift-off to landing times ds/dt."""
     s = min(max(s0, 0.5), 1.0)
-    return 30.0 * s * s * (1.0 - s) ** 2
+    return 30.0 * s * s * (1.0 - s) ** 2 if profile == "min_jerk" else 6.0 * s * (1.0 - s)
 
 
 def plan_cost(qp: QP, x: np.ndarray, zmp_ref: np.ndarray, objective, state: np.ndarray) -> float:
@@ -162,7 +166,7 @@ def choose_timing(pg, k: int, t: float, state: np.ndarray, first_period: float |
     for shift in range(-bounds.max_shift - from_nominal, bounds.max_shift - from_nominal + 1):
         landing = touchdown + shift
         left = landing * T - t
-        speed = distance * peak_speed_factor(s_now) * (1.0 - s_now) / left if left > 0 else inf
+        speed = distance * peak_slope(bounds.swing_profile, s_now) * (1.0 - s_now) / left if left > 0 else inf
         feasible = shift == 0 or ((ss_length + shift) * T >= bounds.min_single_support - 1e-9
                                   and landing >= k + 1 and speed <= bounds.sole_speed)
         if not feasible:
