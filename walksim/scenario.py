@@ -25,7 +25,7 @@ from .plants.pushes import Push
 from .plants.gait_limits import gait_problem, leg_geometry, walk_command
 
 INF = math.inf
-SWING_PROFILES = ("min_jerk", "cubic")  # control.swing's profiles
+SWING_PROFILES = ("min_jerk", "cubic", "auto")  # control.swing's profiles, or one per step
 
 
 @dataclass(frozen=True)
@@ -129,7 +129,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
     "sim": {
         "control_rate": Key("float", 100.0, "Rate of the controller (swing feet, IK, joint targets) on the MuJoCo plant: its period a whole number of the model's physics steps (0.002 s for nao_scale: 500, 250, 166.67, 125, 100, ... Hz), lipm.T a whole number of its periods.", "Hz", 20.0, 1000.0),
         "swing_height": Key("float", 0.02, "Apex height of the swing foot.", "m", 0.0, 0.2),
-        "swing_profile": Key("choice", "min_jerk", "Profile of the swing sole's horizontal motion and yaw from lift-off to its target: minimum jerk (10 s^3 - 15 s^4 + 6 s^5, peak speed 1.875 times the mean) or cubic (3 s^2 - 2 s^3, 1.5 times the mean, with an acceleration step at lift-off and landing): docs/gait_envelope.md.", choices=SWING_PROFILES),
+        "swing_profile": Key("choice", "auto", "Profile of the swing sole's horizontal motion and yaw from lift-off to its target: minimum jerk (10 s^3 - 15 s^4 + 6 s^5, peak speed 1.875 times the mean), cubic (3 s^2 - 2 s^3, 1.5 times the mean, with an acceleration step at lift-off and landing), or auto: per step the minimum jerk unless its reference swing would then peak above what the hip servos allow (control/sole_speed.py), then cubic (decided from the references: a push changes no step's profile): docs/gait_envelope.md.", choices=SWING_PROFILES),
         "landing_delay": Key("float", 0.005, "The swing sole's height profile runs this much behind the swing, so that at the scheduled touch-down its target is still landing_speed times this above the floor (its horizontal motion ends on schedule; the step then lands and its target goes down with the touch-down blend): a sole that the stance leg's give and the swing leg's lag carry down early lands nearer its schedule (0: the profile reaches the floor on the schedule; docs/gait_envelope.md).", "s", 0.0, 0.1),
         "landing_speed": Key("float", 0.05, "Vertical speed of the swing sole's target as it reaches the floor (0: a tangential landing, whose time a sole a millimetre low moves by tens of ms).", "m/s", 0.0, 1.0),
         "replan_rate": Key("float", 50.0, "Rate of the MPC re-planning; above 1 / lipm.T the first period of the window is shortened. A whole number of control periods per re-plan, a whole number of re-plans per lipm.T.", "Hz", 1.0, 1000.0),
@@ -185,7 +185,7 @@ class SimParams:
     swing_height: float = 0.02
     landing_speed: float = 0.05
     landing_delay: float = 0.005
-    swing_profile: str = "min_jerk"
+    swing_profile: str = "auto"
     replan_rate: float = 50.0
     state_feedback: float = 0.3
     footstep_feedback: bool = True

@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._aot import compiled
+from ..errors import ConfigError
 from ..planning.footsteps import DS, SS
 from ..planning.lipm import propagate
 from ..planning.pattern_generator import Plan, PatternGenerator
@@ -32,7 +33,7 @@ from .ik import IkTargets, IkWeights, WholeBodyIK
 from .load import ContactLoads, weight_shares
 from .reach import LateralReach, lateral_reach
 from .sole_speed import swing_sole_speed
-from .swing import swing_target
+from .swing import step_profiles, swing_target
 
 _call_propagate = compiled(propagate)
 
@@ -80,10 +81,20 @@ class WalkingController:
         feet = {side: self.data.oMf[model.getFrameId(f)].translation.copy() for side, f in SOLE_FRAMES.items()}
         origin = (feet["left"][:2] + feet["right"][:2]) / 2
         mpc = scenario.mpc
-        timing = (TimingBounds(mpc.min_single_support, mpc.max_timing_shift, mpc.timing_hysteresis,
-                               swing_sole_speed(robot, q0), scenario.sim.swing_profile) if mpc.step_timing else None)
         self.pg = PatternGenerator(self.lipm, mpc, scenario.gains[formulation], scenario.gait,
-                                   origin_in_world=origin, xi_bound=scenario.sim.xi_bound, timing=timing)
+                                   origin_in_world=origin, xi_bound=scenario.sim.xi_bound)
+        if scenario.sim.swing_profile == "auto":  # the minimum jerk where the servos can follow it
+            try:
+                sole_speed = swing_sole_speed(robot, q0)
+            except ConfigError:  # a model without hip servos' speed limits: nothing to stay under
+                sole_speed = float("inf")
+            self.swing_profiles = step_profiles(self.pg.reference, self.pg.timeline.liftoff, self.pg.timeline.touchdown,
+                                                self.lipm.T, sole_speed)
+        else:
+            self.swing_profiles = (scenario.sim.swing_profile,) * len(self.pg.steps)
+        if mpc.step_timing:
+            self.pg.timing = TimingBounds(mpc.min_single_support, mpc.max_timing_shift, mpc.timing_hysteresis,
+                                          swing_sole_speed(robot, q0), self.swing_profiles)
         self.footholds = self.pg.footholds
         self.com_height = float(pin.centerOfMass(model, self.data, q0)[2])
         self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0, IkWeights(lm_damping=scenario.sim.ik_lm_damping),
@@ -278,7 +289,7 @@ class WalkingController:
             if self.sim.landing_delay > 0.0:  # the height reaches the floor landing_delay after the schedule
                 s_height = s * duration / (duration + self.sim.landing_delay)
             targets[self.footholds.steps[swing].side] = swing_target(start, target, s, self.sim.swing_height, descent,
-                                                                      s_height, self.sim.swing_profile)
+                                                                      s_height, self.swing_profiles[swing])
         return targets
 
     def early_touchdown(self, t: float, forces_by_side: dict[str, float]) -> int | None:

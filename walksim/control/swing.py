@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..planning.timing import peak_slope
+
 
 def min_jerk(s: float) -> float:
     """Minimum-jerk profile 10 s^3 - 15 s^4 + 6 s^5 on s in [0, 1] (zero velocity and
@@ -17,6 +19,24 @@ def cubic(s: float) -> float:
     step at each; peak slope 1.5 at s = 1/2, against the minimum jerk's 1.875)."""
     s = min(max(s, 0.0), 1.0)
     return s * s * (3 - 2 * s)
+
+
+def step_profiles(reference_xy: np.ndarray, liftoff: np.ndarray, touchdown: np.ndarray, T: float,
+                  sole_speed: float) -> tuple[str, ...]:
+    """Per step (n_steps,): ``min_jerk``, or ``cubic`` where its reference swing would peak above
+    ``sole_speed`` [m/s] (the servos' bound, ``control.sole_speed``) with the minimum jerk: the
+    swing of step m goes from the same sole's reference m - 2 to its reference m (x, y [m] in the
+    world, (n_steps, 2)) over the nominal timeline (``liftoff``, ``touchdown`` [samples], T [s]).
+    Decided from the references, so a push does not change a step's profile."""
+    profiles = []
+    for m in range(len(reference_xy)):
+        cubic_needed = False
+        if m >= 2 and liftoff[m - 2] >= 0:
+            duration = (int(touchdown[m]) - int(liftoff[m - 2])) * T
+            distance = float(np.hypot(*(reference_xy[m] - reference_xy[m - 2])))
+            cubic_needed = peak_slope("min_jerk", 0.0) * distance / duration > sole_speed
+        profiles.append("cubic" if cubic_needed else "min_jerk")
+    return tuple(profiles)
 
 
 def swing_pose(start_xy: np.ndarray, start_yaw: float, target_xy: np.ndarray, target_yaw: float,

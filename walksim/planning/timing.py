@@ -51,15 +51,16 @@ class TimingBounds:
         hysteresis: the timing changes only for a plan that costs less than (1 - hysteresis) times
             the present timing's [1] (see the module docstring).
         sole_speed: largest speed of the swing sole [m/s] (inf: ideal feet, the LIPM plant).
-        swing_profile: the swing sole's horizontal profile (``control.swing.PROFILES``), whose
-            peak slope turns a re-timed swing into its sole's peak speed.
+        swing_profiles: each step's swing profile (``min_jerk`` or ``cubic``, ``control.swing``;
+            ``min_jerk`` beyond them), whose peak slope turns a re-timed swing into its sole's
+            peak speed.
     """
 
     min_single_support: float
     max_shift: int
     hysteresis: float
     sole_speed: float = inf
-    swing_profile: str = "min_jerk"
+    swing_profiles: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -161,12 +162,13 @@ def choose_timing(pg, k: int, t: float, state: np.ndarray, first_period: float |
     s_now = min(max(footholds.swing_fraction(swing, t), 0.0), 1.0)
     start = footholds.pose_in_world(support - 1)[:2]
     distance = float(np.hypot(*(footholds.to_world(footholds.planned[swing]) - start)))
+    profile = bounds.swing_profiles[swing] if swing < len(bounds.swing_profiles) else "min_jerk"
     objective = pg.objective_for(first_period)
     candidates = []
     for shift in range(-bounds.max_shift - from_nominal, bounds.max_shift - from_nominal + 1):
         landing = touchdown + shift
         left = landing * T - t
-        speed = distance * peak_slope(bounds.swing_profile, s_now) * (1.0 - s_now) / left if left > 0 else inf
+        speed = distance * peak_slope(profile, s_now) * (1.0 - s_now) / left if left > 0 else inf
         feasible = shift == 0 or ((ss_length + shift) * T >= bounds.min_single_support - 1e-9
                                   and landing >= k + 1 and speed <= bounds.sole_speed)
         if not feasible:
