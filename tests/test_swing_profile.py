@@ -5,8 +5,11 @@ import numpy as np
 import pytest
 
 from walksim.control.swing import cubic, min_jerk, step_profiles
+from walksim.resources import scenarios_dir
 from walksim.scenario import load_scenario
 from walksim.simulate import Observer, simulate
+
+SCENARIOS = scenarios_dir()  # the shipped ones: the tests also run against the installed wheel
 
 
 def test_step_profiles_take_the_cubic_exactly_where_the_minimum_jerk_would_outrun_the_servos():
@@ -40,7 +43,7 @@ def test_auto_profile_changes_only_the_swings_the_servos_cannot_follow(name, cub
     """push_lateral's gait (0.04 m in 0.4 s, peak 0.375 m/s with the minimum jerk) keeps it on
     every step; the 0.08 m steps in 0.3 s (peak 1.0 m/s against the hip servos' 0.92 m/s) take the
     cubic from the first full-length swing on."""
-    scenario = load_scenario(f"scenarios/{name}.toml", ["duration=2.0"])  # (push_lateral's push is at 1.9 s)
+    scenario = load_scenario(SCENARIOS / f"{name}.toml", ["duration=2.0"])  # (push_lateral's push is at 1.9 s)
     observer = _Profiles()
     simulate(scenario, "fixed", observers=[observer], push=False)
     assert scenario.sim.swing_profile == "auto"
