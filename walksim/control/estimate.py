@@ -75,7 +75,9 @@ class MeasuredKinematics:
                 t = placement.translation
                 soles[side] = np.array([t[0], t[1], np.arctan2(R[1, 0], R[0, 0])])
             return soles
-        # (numpy's arctan2, as on the placement's numpy scalars: libm's atan2 differs in the last bit)
-        # (on Python floats: the same ufunc loop as on the array's scalars)
-        return {side: np.array([x, y, np.arctan2(r10, r00)])
-                for side, (x, y, r10, r00) in zip(self.sole_frame_ids, self._soles.tolist())}
+        # (numpy's arctan2, as on the placement's numpy scalars: libm's atan2 differs in the last bit;
+        # one call on the columns: the same ufunc loop per element as on scalars, at half their cost)
+        soles = self._soles
+        yaws = np.arctan2(soles[:, 2], soles[:, 3]).tolist()
+        return {side: np.array([x, y, yaw])
+                for side, (x, y, _, _), yaw in zip(self.sole_frame_ids, soles.tolist(), yaws)}
