@@ -171,7 +171,10 @@ def simulate(scenario: Scenario, formulation: str = "l1", controller: Controller
             has_soles = True
             if contact.margin is not None:
                 margins.append(contact.margin)
-            if not any(f > 0.0 for f in contact.force_by_side.values()):
+            for force in contact.force_by_side.values():  # (a loop: any() of a generator costs a microsecond)
+                if force > 0.0:
+                    break
+            else:
                 airborne += period
         reason = plant.fallen()
         if observers:  # (the record is for them alone)
