@@ -53,6 +53,7 @@ class JointCommand:
                                        t.frame_placements.ravel(), ik.task_weights, ik.q_reference, ik.lower,
                                        ik.upper]).astype(np.float64)
         self._scratch = np.zeros(24 * n + 12 * model.nv)
+        self._shares: tuple = ((), _NONE, _EMPTY)  # the last shares' items, their frames and values (not written)
 
     def solve(self, q: np.ndarray, com: np.ndarray, sole_poses: np.ndarray, torso_yaw: float, q_oldest: np.ndarray,
               span: float, zmp_in_world: np.ndarray | None = None, com_acceleration: np.ndarray | None = None,
@@ -71,7 +72,11 @@ class JointCommand:
         q_out, targets, velocities = np.empty(self.nq), np.empty(nu), np.empty(nu)
         loads = self.loads
         if loads is not None:
-            frames, shares_array, torques = loads.frames(tuple(shares)), np.array(list(shares.values())), np.empty(nu)
+            items = tuple(shares.items())
+            kept = self._shares
+            if kept[0] != items:  # (a single support's stays for many ticks)
+                kept = self._shares = (items, loads.frames(tuple(shares)), np.array(list(shares.values())))
+            frames, shares_array, torques = kept[1], kept[2], np.empty(nu)
             zmp = np.ascontiguousarray(zmp_in_world, dtype=float)
             acceleration = np.ascontiguousarray(com_acceleration, dtype=float)
         else:

@@ -121,6 +121,8 @@ class WalkingController:
         self._correction_weight: tuple[int, float] = (-1, 1.0)  # (swing step, its gate's weight so far)
         self._soles: dict[str, np.ndarray] | None = None  # sole_poses of the last estimate, once computed
         self._sole_targets: dict[str, tuple[bytes, pin.SE3]] = {}  # side -> (its target's bytes, its SE3): _sole_target
+        self._landed_targets: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # step -> (landed pose, its target): _landed_target
+        self._sole_poses = np.empty((len(SOLE_FRAMES), 4))  # the soles' targets in SOLE_FRAMES' order, for JointCommand
         # whether swing_correction can move the swing sole's target (else the IK takes the soles' poses)
         self._corrects_swing = sim.swing_trunk_correction != "off" or sim.swing_leg_correction != 0.0
         self._awaiting_contact: dict[str, int] = {}  # side -> step whose sole's contact is not yet measured
@@ -233,16 +235,25 @@ class WalkingController:
     def _landed_target(self, m: int, t: float) -> np.ndarray:
         """(x, y, z, yaw) IK target in the world of landed step m at time t: its landed pose on
         the floor, reached from the target at touch-down along a smoothstep."""
-        x, y, yaw = self.footholds.landed_pose[m].tolist()
+        pose = self.footholds.landed_pose[m]
         if m in self.blend_from and self.sim.touchdown_blend > 0.0:
             t0, start = self.blend_from[m]
             a = min(max((t - t0) / self.sim.touchdown_blend, 0.0), 1.0)
             if a < 1.0:  # (Python floats: numpy's elementwise operations, its float % included)
+                x, y, yaw = pose.tolist()
                 a = a * a * (3.0 - 2.0 * a)
                 x0, y0, z0, yaw0 = start.tolist()
                 yaw0 = yaw + (yaw0 - yaw + np.pi) % (2 * np.pi) - np.pi
                 return np.array([x0 + a * (x - x0), y0 + a * (y - y0), z0 + a * (0.0 - z0), yaw0 + a * (yaw - yaw0)])
-        return np.array([x, y, 0.0, yaw])
+        # The pose itself: the same array while the landed pose is (Footholds replaces it, never
+        # writes it in place), shared between ticks like _sole_target's SE3.
+        kept = self._landed_targets.get(m)
+        if kept is not None and kept[0] is pose:
+            return kept[1]
+        x, y, yaw = pose.tolist()
+        target = np.array([x, y, 0.0, yaw])
+        self._landed_targets[m] = (pose, target)
+        return target
 
     def feet_targets(self, t: float) -> dict[str, np.ndarray]:
         """Target (x, y, z, yaw) in the world of each sole at time t."""
@@ -549,9 +560,11 @@ class WalkingController:
             shares = weight_shares(zmp, feet, stance)
         start = time.perf_counter()
         if self.command is not None and not self._corrects_swing:  # flat soles: one compiled call
+            sole_poses = self._sole_poses  # (filled: np.array of the rows costs twice as much)
+            for row, side in enumerate(SOLE_FRAMES):
+                sole_poses[row] = feet[side]
             result, targets, velocities, torques = self.command.solve(
-                self.q_ik, com_ik, np.array([feet[side] for side in SOLE_FRAMES]), yaw, self.q_history[0], span, zmp,
-                planned[2], shares)
+                self.q_ik, com_ik, sole_poses, yaw, self.q_history[0], span, zmp, planned[2], shares)
             ik_us = (time.perf_counter() - start) * 1e6  # (the IK's solve, and the command and torques it gives)
         else:
             soles = soles if self._corrects_swing else {side: self._sole_target(side, f) for side, f in feet.items()}
