@@ -12,7 +12,9 @@ Frames: the stance sole's frame (x forward, y towards the swing side); metres.
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -45,7 +47,26 @@ class LateralReach:
 
     def __call__(self, offset: float) -> float:
         """The largest sole separation [m] at this CoM offset [m] (clamped to the table)."""
-        return float(np.interp(offset, self.offsets, self.separation))
+        # np.interp's arithmetic on Python floats (its scalar call costs 2 us): the end values
+        # outside the table, else slope (x - x_j) + f_j on the interval x_j <= x < x_j+1
+        x = float(offset)
+        xp, fp = self._table
+        if x != x:
+            return float(np.interp(x, self.offsets, self.separation))
+        if x >= xp[-1]:
+            return fp[-1]
+        if x < xp[0]:
+            return fp[0]
+        j = bisect_right(xp, x) - 1
+        value = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j]) * (x - xp[j]) + fp[j]
+        if value != value:  # (numpy's own fallbacks from a NaN)
+            return float(np.interp(x, self.offsets, self.separation))
+        return value
+
+    @cached_property
+    def _table(self) -> tuple[list[float], list[float]]:
+        """The offsets and separations as Python floats (ascending offsets)."""
+        return self.offsets.tolist(), self.separation.tolist()
 
     @classmethod
     def measure(cls, model: pin.Model, q_reference: np.ndarray, com_height: float, start: float = 0.08,
