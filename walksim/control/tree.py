@@ -20,8 +20,11 @@ _REVOLUTE_AXES = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
 
 
 def _placement(M: pin.SE3) -> np.ndarray:
-    """(3, 4) [R | p] of an SE3."""
-    return np.ascontiguousarray(np.hstack([M.rotation, M.translation[:, None]]))
+    """(3, 4) [R | p] of an SE3 (filled: np.hstack costs a few microseconds, a tree a thousand)."""
+    out = np.empty((3, 4))
+    out[:, :3] = M.rotation
+    out[:, 3] = M.translation
+    return out
 
 
 @dataclass(frozen=True)
