@@ -52,9 +52,8 @@ ENTRY_POINTS = {
         " float64, int64, float64, int64, float64[::1], float64, int64[::1], float64[::1], float64[::1], float64[::1],"
         " float64[::1], float64[::1], float64[::1], float64[::1])",
     "walksim.control.tick_kernels:measured_state":
-        "(float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], int64[::1], int64[::1],"
-        " int64[:, ::1], float64[:, :, ::1], float64[:, ::1], int64[::1], float64[:, :, ::1], float64[:, :, ::1],"
-        " float64[:, :, ::1], float64[::1], float64[::1], float64[::1], float64[::1], float64[:, ::1])",
+        "(float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], int64[::1], float64[::1],"
+        " float64[::1], float64[::1], float64[::1], float64[::1])",
     "walksim.planning.lipm:propagate": "(float64[:, ::1], float64[:, ::1], float64, float64, float64)",
     "walksim.planning.mpc.fused:solve_fixed":
         "(int64[:, ::1], float64[::1], int64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1], int64[::1],"

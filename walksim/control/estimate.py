@@ -37,13 +37,14 @@ class MeasuredKinematics:
         self.data = model.createData()  # the Pinocchio path's: the last update's joint placements
         if kinematics == "compiled":
             t = KinematicTree.from_model(model, list(sole_frame_ids.values()))
-            n = model.njoints
-            self._args = (np.ascontiguousarray(robot.pin_q_index, dtype=np.int64),
-                          np.ascontiguousarray(robot.pin_v_index, dtype=np.int64),
-                          t.joints, t.placements, t.inertias, t.frame_joints, t.frame_placements,
-                          np.zeros((n, 3, 4)), np.zeros((n, 3, 4)))
-            self._v = np.zeros(model.nv)
-            self._soles = np.zeros((len(sole_frame_ids), 4))  # per side: x, y, R_10, R_00 of the last update
+            n, n_frames, nu, nv = model.njoints, len(sole_frame_ids), len(robot.pin_q_index), model.nv
+            # tick_kernels.measured_state's layout
+            self._ints = np.concatenate([[n, n_frames, nu, nv], robot.pin_q_index, robot.pin_v_index, t.joints.ravel(),
+                                         t.frame_joints]).astype(np.int64)
+            self._floats = np.concatenate([t.placements.ravel(), t.inertias.ravel(),
+                                           t.frame_placements.ravel()]).astype(np.float64)
+            self._scratch = np.zeros(24 * n + nv + 4 * n_frames)  # liMi, oMi, v, soles
+            self._soles = self._scratch[24 * n + nv:].reshape(n_frames, 4)  # per side: x, y, R_10, R_00 of the last update
 
     def update(self, m: Measurement) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Pinocchio's q (nq,) of the measured state (``Robot.pinocchio_state``), its CoM (3,) [m] and
@@ -55,13 +56,12 @@ class MeasuredKinematics:
             com = pin.centerOfMass(self.robot.pin_model, self.data, q, v)  # (a copy of data.com[0])
             return q, com, self.data.vcom[0].copy()
         q, com, com_velocity = np.empty(self.robot.pin_model.nq), np.empty(3), np.empty(3)
-        q_index, v_index, joints, placements, inertias, frame_joints, frame_placements, liMi, oMi = self._args
         f = np.ascontiguousarray
         _call_measured_state(f(m.base_position_in_world, dtype=float), f(m.base_quaternion_in_world, dtype=float),
                              f(m.base_linear_velocity_in_world, dtype=float),
                              f(m.base_angular_velocity_in_base, dtype=float), f(m.joint_positions, dtype=float),
-                             f(m.joint_velocities, dtype=float), q_index, v_index, joints, placements, inertias,
-                             frame_joints, frame_placements, liMi, oMi, q, self._v, com, com_velocity, self._soles)
+                             f(m.joint_velocities, dtype=float), self._ints, self._floats, self._scratch, q, com,
+                             com_velocity)
         return q, com, com_velocity
 
     def sole_poses(self) -> dict[str, np.ndarray]:

@@ -59,20 +59,33 @@ def _blas_dot6(J, col, w):
 
 @numba.njit(cache=True)
 def measured_state(base_position, base_quaternion, base_linear_velocity, base_angular_velocity, joint_positions,
-                   joint_velocities, q_index, v_index, joints, placements, inertias, frame_joints, frame_placements,
-                   liMi, oMi, q, v, com, com_vel, soles):
+                   joint_velocities, ints, floats, scratch, q, com, com_vel):
     """The measured state's kinematics, into the arrays passed (as ``Robot.pinocchio_state`` then
     ``pin.centerOfMass(model, data, q, v)`` and the frames' placements compute them).
 
     In: the base's position (3,) [m] and quaternion (4,) w, x, y, z in the world, its linear
     velocity (3,) [m/s] in the world and angular velocity (3,) [rad/s] in the base frame, the
-    joints' angles and rates (nu,) in actuator order and their indices q_index, v_index (nu,) in
-    Pinocchio's q and v; the tree's arrays. Out: liMi, oMi (n, 3, 4) the joint placements; q (nq,),
-    v (nv,) Pinocchio's configuration (quaternion x, y, z, w as measured) and velocity (base
-    linear velocity rotated into the base frame by the normalised quaternion); com, com_vel (3,)
-    [m, m/s] the CoM and its velocity in the world; soles (n_frames, 4) each frame's x, y [m] in
-    the world and its rotation's R_10, R_00 (its yaw is their atan2, taken by the caller with
-    numpy's)."""
+    joints' angles and rates (nu,) in actuator order; the constant arrays packed (one argument
+    each instead of seven: every array argument costs its unboxing), ints = (n, n_frames, nu, nv,
+    q_index (nu,), v_index (nu,) the joints' indices in Pinocchio's q and v, joints (n, 5),
+    frame_joints (n_frames,)) and floats = (placements (n, 3, 4), inertias (n, 4),
+    frame_placements (n_frames, 3, 4)), the tree's arrays. Out: scratch = (liMi, oMi (n, 3, 4) the
+    joint placements, v (nv,) Pinocchio's velocity (base linear velocity rotated into the base
+    frame by the normalised quaternion), soles (n_frames, 4) each frame's x, y [m] in the world and
+    its rotation's R_10, R_00 (its yaw is their atan2, taken by the caller with numpy's)); q (nq,)
+    Pinocchio's configuration (quaternion x, y, z, w as measured); com, com_vel (3,) [m, m/s] the
+    CoM and its velocity in the world."""
+    n, n_frames, nu, nv = ints[0], ints[1], ints[2], ints[3]
+    at = 4 + 2 * nu
+    q_index, v_index = ints[4:4 + nu], ints[4 + nu:at]
+    joints = ints[at:at + 5 * n].reshape((n, 5))
+    frame_joints = ints[at + 5 * n:at + 5 * n + n_frames]
+    placements = floats[:12 * n].reshape((n, 3, 4))
+    inertias = floats[12 * n:16 * n].reshape((n, 4))
+    frame_placements = floats[16 * n:16 * n + 12 * n_frames].reshape((n_frames, 3, 4))
+    liMi, oMi = scratch[:12 * n].reshape((n, 3, 4)), scratch[12 * n:24 * n].reshape((n, 3, 4))
+    v = scratch[24 * n:24 * n + nv]
+    soles = scratch[24 * n + nv:24 * n + nv + 4 * n_frames].reshape((n_frames, 4))
     for a in range(3):
         q[a] = base_position[a]
         q[3 + a] = base_quaternion[1 + a]
