@@ -287,55 +287,52 @@ def test_ff_polygons_give_kkt_exact_feasible_plans(double_support, formulation):
     assert polygons > 0
 
 
+def _kkt_exact_pushed_walk(gains):
+    """The paper's pushed walk (8 steps, ``PAPER_PUSH`` in the first right single support) on the
+    LIPM plant with ``gains``: yields (pattern generator, plan) at every sample, each plan found
+    and satisfying the KKT conditions (1e-6, scaled; primal 1e-9)."""
+    lipm = Lipm()
+    pg = PatternGenerator(lipm, MpcParams(), gains, Gait(n_steps=8))
+    plant = LipmPlant(lipm, 5.3, [Push(np.array([0.0, PAPER_PUSH / 0.1, 0.0]), 0.5, 0.1)])
+    for k in range(pg.timeline.duration_samples + 10):
+        plan = pg.plan(k, plant.state)
+        assert plan.found, k
+        res = kkt_residual(plan.qp, plan.solution)
+        assert res["stationarity"] < 1e-6 and res["primal"] < 1e-9 and res["complementarity"] < 1e-6, (k, res)
+        yield pg, plan
+        plant.integrate(k * lipm.T, plan.jerks[0])
+
+
 def test_linf_with_more_directions_is_kkt_exact_and_moves_feet_along_them():
     """(21) with eight directions in S: every solve of the paper's pushed walk satisfies the KKT
     conditions (1e-6, scaled), dF_j = S dV_j, the ZMP stays in its boxes (1e-9 m), and the push
     moves steps. (They need not return to their reference at the paper's xi = 4000: the penalty
     min max |dV| over S dV = dF is weaker with more directions, its dual norm larger, and so is
     the xi that makes it exact; see ``xi_bound``.)"""
-    lipm = Lipm()
     angles = np.arange(8) * np.pi / 4
     gains = Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, directions=np.vstack([np.cos(angles), np.sin(angles)]))
-    pg = PatternGenerator(lipm, MpcParams(), gains, Gait(n_steps=8))
-    plant = LipmPlant(lipm, 5.3, [Push(np.array([0.0, PAPER_PUSH / 0.1, 0.0]), 0.5, 0.1)])
-    for k in range(pg.timeline.duration_samples + 10):
-        plan = pg.plan(k, plant.state)
-        assert plan.found, k
-        res = kkt_residual(plan.qp, plan.solution)
-        assert res["stationarity"] < 1e-6 and res["primal"] < 1e-9 and res["complementarity"] < 1e-6, (k, res)
-        m_v = len(plan.window.variable_steps)
-        dV = plan.solution.x[2 * lipm.N : 2 * lipm.N + 8 * m_v].reshape(-1, 8)
+    for pg, plan in _kkt_exact_pushed_walk(gains):
+        N, m_v = pg.lipm.N, len(plan.window.variable_steps)
+        dV = plan.solution.x[2 * N : 2 * N + 8 * m_v].reshape(-1, 8)
         dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
         np.testing.assert_allclose(dF, dV @ gains.directions.T, atol=1e-15)
-        assert zmp_violation(plan.window, plan.zmp, dF) < 1e-9, k
-        plant.integrate(k * lipm.T, plan.jerks[0])
-    dev = np.linalg.norm(pg.planned - pg.reference, axis=1)
-    assert dev.max() > 0.01
+        assert zmp_violation(plan.window, plan.zmp, dF) < 1e-9, plan.k
+    assert np.linalg.norm(pg.planned - pg.reference, axis=1).max() > 0.01
 
 
 def test_linf_per_direction_bounds_each_direction_by_its_own_w():
-    """(21) with one w per direction of S (``Gains.per_direction``): every solve of a pushed walk
-    satisfies the KKT conditions (1e-6, scaled) and keeps the ZMP in its boxes (1e-9 m); each w_b is
-    the largest |dV_jb| along its direction (to the solver's row tolerance, 1e-9 m: xi > 0 prices
-    any slack), and the push moves steps."""
-    lipm = Lipm()
-    gains = Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, per_direction=True)
-    pg = PatternGenerator(lipm, MpcParams(), gains, Gait(n_steps=8))
-    plant = LipmPlant(lipm, 5.3, [Push(np.array([0.0, PAPER_PUSH / 0.1, 0.0]), 0.5, 0.1)])
-    for k in range(pg.timeline.duration_samples + 10):
-        plan = pg.plan(k, plant.state)
-        assert plan.found, k
-        res = kkt_residual(plan.qp, plan.solution)
-        assert res["stationarity"] < 1e-6 and res["primal"] < 1e-9 and res["complementarity"] < 1e-6, (k, res)
-        m_v = len(plan.window.variable_steps)
+    """(21) with one w per direction of S (``Gains.per_direction``): every solve of the paper's
+    pushed walk satisfies the KKT conditions (1e-6, scaled) and keeps the ZMP in its boxes (1e-9 m);
+    each w_b is the largest |dV_jb| along its direction (to the solver's row tolerance, 1e-9 m:
+    xi > 0 prices any slack), and the push moves steps."""
+    for pg, plan in _kkt_exact_pushed_walk(Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, per_direction=True)):
+        N, m_v = pg.lipm.N, len(plan.window.variable_steps)
         if m_v:
-            assert plan.qp.n == 2 * lipm.N + 2 * m_v + 2
-            dV = plan.solution.x[2 * lipm.N : 2 * lipm.N + 2 * m_v].reshape(-1, 2)
-            w = plan.solution.x[2 * lipm.N + 2 * m_v :]
-            np.testing.assert_allclose(w, np.abs(dV).max(axis=0), atol=1e-9)
+            assert plan.qp.n == 2 * N + 2 * m_v + 2
+            dV = plan.solution.x[2 * N : 2 * N + 2 * m_v].reshape(-1, 2)
+            np.testing.assert_allclose(plan.solution.x[2 * N + 2 * m_v :], np.abs(dV).max(axis=0), atol=1e-9)
             dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
-            assert zmp_violation(plan.window, plan.zmp, dF) < 1e-9, k
-        plant.integrate(k * lipm.T, plan.jerks[0])
+            assert zmp_violation(plan.window, plan.zmp, dF) < 1e-9, plan.k
     assert np.linalg.norm(pg.planned - pg.reference, axis=1).max() > 0.01
 
 
