@@ -7,7 +7,7 @@ Runs the scenario without logging, after a short first run that loads the compil
 time is printed separately: it is paid once per process), and prints:
 
 - which kernels ran (``walksim._aot.status()``): ``compiled`` (the ahead-of-time extension), or
-  why numba's JIT ran instead (``stale: ...``, ``disabled (WALKSIM_AOT=0)``, ``not built``);
+  why numba's JIT ran instead (``stale: ...``, ``disabled (WALKSIM_AOT=0)``, ``not built``, ``not loadable: ...``);
 - the real-time factor (simulated over wall seconds) of ``--repeats`` plain runs (median), with
   physics (the plant's step), MPC (the pattern generator's re-plans) and IK as the result's
   ``timing`` has them, and the rest of the control tick. Each run's wall time includes its

@@ -8,15 +8,18 @@ of the single support of ``STEP``). At every footstep plan (the formulation's QP
 from the push on in which ``PINNED_STEP`` is variable, prints the displacement dF of each
 variable step from its reference [mm] and, with linf, its w [mm]; where the pinned step's
 coordinate ``--axis`` (plan frame) is displaced by more than 3 mm, the same QP is solved again
-(proxsuite) with that coordinate held at its reference: the cost's rise (the QP's scaled units,
-and relative), the part of it that the mu term accounts for, and the pinned plan's dF. A rise
-near zero means the QP was all but indifferent to where it put that coordinate.
+(proxsuite) with that coordinate held at its reference: the rise of the QP's objective (its
+scaled units; the objective lacks its constant terms, so only rises compare, not ratios to it),
+the part of it that the mu term accounts for, and the pinned plan's dF. A rise near zero means
+the QP was all but indifferent to where it put that coordinate. The coordinate must be its own
+footstep variables (S = I for linf, axis directions for l1): otherwise the step is skipped.
 """
 
 from __future__ import annotations
 
 import argparse
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -24,6 +27,8 @@ from walksim.app.sweep import push_overrides
 from walksim.qp.solve import Solver
 from walksim.scenario import load_scenario
 from walksim.simulate import Observer, simulate
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 class _Plans(Observer):
@@ -57,7 +62,7 @@ def main() -> None:
                        ("step", int), ("pinned_step", int)):
         parser.add_argument(name, type=kind)
     parser.add_argument("--axis", choices=("x", "y"), default="y")
-    parser.add_argument("--scenario", default="scenarios/push_lateral.toml")
+    parser.add_argument("--scenario", default=str(ROOT / "scenarios" / "push_lateral.toml"))
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--from", dest="start", type=float, default=None, help="first time printed [s] (default: the push)")
     args = parser.parse_args()
@@ -85,6 +90,9 @@ def main() -> None:
         if abs(dF[row // 2, axis]) <= 3e-3:
             continue
         pin = np.flatnonzero(np.abs(qp.dF_map[row]) > 0.0)  # the dV that make up this coordinate
+        if np.any(qp.dF_map[row ^ 1, pin] != 0.0):
+            print("        (not pinned: its footstep variables also move the other axis)")
+            continue
         lb, ub = qp.lb.copy(), qp.ub.copy()
         lb[pin], ub[pin] = 0.0, 0.0
         free, pinned = solver.solve(qp), solver.solve(replace(qp, lb=lb, ub=ub))
@@ -96,8 +104,8 @@ def main() -> None:
         dF_pinned = (qp.dF_map @ pinned.x).reshape(-1, 2)
         mu = qp.H[pin[0], pin[0]]  # the scaled mu of every footstep variable
         mu_part = 0.5 * mu * (pinned.x[dV] @ pinned.x[dV] - free.x[dV] @ free.x[dV])
-        print(f"        pinned {args.axis} of step {args.pinned_step}: cost {rise:+.2e} ({rise / abs(cost(free.x)):.1e} of it;"
-              f" the mu term's part {mu_part:+.2e}), dF [mm] {_steps(steps, dF_pinned)}")
+        print(f"        pinned {args.axis} of step {args.pinned_step}: objective {rise:+.2e} (the mu term's part"
+              f" {mu_part:+.2e}), dF [mm] {_steps(steps, dF_pinned)}")
 
 
 if __name__ == "__main__":

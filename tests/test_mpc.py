@@ -354,8 +354,9 @@ def _eight():
 
 @pytest.mark.parametrize("gains", [Gains.paper("l1"), Gains.paper("linf"), Gains("l1", mu=1000.0, xi=4000.0, directions=_eight()),
                                    Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, directions=_eight()),
-                                   Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, per_direction=True)],
-                         ids=["l1", "linf", "l1_eight", "linf_eight", "linf_per_direction"])
+                                   Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, per_direction=True),
+                                   Gains("linf", mu=1000.0, xi=4000.0, nu=0.001, directions=_eight(), per_direction=True)],
+                         ids=["l1", "linf", "l1_eight", "linf_eight", "linf_per_direction", "linf_eight_per_direction"])
 def test_xi_bound_is_where_the_penalty_becomes_exact(gains):
     """Sec. V-E: at windows of a pushed walk, (20) or (21) with xi 1 % above the bound computed
     from the fixed-feet QP's multipliers keeps every step on its reference (1e-8 m: with eight

@@ -40,7 +40,7 @@ class _Profiles(Observer):
 
 @pytest.mark.parametrize("name, cubic_swings", [("push_lateral", 0), ("envelope_fast_long_steps", 19)])
 def test_auto_profile_changes_only_the_swings_the_servos_cannot_follow(name, cubic_swings):
-    """push_lateral's gait (0.04 m in 0.4 s, peak 0.375 m/s with the minimum jerk) keeps it on
+    """push_lateral's gait (0.04 m steps: a 0.08 m swing in 0.4 s, peak 0.375 m/s with the minimum jerk) keeps it on
     every step; the 0.08 m steps in 0.3 s (peak 1.0 m/s against the hip servos' 0.92 m/s) take the
     cubic from the first full-length swing on."""
     scenario = load_scenario(SCENARIOS / f"{name}.toml", ["duration=2.0"])  # (push_lateral's push is at 1.9 s)

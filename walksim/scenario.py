@@ -25,7 +25,7 @@ from .plants.pushes import Push
 from .plants.gait_limits import gait_problem, leg_geometry, walk_command
 
 INF = math.inf
-SWING_PROFILES = ("min_jerk", "cubic", "auto")  # control.swing's profiles, or one per step
+SWING_PROFILES = ("min_jerk", "cubic", "auto")  # control.swing's two profiles, or auto: one of them chosen per step
 
 
 @dataclass(frozen=True)

@@ -83,18 +83,19 @@ class WalkingController:
         mpc = scenario.mpc
         self.pg = PatternGenerator(self.lipm, mpc, scenario.gains[formulation], scenario.gait,
                                    origin_in_world=origin, xi_bound=scenario.sim.xi_bound)
-        if scenario.sim.swing_profile == "auto":  # the minimum jerk where the servos can follow it
-            try:
-                sole_speed = swing_sole_speed(robot, q0)
-            except ConfigError:  # a model without hip servos' speed limits: nothing to stay under
-                sole_speed = float("inf")
-            self.swing_profiles = step_profiles(self.pg.reference, self.pg.timeline.liftoff, self.pg.timeline.touchdown,
-                                                self.lipm.T, sole_speed)
-        else:
-            self.swing_profiles = (scenario.sim.swing_profile,) * len(self.pg.steps)
+        try:
+            sole_speed, no_sole_speed = swing_sole_speed(robot, q0), None
+        except ConfigError as exc:  # a model without hip servos' speed limits: auto has nothing to stay under
+            sole_speed, no_sole_speed = float("inf"), exc
+        #: (n_steps,) each step's swing profile, "min_jerk" or "cubic" (``control.swing``)
+        self.swing_profiles = (step_profiles(self.pg.reference, self.pg.timeline.liftoff, self.pg.timeline.touchdown,
+                                             self.lipm.T, sole_speed) if scenario.sim.swing_profile == "auto"
+                               else (scenario.sim.swing_profile,) * len(self.pg.steps))
         if mpc.step_timing:
+            if no_sole_speed is not None:  # step timing needs the bound
+                raise no_sole_speed
             self.pg.timing = TimingBounds(mpc.min_single_support, mpc.max_timing_shift, mpc.timing_hysteresis,
-                                          swing_sole_speed(robot, q0), self.swing_profiles)
+                                          sole_speed, self.swing_profiles)
         self.footholds = self.pg.footholds
         self.com_height = float(pin.centerOfMass(model, self.data, q0)[2])
         self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0, IkWeights(lm_damping=scenario.sim.ik_lm_damping),

@@ -21,17 +21,21 @@ def cubic(s: float) -> float:
     return s * s * (3 - 2 * s)
 
 
+_PROFILES = {"min_jerk": min_jerk, "cubic": cubic}  # by name (``sim.swing_profile``); a KeyError otherwise
+
+
 def step_profiles(reference_xy: np.ndarray, liftoff: np.ndarray, touchdown: np.ndarray, T: float,
                   sole_speed: float) -> tuple[str, ...]:
     """Per step (n_steps,): ``min_jerk``, or ``cubic`` where its reference swing would peak above
     ``sole_speed`` [m/s] (the servos' bound, ``control.sole_speed``) with the minimum jerk: the
     swing of step m goes from the same sole's reference m - 2 to its reference m (x, y [m] in the
-    world, (n_steps, 2)) over the nominal timeline (``liftoff``, ``touchdown`` [samples], T [s]).
-    Decided from the references, so a push does not change a step's profile."""
+    world, (n_steps, 2)) over the nominal timeline (``Timeline``'s ``liftoff`` and ``touchdown``,
+    (n_steps,) [samples]; T [s]). Decided from the references, so a push does not change a step's
+    profile. Steps 0 and 1 (the initial stance) keep the minimum jerk."""
     profiles = []
     for m in range(len(reference_xy)):
         cubic_needed = False
-        if m >= 2 and liftoff[m - 2] >= 0:
+        if m >= 2:
             duration = (int(touchdown[m]) - int(liftoff[m - 2])) * T
             distance = float(np.hypot(*(reference_xy[m] - reference_xy[m - 2])))
             cubic_needed = peak_slope("min_jerk", 0.0) * distance / duration > sole_speed
@@ -70,7 +74,7 @@ def _swing_values(x0: float, y0: float, yaw0: float, x1: float, y1: float, yaw1:
     """``swing_pose``'s x, y, z [m] and yaw [rad] on Python floats (the same operations as numpy's
     scalars, at a fraction of their cost)."""
     s = float(s)
-    p = min_jerk(s) if profile == "min_jerk" else cubic(s)
+    p = _PROFILES[profile](s)
     s = min(max(s if s_height is None else float(s_height), 0.0), 1.0)
     z = height * 16 * s * s * (1 - s) ** 2 + descent * s * s * (1 - s)
     return (1 - p) * x0 + p * x1, (1 - p) * y0 + p * y1, z, (1 - p) * yaw0 + p * yaw1

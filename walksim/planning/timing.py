@@ -9,8 +9,9 @@ only within bounds the legs can execute (``TimingBounds``):
 - the single support lasts at least ``min_single_support``;
 - the touch-down is at the end of the current sample or later;
 - the single support is at most ``max_shift`` samples longer or shorter than the nominal one;
-- the swing sole, carried on along its minimum-jerk path from where it is to the landing point
-  the plan has now (``swing_fraction``), peaks at no more than ``sole_speed``.
+- the swing sole, carried on along its step's profile (``TimingBounds.swing_profiles``,
+  ``peak_slope``) from where it is to the landing point the plan has now (``swing_fraction``),
+  peaks at no more than ``sole_speed``.
 
 The plan kept is the one of lowest cost (14) plus the formulation's footstep penalty, with its
 constant terms (``plan_cost``) so that plans over different timelines compare: the objective the
@@ -125,7 +126,11 @@ def peak_slope(profile: str, s0: float) -> float:
     it): the swing sole's peak speed over the rest of a swing is this times its horizontal
     distance from lift-off to landing times ds/dt."""
     s = min(max(s0, 0.5), 1.0)
-    return 30.0 * s * s * (1.0 - s) ** 2 if profile == "min_jerk" else 6.0 * s * (1.0 - s)
+    if profile == "min_jerk":
+        return 30.0 * s * s * (1.0 - s) ** 2
+    if profile == "cubic":
+        return 6.0 * s * (1.0 - s)
+    raise ValueError(f"swing profile must be min_jerk or cubic, got {profile!r}")
 
 
 def plan_cost(qp: QP, x: np.ndarray, zmp_ref: np.ndarray, objective, state: np.ndarray) -> float:
