@@ -103,7 +103,7 @@ def farthest_displacement(probe: StateAtPush, step: int, direction_deg: float) -
     axes = rotation(support.yaw).T  # rows: the stance frame's x, y
     outward = 1.0 if swing.side == "left" else -1.0
     rel = axes @ (swing.position_in_world - support.position_in_world)  # the reference step in the stance frame
-    lift, land = int(timeline.liftoff[step - 1]) * ctrl.lipm.T, int(timeline.touchdown[step + 1]) * ctrl.lipm.T
+    lift, land = (sample * ctrl.lipm.T for sample in timeline.swing_samples(step + 1))
     freeze = lift + sim.landing_freeze * (land - lift)
     speed = mpc.max_swing_speed * max(freeze - probe.t_push, 0.0)
     x_lo, x_hi, y_lo, y_hi = -speed, speed, -speed, speed

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from walksim.control.swing import cubic, min_jerk, step_profiles
+from walksim.planning.footsteps import Timeline
 from walksim.resources import scenarios_dir
 from walksim.scenario import load_scenario
 from walksim.simulate import Observer, simulate
@@ -20,7 +21,8 @@ def test_step_profiles_take_the_cubic_exactly_where_the_minimum_jerk_would_outru
     reference = np.column_stack([x, np.zeros_like(x)])
     liftoff = np.array([0, 5, 9, 13, 17, -1])
     touchdown = np.array([0, 0, 8, 12, 16, 20])
-    profiles = step_profiles(reference, liftoff, touchdown, T, bound)
+    none = np.zeros(0)  # (the profiles read only the steps' samples)
+    profiles = step_profiles(reference, Timeline(none, none, none, touchdown, liftoff), T, bound)
     durations = np.array([0, 0, 0.8, 0.7, 0.7, 0.7])  # touchdown[m] - liftoff[m - 2], times T
     peaks = [1.875 * np.hypot(*(reference[m] - reference[m - 2])) / durations[m] for m in range(2, 6)]
     assert profiles[:2] == ("min_jerk", "min_jerk")

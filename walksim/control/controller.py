@@ -88,8 +88,8 @@ class WalkingController:
         except ConfigError as exc:  # a model without hip servos' speed limits: auto has nothing to stay under
             sole_speed, no_sole_speed = float("inf"), exc
         #: (n_steps,) each step's swing profile, "min_jerk" or "cubic" (``control.swing``)
-        self.swing_profiles = (step_profiles(self.pg.reference, self.pg.timeline.liftoff, self.pg.timeline.touchdown,
-                                             self.lipm.T, sole_speed) if scenario.sim.swing_profile == "auto"
+        self.swing_profiles = (step_profiles(self.pg.reference, self.pg.timeline, self.lipm.T, sole_speed)
+                               if scenario.sim.swing_profile == "auto"
                                else (scenario.sim.swing_profile,) * len(self.pg.steps))
         if mpc.step_timing:
             if no_sole_speed is not None:  # step timing needs the bound
@@ -292,10 +292,8 @@ class WalkingController:
                     target = self.frozen_target[swing] = self.footholds.pose_in_world(swing)
             else:
                 target = self.footholds.pose_in_world(swing)
-            timeline = self.footholds.timeline
-            # (Python ints: numpy's int64 times a float costs microseconds)
-            samples = int(timeline.touchdown[swing]) - int(timeline.liftoff[swing - 2])
-            duration = samples * self.lipm.T
+            lift, land = self.footholds.timeline.swing_samples(swing)
+            duration = (land - lift) * self.lipm.T
             descent = self.sim.landing_speed * duration
             s_height = None
             if self.sim.landing_delay > 0.0:  # the height reaches the floor landing_delay after the schedule

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..planning.footsteps import Timeline
 from ..planning.timing import peak_slope
 
 
@@ -24,19 +25,19 @@ def cubic(s: float) -> float:
 _PROFILES = {"min_jerk": min_jerk, "cubic": cubic}  # by name (``sim.swing_profile``); a KeyError otherwise
 
 
-def step_profiles(reference_xy: np.ndarray, liftoff: np.ndarray, touchdown: np.ndarray, T: float,
-                  sole_speed: float) -> tuple[str, ...]:
+def step_profiles(reference_xy: np.ndarray, timeline: Timeline, T: float, sole_speed: float) -> tuple[str, ...]:
     """Per step (n_steps,): ``min_jerk``, or ``cubic`` where its reference swing would peak above
     ``sole_speed`` [m/s] (the servos' bound, ``control.sole_speed``) with the minimum jerk: the
     swing of step m goes from the same sole's reference m - 2 to its reference m (x, y [m] in the
-    world, (n_steps, 2)) over the nominal timeline (``Timeline``'s ``liftoff`` and ``touchdown``,
-    (n_steps,) [samples]; T [s]). Decided from the references, so a push does not change a step's
+    world, (n_steps, 2)) over the nominal ``timeline`` (``Timeline.swing_samples``; T [s] a
+    sample). Decided from the references, so a push does not change a step's
     profile. Steps 0 and 1 (the initial stance) keep the minimum jerk."""
     profiles = []
     for m in range(len(reference_xy)):
         cubic_needed = False
         if m >= 2:
-            duration = (int(touchdown[m]) - int(liftoff[m - 2])) * T
+            lift, land = timeline.swing_samples(m)
+            duration = (land - lift) * T
             distance = float(np.hypot(*(reference_xy[m] - reference_xy[m - 2])))
             cubic_needed = peak_slope("min_jerk", 0.0) * distance / duration > sole_speed
         profiles.append("cubic" if cubic_needed else "min_jerk")

@@ -130,8 +130,8 @@ class Footholds:
         kept = self._fraction_of  # (the controller asks up to three times a tick)
         if kept[0] == step and kept[1] == t and kept[2] is timeline and kept[3] is anchor:
             return kept[4]
-        # (Python ints: numpy's int64 times a float costs microseconds)
-        s = swing_fraction(t, int(timeline.liftoff[step - 2]) * self.T, int(timeline.touchdown[step]) * self.T, anchor)
+        lift, land = timeline.swing_samples(step)
+        s = swing_fraction(t, lift * self.T, land * self.T, anchor)
         self._fraction_of = (step, t, timeline, anchor, s)
         return s
 

@@ -171,6 +171,12 @@ class Timeline:
                 theta.append(min(th, 0.5) if final else th)
         return cls(np.array(kind), np.array(step), np.array(theta), touchdown, liftoff)
 
+    def swing_samples(self, step: int) -> tuple[int, int]:
+        """(lift-off, touch-down) samples of the swing that lands ``step`` (>= 2): from the lift-off
+        of the same sole's previous step, step - 2, to the touch-down of ``step``, as Python ints
+        (numpy's int64 times a float costs microseconds, and the controller asks every tick)."""
+        return int(self.liftoff[step - 2]), int(self.touchdown[step])
+
     def phase(self, j: int) -> tuple[int, int, float]:
         """(kind, step, theta) of sample j; past the end, the final double support."""
         phases = self._phases

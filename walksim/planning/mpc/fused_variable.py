@@ -29,16 +29,13 @@ def variable_inputs(objective, gains) -> tuple[np.ndarray, np.ndarray, np.ndarra
     Returns blocks (2, 2N, 2N): the scaled Z-space Hessian cost_scale H and its factor L^-1
     (``Objective.factor``); S (2, s) the directions of dF = S dV (I for ``l2``); weights (6,):
     cost_scale times mu, xi and nu, 1.0 / 0.0 for l1, the number of w of linf (``Gains.linf_groups``)
-    and 1.0 / 0.0 for the swing box as rows (``qp.build_general``'s flags).
+    and 1.0 / 0.0 for the swing box as rows (``Gains.S``, ``Gains.swing_box_rows``).
     """
-    form = gains.formulation
     scale = objective.cost_scale
-    S = gains.directions if form in ("l1", "linf") else np.eye(2)
-    swing_rows = form == "l1" or (form == "linf" and not np.array_equal(S, np.eye(2)))
     blocks = np.stack([scale * objective.H, objective.factor])  # scale * H: build_general's product
-    weights = np.array([scale * gains.mu, scale * gains.xi, scale * gains.nu, form == "l1", gains.linf_groups, swing_rows],
-                       dtype=np.float64)
-    return blocks, np.ascontiguousarray(S, dtype=np.float64), weights
+    weights = np.array([scale * gains.mu, scale * gains.xi, scale * gains.nu, gains.formulation == "l1",
+                        gains.linf_groups, gains.swing_box_rows], dtype=np.float64)
+    return blocks, np.ascontiguousarray(gains.S, dtype=np.float64), weights
 
 
 @numba.njit(cache=True)

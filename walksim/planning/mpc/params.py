@@ -121,6 +121,16 @@ class Gains:
             return 0
         return self.directions.shape[1] if self.per_direction else 1
 
+    @property
+    def S(self) -> np.ndarray:
+        """(2, s) the QP's directions of dF = S dV: ``directions`` for l1 and linf, I otherwise."""
+        return self.directions if self.formulation in ("l1", "linf") else np.eye(2)
+
+    @property
+    def swing_box_rows(self) -> bool:
+        """Whether the swing step's box on dF = S dV needs rows (bounds on dV itself do for S = I)."""
+        return self.formulation == "l1" or (self.formulation == "linf" and not np.array_equal(self.directions, np.eye(2)))
+
     def __post_init__(self) -> None:
         if self.formulation not in FORMULATIONS:
             raise ConfigError(f"formulation must be one of {FORMULATIONS}, got {self.formulation!r}")

@@ -146,14 +146,11 @@ def build_general(
         g_block = objective.g(state, window.zmp_ref)
         Z_block, Z_offset = objective.Z_map_identity, np.zeros(2 * window.N)
     feet = form != "fixed"  # fixed_general and jerk: no foot variables
-    S = gains.directions if form in ("l1", "linf") else np.eye(2)
-    # The swing step's box on dF = S dV: rows unless S = I (then bounds on dV itself).
-    swing_rows = form == "l1" or (form == "linf" and not np.array_equal(S, np.eye(2)))
     coef = window.coef if feet else window.coef[:, :0]
     H, g, C, l, u, lb, ub, Z_map, dF_map, factor, ok = _call_general_qp(
         scale * H_block, scale * g_block, factor_block, Z_block, Z_offset, window.samples, coef, window.ff,
-        window.swing if feet else -1, window.swing_box, window.zone_table, S, scale * gains.mu, scale * gains.xi,
-        scale * gains.nu, form == "l1", gains.linf_groups, swing_rows,
+        window.swing if feet else -1, window.swing_box, window.zone_table, gains.S, scale * gains.mu,
+        scale * gains.xi, scale * gains.nu, form == "l1", gains.linf_groups, gains.swing_box_rows,
     )
     if len(window.ff_rows):
         C, l, u = _with_polygon_rows(window.ff_rows, C, l, u, Z_block, Z_offset)
