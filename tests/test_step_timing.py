@@ -61,6 +61,50 @@ def test_retimed_moves_one_touchdown_and_every_later_phase(shift):
     assert np.array_equal(retimed.theta[retimed.kind == DS][:20], timeline.theta[timeline.kind == DS][:20])
 
 
+@pytest.mark.parametrize("shift", [-3, -1])
+def test_retimed_earlier_keeping_the_later_phases_lengthens_the_double_support_after_it(shift):
+    """``keep_later``: the single support on step 3 is -shift samples shorter, the double support
+    after it as much longer (its theta rising evenly over its new length from above 0 to below 1,
+    as ``Timeline.build`` spreads a double support); step 4 lands shift samples sooner, and every
+    other touch-down, every lift-off and every sample from the next single support on is unchanged."""
+    timeline = Timeline.build(Gait(n_steps=6), 9, tail_samples=15)
+    retimed = timeline.retimed(3, shift, keep_later=True)
+    assert len(retimed.kind) == len(timeline.kind)
+    before, after = _phases(timeline), _phases(retimed)
+    for (k0, s0, n0), (k1, s1, n1) in zip(before, after):
+        assert (k0, s0) == (k1, s1)
+        assert n1 == n0 + {(SS, 3): shift, (DS, 3): -shift}.get((k0, s0), 0)
+    ds = np.flatnonzero((retimed.kind == DS) & (retimed.step == 3))
+    length = Gait().ds_samples - shift
+    assert len(ds) == length
+    assert np.allclose(retimed.theta[ds], np.arange(1, length + 1) / (length + 1), rtol=0, atol=1e-15)
+    after_ds = ds[-1] + 1
+    for name in ("kind", "step", "theta"):
+        assert np.array_equal(getattr(retimed, name)[after_ds:], getattr(timeline, name)[after_ds:])
+        assert np.array_equal(getattr(retimed, name)[:ds[0] + shift], getattr(timeline, name)[:ds[0] + shift])
+    expected = timeline.touchdown.copy()
+    expected[4] += shift
+    assert np.array_equal(retimed.touchdown, expected)
+    assert np.array_equal(retimed.liftoff, timeline.liftoff)
+
+
+def test_retiming_earlier_keeping_the_later_phases_moves_that_touchdown_alone():
+    """``PatternGenerator.retime(..., keep_later=True)``: the swing still lands (s = 1) at its new
+    touch-down, and the footholds' touch-downs of every other step are the ones before."""
+    pg = PatternGenerator(Lipm(), MpcParams(step_timing=True), Gains("fixed"), Gait(n_steps=6),
+                          timing=TimingBounds(0.2, 2, 0.5, earlier_keeps_later=True))
+    T, swing = pg.lipm.T, 3
+    t = (pg.timeline.liftoff[swing - 2] + 1.5) * T
+    before = pg.footholds.swing_fraction(swing, t)
+    touchdown = pg.touchdown.copy()
+    pg.retime(swing - 1, -1, t, before, keep_later=True)
+    assert pg.footholds.swing_fraction(swing, t) == pytest.approx(before, abs=1e-12)
+    assert pg.footholds.swing_fraction(swing, pg.timeline.touchdown[swing] * T) == pytest.approx(1.0, abs=1e-12)
+    expected = touchdown.copy()
+    expected[swing] -= 1
+    assert np.array_equal(pg.touchdown, expected) and np.array_equal(pg.timeline.touchdown, expected)
+
+
 def test_retimed_refuses_a_single_support_of_no_sample():
     timeline = Timeline.build(Gait(n_steps=4, ss_samples=4), 7, tail_samples=5)
     with pytest.raises(ValueError):
@@ -128,9 +172,9 @@ def _simulate(scenario, formulation: str, push: bool):
     return result, captured["controller"].pg
 
 
-def _run(impulse: float, phase: float, formulation: str, timing: bool):
+def _run(impulse: float, phase: float, formulation: str, timing: bool, earlier: str = "shift"):
     scenario = load_scenario(PAPER, [f"pushes.0.force=[0.0, {impulse / 0.1}, 0.0]", f"pushes.0.phase={phase}",
-                                     f"mpc.step_timing={'true' if timing else 'false'}"])
+                                     f"mpc.step_timing={'true' if timing else 'false'}", f"mpc.timing_earlier={earlier}"])
     return _simulate(scenario, formulation, impulse > 0)
 
 
@@ -146,16 +190,18 @@ def test_unpushed_walking_keeps_the_nominal_timing_and_its_plan(formulation):
     assert [s.scheduled_time for s in with_timing.footsteps] == [s.scheduled_time for s in without.footsteps]
 
 
+@pytest.mark.parametrize("earlier", ["shift", "double_support"])
 @pytest.mark.parametrize("formulation, impulse", [("fixed", 0.4), ("l1", 0.8)])
-def test_timing_absorbs_a_push_that_the_same_formulation_cannot_without_it(formulation, impulse):
+def test_timing_absorbs_a_push_that_the_same_formulation_cannot_without_it(formulation, impulse, earlier):
     """The paper's +y push at 0.25 of the first right single support, between the limit of the
     formulation without timing and with it (on a 0.05 N s grid, scripts/lipm_push_limits.py with
     and without --set mpc.step_timing=true: fixed survives 0.20 and falls at 0.25 without, survives
-    0.80 with; l1 0.60 and 0.65 without, 1.45 with): without timing it falls, with it it walks on,
-    and every chosen touch-down is within the bounds."""
+    0.80 with; l1 0.60 and 0.65 without, 1.45 with; with --set mpc.timing_earlier=double_support
+    as well, 0.65 and 1.25): without timing it falls, with it it walks on, and every chosen
+    touch-down is within the bounds."""
     without, _ = _run(impulse, 0.25, formulation, False)
     assert without.fell
-    result, pg = _run(impulse, 0.25, formulation, True)
+    result, pg = _run(impulse, 0.25, formulation, True, earlier)
     assert not result.fell, result.fall_reason
     moved = [c for c in pg.timing_choices if c.shift]
     assert moved and any(c.shift < 0 for c in moved)  # it stepped sooner
@@ -190,7 +236,7 @@ def test_retiming_carries_the_swing_on_from_where_it_was():
 
 
 @pytest.mark.parametrize("override", ["mpc.timing_hysteresis=1.5", "mpc.min_single_support=0", "mpc.max_timing_shift=-1",
-                                      "mpc.step_timing=3"])
+                                      "mpc.step_timing=3", "mpc.timing_earlier=later"])
 def test_bad_timing_keys_are_refused(override):
     with pytest.raises(ScenarioError, match="mpc"):
         load_scenario(PAPER, [override])

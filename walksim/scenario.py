@@ -109,6 +109,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "min_single_support": Key("float", 0.2, "With step_timing: the shortest single support.", "s", 0.001, 10.0),
         "max_timing_shift": Key("int", 2, "With step_timing: the largest shift of a single support from its nominal length, either way, in periods T.", "", 0, 100),
         "timing_hysteresis": Key("float", 0.5, "With step_timing: a new touch-down time is taken only if its plan costs less than (1 - this) times the present timing's (unpushed on push_lateral the best other timing is up to 37 % cheaper; a push that a re-timing absorbs makes the present timing's plan about 5e5 times dearer: planning/timing.py).", "", 0.0, 0.999),
+        "timing_earlier": Key("choice", "shift", "With step_timing: a touch-down brought earlier moves every later phase earlier with it (shift), or lengthens the double support after it by as much, the later steps keeping their times (double_support), as a sole that lands early does (planning/timing.py).", choices=("shift", "double_support")),
         "double_support": Key("choice", "swept", "ZMP region of the F-F double support a window starts in (III-B.1): the first foot's box swept by a free theta in [0, theta_max], the convex hull of both feet's boxes, or the two-theta intersection.", choices=DOUBLE_SUPPORTS),
     },
     "formulations": {
@@ -410,7 +411,7 @@ def scenario_from_dict(doc: dict, path: str = "<scenario>", body_names: list[str
             max_swing_speed=m["max_swing_speed"], com_velocity_ref=tuple(m["com_velocity_ref"]),
             double_support=m["double_support"], step_timing=m["step_timing"],
             min_single_support=m["min_single_support"], max_timing_shift=m["max_timing_shift"],
-            timing_hysteresis=m["timing_hysteresis"],
+            timing_hysteresis=m["timing_hysteresis"], timing_earlier=m["timing_earlier"],
         )
     except ConfigError as exc:
         raise ScenarioError(f"{path}: {exc}") from None

@@ -135,11 +135,17 @@ class Footholds:
         self._fraction_of = (step, t, timeline, anchor, s)
         return s
 
-    def retime(self, timeline: Timeline, step: int, shift: int, t: float, s_now: float) -> None:
+    def retime(self, timeline: Timeline, step: int, shift: int, t: float, s_now: float,
+               keep_later: bool = False) -> None:
         """The touch-down of step ``step`` (in swing, not landed) and of every later step moves by
-        ``shift`` samples: ``timeline`` is the retimed one; the swing goes on from fraction
-        ``s_now`` at time t [s]."""
-        self.shift_later(timeline, step - 1, shift)
+        ``shift`` samples (``keep_later``: of that step alone, ``Timeline.retimed``): ``timeline``
+        is the retimed one; the swing goes on from fraction ``s_now`` at time t [s]."""
+        if keep_later:
+            self.timeline = timeline
+            self.touchdown = self.touchdown.copy()
+            self.touchdown[step] += shift
+        else:
+            self.shift_later(timeline, step - 1, shift)
         self.swing_anchor[step] = (t, s_now)
 
     def shift_later(self, timeline: Timeline, step: int, shift: int) -> None:

@@ -205,11 +205,13 @@ class Timeline:
                 steps.add(i + 1)
         return sorted(steps)
 
-    def retimed(self, support: int, shift: int) -> "Timeline":
+    def retimed(self, support: int, shift: int, keep_later: bool = False) -> "Timeline":
         """The timeline with the single support on step ``support`` lasting ``shift`` samples more
         (fewer if negative): step ``support + 1`` lands ``shift`` samples later and every later
         phase moves with it (the shift carries to the following steps). Samples are removed from,
         or added at, the end of that single support, so the samples before it are unchanged.
+        ``keep_later`` with ``shift`` < 0: the double support after it lasts as much longer
+        instead (its theta spread over its new length), and every later phase keeps its sample.
 
         Raises ValueError if step ``support`` has no single support or ``-shift`` is not less
         than its length.
@@ -218,6 +220,17 @@ class Timeline:
         if len(where) == 0 or len(where) + shift < 1:
             raise ValueError(f"step {support} has a single support of {len(where)} samples; cannot shift it by {shift}")
         end = int(where[-1]) + 1  # the first sample after that single support
+        if shift < 0 and keep_later:
+            ds_end = end
+            while ds_end < len(self.kind) and self.kind[ds_end] == DS and self.step[ds_end] == support:
+                ds_end += 1
+            length = ds_end - end - shift  # the double support's samples
+            kind = np.r_[self.kind[:end + shift], [DS] * length, self.kind[ds_end:]]
+            step = np.r_[self.step[:end + shift], [support] * length, self.step[ds_end:]]
+            theta = np.r_[self.theta[:end + shift], (np.arange(length) + 1.0) / (length + 1), self.theta[ds_end:]]
+            touchdown = self.touchdown.copy()
+            touchdown[support + 1] += shift
+            return Timeline(kind, step, theta, touchdown, self.liftoff.copy())
         if shift < 0:
             keep = np.r_[np.arange(end + shift), np.arange(end, len(self.kind))]
             kind, step, theta = self.kind[keep], self.step[keep], self.theta[keep]

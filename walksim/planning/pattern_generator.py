@@ -196,11 +196,12 @@ class PatternGenerator:
             self.timing_choices.append(choice)
         return choice
 
-    def retime(self, support: int, shift: int, t: float, s_now: float) -> None:
+    def retime(self, support: int, shift: int, t: float, s_now: float, keep_later: bool = False) -> None:
         """Move the touch-down of step support + 1 (in swing) and of every later step by ``shift``
-        samples (``Timeline.retimed``), the swing going on from fraction ``s_now`` at time t [s]."""
-        self._retime_timeline(support, shift)
-        self.footholds.retime(self.timeline, support + 1, shift, t, s_now)
+        samples (``keep_later``: of that step alone, ``Timeline.retimed``), the swing going on from
+        fraction ``s_now`` at time t [s]."""
+        self._retime_timeline(support, shift, keep_later)
+        self.footholds.retime(self.timeline, support + 1, shift, t, s_now, keep_later)
 
     def reset_phase(self, step: int, k: int) -> int:
         """Step ``step``, landed early in sample k (``Footholds.touch_down`` first, so that its record
@@ -215,10 +216,10 @@ class PatternGenerator:
         self.footholds.shift_later(self.timeline, step, shift)
         return shift
 
-    def _retime_timeline(self, support: int, shift: int) -> None:
+    def _retime_timeline(self, support: int, shift: int, keep_later: bool = False) -> None:
         """The timeline with the single support on step ``support`` ``shift`` samples longer
         (``Timeline.retimed``), and the compiled iteration's inputs built again from it."""
-        self.timeline = self.timeline.retimed(support, shift)
+        self.timeline = self.timeline.retimed(support, shift, keep_later)
         self._fused_static = {}  # they hold the timeline's arrays
 
     def horizon_steps(self, k: int) -> list[int]:

@@ -3,7 +3,10 @@
 At a re-plan in single support, while the swing sole is in the air, the formulation's own QP
 (fixed, l2, l1 or linf, unchanged) is solved for the present timeline and for each shift of the
 swing step's touch-down by whole samples T, earlier and later (``Timeline.retimed``: the rest of
-the single support shortened or lengthened; the later steps move with it). A shift is a candidate
+the single support shortened or lengthened; the later steps move with it, or, for an earlier
+touch-down with ``TimingBounds.earlier_keeps_later``, ``mpc.timing_earlier = "double_support"``,
+the double support after it lasts as much longer and the later steps keep their times, as after a
+sole that lands early by itself). A shift is a candidate
 only within bounds the legs can execute (``TimingBounds``):
 
 - the single support lasts at least ``min_single_support``;
@@ -55,6 +58,8 @@ class TimingBounds:
         swing_profiles: each step's swing profile (``min_jerk`` or ``cubic``, ``control.swing``;
             ``min_jerk`` beyond them), whose peak slope turns a re-timed swing into its sole's
             peak speed.
+        earlier_keeps_later: an earlier touch-down lengthens the double support after it and
+            leaves the later phases where they are (``Timeline.retimed``'s ``keep_later``).
     """
 
     min_single_support: float
@@ -62,6 +67,7 @@ class TimingBounds:
     hysteresis: float
     sole_speed: float = inf
     swing_profiles: tuple[str, ...] = ()
+    earlier_keeps_later: bool = False
 
 
 @dataclass(frozen=True)
@@ -179,9 +185,10 @@ def choose_timing(pg, k: int, t: float, state: np.ndarray, first_period: float |
         if not feasible:
             candidates.append(Candidate(shift, landing, speed, False))
             continue
-        candidate_timeline = timeline if shift == 0 else timeline.retimed(support, shift)
+        keep = bounds.earlier_keeps_later and shift < 0
+        candidate_timeline = timeline if shift == 0 else timeline.retimed(support, shift, keep)
         candidate_touchdown = pg.touchdown.copy()
-        candidate_touchdown[swing:] += shift
+        candidate_touchdown[swing:swing + 1 if keep else None] += shift
         window = pg.window_at(k, swing_interval, False, pg.planned, candidate_touchdown, swing_reach, candidate_timeline)
         qp = build_qp(window, objective, state, pg.gains)
         solution = pg.solver.solve(qp, None)
@@ -193,5 +200,5 @@ def choose_timing(pg, k: int, t: float, state: np.ndarray, first_period: float |
     if best is not None and (not present.found or best.cost < (1.0 - bounds.hysteresis) * present.cost):
         shift = best.shift
     if shift:
-        pg.retime(support, shift, t, s_now)
+        pg.retime(support, shift, t, s_now, bounds.earlier_keeps_later and shift < 0)
     return TimingChoice(k, swing, shift, candidates)

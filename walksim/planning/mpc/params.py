@@ -44,6 +44,9 @@ class MpcParams:
             time, either way [samples T].
         timing_hysteresis: with step_timing, the relative cost decrease a new touch-down time
             must bring to replace the present one [1] (``planning.timing``).
+        timing_earlier: with step_timing, what a touch-down brought earlier does to the later
+            phases: "shift" (they move earlier with it) or "double_support" (the double support
+            after it lasts as much longer; they keep their samples).
     """
 
     alpha: float = 150.0
@@ -60,6 +63,7 @@ class MpcParams:
     min_single_support: float = 0.2
     max_timing_shift: int = 2
     timing_hysteresis: float = 0.5
+    timing_earlier: str = "shift"
 
     def __post_init__(self) -> None:
         if min(self.alpha, self.beta, self.gamma) < 0 or self.gamma <= 0:
@@ -73,6 +77,8 @@ class MpcParams:
             raise ConfigError(f"theta_max must be in (0, 1], got {self.theta_max}")
         if not self.max_swing_speed > 0:
             raise ConfigError(f"max_swing_speed must be > 0 m/s, got {self.max_swing_speed}")
+        if self.timing_earlier not in ("shift", "double_support"):
+            raise ConfigError(f"timing_earlier must be 'shift' or 'double_support', got {self.timing_earlier!r}")
         if not 0 <= self.timing_hysteresis < 1:
             raise ConfigError(f"timing_hysteresis must be in [0, 1), got {self.timing_hysteresis}")
         if not self.min_single_support > 0 or self.max_timing_shift < 0:
