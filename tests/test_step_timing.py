@@ -322,6 +322,31 @@ def test_a_retimed_step_lands_at_its_chosen_time_on_the_robot():
         assert k == pg.timeline.touchdown[m], (m, k, pg.timeline.touchdown[m])
 
 
+def test_earlier_touchdown_keeps_the_later_steps_times_on_the_robot():
+    """``mpc.timing_earlier = "double_support"``: push_lateral's push (fixed, 3.5 s) brings a
+    touch-down earlier; that step alone moves, every other step keeps its nominal touch-down."""
+    scenario = load_scenario(str(Path(PAPER).with_name("push_lateral.toml")),
+                             ["mpc.step_timing=true", "duration=3.5", "mpc.timing_earlier=double_support"])
+
+    class Watch:
+        def start(self, scenario, plant, controller):
+            self.controller = controller
+
+        def __getattr__(self, name):
+            return lambda *args, **kwargs: None
+
+    watch = Watch()
+    simulate(scenario, "fixed", observers=[watch], push=True)
+    pg = watch.controller.pg
+    moved = {c.step: c.shift for c in pg.timing_choices if c.shift != 0}
+    assert moved and all(shift < 0 for shift in moved.values()), moved  # (else the test proves nothing)
+    nominal = Timeline.build(pg.gait, len(pg.steps), pg.timeline.duration_samples).touchdown
+    expected = nominal.copy()
+    for step, shift in moved.items():
+        expected[step] += shift
+    assert np.array_equal(pg.timeline.touchdown, expected)
+
+
 def test_phase_reset_ends_the_single_support_with_the_landing_sample():
     """``PatternGenerator.reset_phase`` after an early touch-down of step 4 in the first of the
     last two samples of the single support before it: that single support ends with the landing's sample, every
