@@ -111,6 +111,15 @@ def test_retimed_refuses_a_single_support_of_no_sample():
         timeline.retimed(2, -4)
 
 
+@pytest.mark.parametrize("support, shift", [(3, 1), (3, 0), (7, -1)])
+def test_retimed_keeps_the_later_phases_only_for_an_earlier_touchdown_before_a_double_support(support, shift):
+    """``keep_later`` with a later (or no) touch-down, or before the final double support (step
+    7 of 9: the closing step lands after it), is refused rather than half done."""
+    timeline = Timeline.build(Gait(n_steps=6), 9, tail_samples=15)
+    with pytest.raises(ValueError, match="keep_later"):
+        timeline.retimed(support, shift, keep_later=True)
+
+
 def test_swing_fraction_continues_from_the_retiming_and_lands_at_the_new_time():
     """Without an anchor s is linear from lift-off (0) to touch-down (1); with one (t0, s0), s is
     s0 at t0 and 1 at the new touch-down, linear between."""
@@ -322,6 +331,7 @@ def test_a_retimed_step_lands_at_its_chosen_time_on_the_robot():
         assert k == pg.timeline.touchdown[m], (m, k, pg.timeline.touchdown[m])
 
 
+@pytest.mark.slow
 def test_earlier_touchdown_keeps_the_later_steps_times_on_the_robot():
     """``mpc.timing_earlier = "double_support"``: push_lateral's push (fixed, 3.5 s) brings a
     touch-down earlier; that step alone moves, every other step keeps its nominal touch-down."""
@@ -338,8 +348,11 @@ def test_earlier_touchdown_keeps_the_later_steps_times_on_the_robot():
     watch = Watch()
     simulate(scenario, "fixed", observers=[watch], push=True)
     pg = watch.controller.pg
-    moved = {c.step: c.shift for c in pg.timing_choices if c.shift != 0}
-    assert moved and all(shift < 0 for shift in moved.values()), moved  # (else the test proves nothing)
+    moved: dict[int, int] = {}
+    for c in pg.timing_choices:
+        if c.shift != 0:
+            moved[c.step] = moved.get(c.step, 0) + c.shift
+    assert moved and all(c.shift <= 0 for c in pg.timing_choices), moved  # (else the test proves nothing)
     nominal = Timeline.build(pg.gait, len(pg.steps), pg.timeline.duration_samples).touchdown
     expected = nominal.copy()
     for step, shift in moved.items():

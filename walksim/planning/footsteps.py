@@ -210,20 +210,26 @@ class Timeline:
         (fewer if negative): step ``support + 1`` lands ``shift`` samples later and every later
         phase moves with it (the shift carries to the following steps). Samples are removed from,
         or added at, the end of that single support, so the samples before it are unchanged.
-        ``keep_later`` with ``shift`` < 0: the double support after it lasts as much longer
-        instead (its theta spread over its new length), and every later phase keeps its sample.
+        ``keep_later`` (``shift`` < 0 only): the double support after it lasts as much longer
+        instead (its theta spread over its new length), and every later phase keeps its sample. A
+        later re-timing of the same single support (``keep_later`` False) leaves that double
+        support as long as it is and moves the later phases.
 
-        Raises ValueError if step ``support`` has no single support or ``-shift`` is not less
-        than its length.
+        Raises ValueError if step ``support`` has no single support, ``-shift`` is not less than
+        its length, or ``keep_later`` is asked for a later touch-down or for the final double
+        support (whose theta is capped at 0.5).
         """
         where = np.flatnonzero((self.kind == SS) & (self.step == support))
         if len(where) == 0 or len(where) + shift < 1:
             raise ValueError(f"step {support} has a single support of {len(where)} samples; cannot shift it by {shift}")
         end = int(where[-1]) + 1  # the first sample after that single support
-        if shift < 0 and keep_later:
+        if keep_later:
             ds_end = end
             while ds_end < len(self.kind) and self.kind[ds_end] == DS and self.step[ds_end] == support:
                 ds_end += 1
+            if shift >= 0 or ds_end == len(self.kind):
+                raise ValueError(f"keep_later moves a touch-down earlier before a double support that is not the "
+                                 f"last; got shift {shift} on step {support}")
             length = ds_end - end - shift  # the double support's samples
             kind = np.r_[self.kind[:end + shift], [DS] * length, self.kind[ds_end:]]
             step = np.r_[self.step[:end + shift], [support] * length, self.step[ds_end:]]

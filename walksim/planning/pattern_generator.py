@@ -199,7 +199,7 @@ class PatternGenerator:
     def retime(self, support: int, shift: int, t: float, s_now: float, keep_later: bool = False) -> None:
         """Move the touch-down of step support + 1 (in swing) and of every later step by ``shift``
         samples (``keep_later``: of that step alone, ``Timeline.retimed``), the swing going on from
-        fraction ``s_now`` at time t [s]."""
+        fraction ``s_now`` at time t [s]; ``keep_later`` is for ``shift`` < 0 only."""
         self._retime_timeline(support, shift, keep_later)
         self.footholds.retime(self.timeline, support + 1, shift, t, s_now, keep_later)
 

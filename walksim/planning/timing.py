@@ -5,8 +5,10 @@ At a re-plan in single support, while the swing sole is in the air, the formulat
 swing step's touch-down by whole samples T, earlier and later (``Timeline.retimed``: the rest of
 the single support shortened or lengthened; the later steps move with it, or, for an earlier
 touch-down with ``TimingBounds.earlier_keeps_later``, ``mpc.timing_earlier = "double_support"``,
-the double support after it lasts as much longer and the later steps keep their times, as after a
-sole that lands early by itself). A shift is a candidate
+the double support after it lasts as much longer and the later steps keep their times, as they do
+after a sole that lands early by itself with ``sim.phase_reset`` off; a later touch-down chosen after
+that on the same single support moves the later steps and leaves the longer double support). A
+shift is a candidate
 only within bounds the legs can execute (``TimingBounds``):
 
 - the single support lasts at least ``min_single_support``;
