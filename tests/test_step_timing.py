@@ -297,32 +297,44 @@ def test_swing_sole_speed_is_the_slowest_hip_servo_no_load_speed_times_its_lever
 
 
 
-@pytest.mark.slow
-def test_a_retimed_step_lands_at_its_chosen_time_on_the_robot():
-    """push_lateral's push (fixed, 3.5 s) makes the controller re-time steps; every step that
-    lands at its scheduled sample (not early, on its sole's force) lands at the sample the
-    timeline has for it then (the chosen one), not at its nominal one."""
-    scenario = load_scenario(str(Path(PAPER).with_name("push_lateral.toml")), ["mpc.step_timing=true", "duration=3.5"])
-    scheduled = {}  # step -> sample at which the scheduled path landed it
+def _pushed_lateral_with_timing(overrides: list[str], on_start=None):
+    """The controller after push_lateral's push with step timing (fixed, 3.5 s, ``overrides``);
+    ``on_start(controller)`` before its first tick."""
 
     class Watch:
         def start(self, scenario, plant, controller):
-            inner = controller._scheduled_touchdowns
-
-            def watched(k, t):
-                before = set(controller.footholds.landed_pose)
-                inner(k, t)
-                for m in set(controller.footholds.landed_pose) - before:
-                    scheduled[m] = k
-            controller._scheduled_touchdowns = watched
+            if on_start is not None:
+                on_start(controller)
             self.controller = controller
 
         def __getattr__(self, name):
             return lambda *args, **kwargs: None
 
+    scenario = load_scenario(str(Path(PAPER).with_name("push_lateral.toml")),
+                             ["mpc.step_timing=true", "duration=3.5", *overrides])
     watch = Watch()
     simulate(scenario, "fixed", observers=[watch], push=True)
-    pg = watch.controller.pg
+    return watch.controller
+
+
+@pytest.mark.slow
+def test_a_retimed_step_lands_at_its_chosen_time_on_the_robot():
+    """push_lateral's push (fixed, 3.5 s) makes the controller re-time steps; every step that
+    lands at its scheduled sample (not early, on its sole's force) lands at the sample the
+    timeline has for it then (the chosen one), not at its nominal one."""
+    scheduled = {}  # step -> sample at which the scheduled path landed it
+
+    def watch(controller):
+        inner = controller._scheduled_touchdowns
+
+        def watched(k, t):
+            before = set(controller.footholds.landed_pose)
+            inner(k, t)
+            for m in set(controller.footholds.landed_pose) - before:
+                scheduled[m] = k
+        controller._scheduled_touchdowns = watched
+
+    pg = _pushed_lateral_with_timing([], watch).pg
     moved = {c.step for c in pg.timing_choices if c.shift != 0}
     assert moved, "the push re-times no step: the test proves nothing"
     assert scheduled, "no step landed at its scheduled sample"
@@ -335,19 +347,7 @@ def test_a_retimed_step_lands_at_its_chosen_time_on_the_robot():
 def test_earlier_touchdown_keeps_the_later_steps_times_on_the_robot():
     """``mpc.timing_earlier = "double_support"``: push_lateral's push (fixed, 3.5 s) brings a
     touch-down earlier; that step alone moves, every other step keeps its nominal touch-down."""
-    scenario = load_scenario(str(Path(PAPER).with_name("push_lateral.toml")),
-                             ["mpc.step_timing=true", "duration=3.5", "mpc.timing_earlier=double_support"])
-
-    class Watch:
-        def start(self, scenario, plant, controller):
-            self.controller = controller
-
-        def __getattr__(self, name):
-            return lambda *args, **kwargs: None
-
-    watch = Watch()
-    simulate(scenario, "fixed", observers=[watch], push=True)
-    pg = watch.controller.pg
+    pg = _pushed_lateral_with_timing(["mpc.timing_earlier=double_support"]).pg
     moved: dict[int, int] = {}
     for c in pg.timing_choices:
         if c.shift != 0:
