@@ -19,7 +19,7 @@ import numpy as np
 from .errors import ConfigError, ScenarioError
 from .planning.footsteps import Gait, Timeline, reference_footsteps
 from .planning.lipm import Lipm
-from .planning.mpc.params import DOUBLE_SUPPORTS, FORMULATIONS, Gains, MpcParams
+from .planning.mpc.params import DOUBLE_SUPPORTS, FORMULATIONS, TIMING_EARLIER, Gains, MpcParams
 from .plants.base import FallCriteria
 from .plants.pushes import Push
 from .plants.gait_limits import gait_problem, leg_geometry, walk_command
@@ -109,7 +109,7 @@ SCHEMA: dict[str, dict[str, Key] | Key] = {
         "min_single_support": Key("float", 0.2, "With step_timing: the shortest single support.", "s", 0.001, 10.0),
         "max_timing_shift": Key("int", 2, "With step_timing: the largest shift of a single support from its nominal length, either way, in periods T.", "", 0, 100),
         "timing_hysteresis": Key("float", 0.5, "With step_timing: a new touch-down time is taken only if its plan costs less than (1 - this) times the present timing's (unpushed on push_lateral the best other timing is up to 37 % cheaper; a push that a re-timing absorbs makes the present timing's plan about 5e5 times dearer: planning/timing.py).", "", 0.0, 0.999),
-        "timing_earlier": Key("choice", "shift", "With step_timing: a touch-down brought earlier moves every later phase earlier with it (shift), or lengthens the double support after it by as much, the later steps keeping their times (double_support), as they do after a sole that lands early by itself with sim.phase_reset off (planning/timing.py).", choices=("shift", "double_support")),
+        "timing_earlier": Key("choice", "shift", "With step_timing: a touch-down brought earlier moves every later phase earlier with it (shift), or lengthens the double support after it by as much, the later steps keeping their times (double_support), as they do after a sole that lands early by itself with sim.phase_reset off (planning/timing.py).", choices=TIMING_EARLIER),
         "double_support": Key("choice", "swept", "ZMP region of the F-F double support a window starts in (III-B.1): the first foot's box swept by a free theta in [0, theta_max], the convex hull of both feet's boxes, or the two-theta intersection.", choices=DOUBLE_SUPPORTS),
     },
     "formulations": {

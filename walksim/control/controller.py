@@ -94,8 +94,7 @@ class WalkingController:
         if mpc.step_timing:
             if no_sole_speed is not None:  # step timing needs the bound
                 raise no_sole_speed
-            self.pg.timing = TimingBounds(mpc.min_single_support, mpc.max_timing_shift, mpc.timing_hysteresis,
-                                          sole_speed, self.swing_profiles, mpc.timing_earlier == "double_support")
+            self.pg.timing = TimingBounds.of(mpc, sole_speed, self.swing_profiles)
         self.footholds = self.pg.footholds
         self.com_height = float(pin.centerOfMass(model, self.data, q0)[2])
         self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0, IkWeights(lm_damping=scenario.sim.ik_lm_damping),

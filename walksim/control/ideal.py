@@ -27,8 +27,7 @@ class IdealPlantController:
         self.mpc = scenario.mpc
         self.period = self.lipm.T
         mpc = scenario.mpc
-        timing = TimingBounds(mpc.min_single_support, mpc.max_timing_shift, mpc.timing_hysteresis,
-                              earlier_keeps_later=mpc.timing_earlier == "double_support") if mpc.step_timing else None  # ideal feet
+        timing = TimingBounds.of(mpc) if mpc.step_timing else None  # ideal feet
         self.pg = PatternGenerator(self.lipm, mpc, scenario.gains[formulation], scenario.gait, xi_bound=True,
                                    timing=timing)
         self.footholds = self.pg.footholds

@@ -71,6 +71,17 @@ class TimingBounds:
     swing_profiles: tuple[str, ...] = ()
     earlier_keeps_later: bool = False
 
+    @classmethod
+    def of(cls, mpc, sole_speed: float = inf, swing_profiles: tuple[str, ...] = ()) -> "TimingBounds":
+        """The bounds of ``MpcParams`` ``mpc``'s step timing keys, with the swing sole's speed
+        bound [m/s] (inf: ideal feet) and the steps' swing profiles."""
+        return cls(mpc.min_single_support, mpc.max_timing_shift, mpc.timing_hysteresis, sole_speed, swing_profiles,
+                   mpc.timing_earlier == "double_support")
+
+    def keeps_later(self, shift: int) -> bool:
+        """Whether a re-timing by ``shift`` samples leaves the later phases where they are."""
+        return self.earlier_keeps_later and shift < 0
+
 
 @dataclass(frozen=True)
 class Candidate:
@@ -187,7 +198,7 @@ def choose_timing(pg, k: int, t: float, state: np.ndarray, first_period: float |
         if not feasible:
             candidates.append(Candidate(shift, landing, speed, False))
             continue
-        keep = bounds.earlier_keeps_later and shift < 0
+        keep = bounds.keeps_later(shift)
         candidate_timeline = timeline if shift == 0 else timeline.retimed(support, shift, keep)
         candidate_touchdown = pg.touchdown.copy()
         candidate_touchdown[swing:swing + 1 if keep else None] += shift
@@ -202,5 +213,5 @@ def choose_timing(pg, k: int, t: float, state: np.ndarray, first_period: float |
     if best is not None and (not present.found or best.cost < (1.0 - bounds.hysteresis) * present.cost):
         shift = best.shift
     if shift:
-        pg.retime(support, shift, t, s_now, bounds.earlier_keeps_later and shift < 0)
+        pg.retime(support, shift, t, s_now, bounds.keeps_later(shift))
     return TimingChoice(k, swing, shift, candidates)

@@ -10,6 +10,7 @@ from ...errors import ConfigError
 
 FORMULATIONS = ("fixed", "l2", "l1", "linf")
 DOUBLE_SUPPORTS = ("swept", "hull", "two_theta")
+TIMING_EARLIER = ("shift", "double_support")  # MpcParams.timing_earlier
 
 
 @dataclass(frozen=True)
@@ -77,8 +78,8 @@ class MpcParams:
             raise ConfigError(f"theta_max must be in (0, 1], got {self.theta_max}")
         if not self.max_swing_speed > 0:
             raise ConfigError(f"max_swing_speed must be > 0 m/s, got {self.max_swing_speed}")
-        if self.timing_earlier not in ("shift", "double_support"):
-            raise ConfigError(f"timing_earlier must be 'shift' or 'double_support', got {self.timing_earlier!r}")
+        if self.timing_earlier not in TIMING_EARLIER:
+            raise ConfigError(f"timing_earlier must be one of {TIMING_EARLIER}, got {self.timing_earlier!r}")
         if not 0 <= self.timing_hysteresis < 1:
             raise ConfigError(f"timing_hysteresis must be in [0, 1), got {self.timing_hysteresis}")
         if not self.min_single_support > 0 or self.max_timing_shift < 0:
