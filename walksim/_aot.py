@@ -62,6 +62,9 @@ ENTRY_POINTS = {
         "(int64[:, ::1], float64[::1], int64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1],"
         " float64[:, :, ::1], float64[:, ::1], float64[::1], int64[::1], float64[:, ::1], float64[:, ::1], int64,"
         " float64, float64)",
+    "walksim.planning.mpc.screen:screen":
+        "(float64[:, ::1], float64[::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], boolean[::1], int64,"
+        " float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1])",
     "walksim.planning.mpc.objective:gradient_z":
         "(float64[:, ::1], float64[::1], float64[::1], float64, float64[:, ::1], float64[:, :])",
     "walksim.planning.mpc.objective:jerks_from_zmp":

@@ -24,6 +24,7 @@ from .mpc.objective import Objective, shared_objective
 from .mpc.params import Gains, MpcParams
 from .mpc.fused import fused_inputs, shifted_start, solve_fixed
 from .mpc.fused_variable import solve_variable, variable_inputs
+from .mpc.screen import screen
 from .mpc.qp import QP, build_fixed, build_qp
 from ..qp.solve import Solution, Solver
 from .mpc.window import StepTable, Window, build_window
@@ -34,6 +35,7 @@ FIXED = Gains("fixed")
 
 _call_solve_fixed = compiled(solve_fixed)
 _call_solve_variable = compiled(solve_variable)
+_call_screen = compiled(screen)
 FUSED_FORMULATIONS = ("l2", "l1", "linf")
 
 
@@ -255,7 +257,9 @@ class PatternGenerator:
         window = self.window(k, swing_interval, feet_fixed, swing_reach)
         qp = build_qp(window, objective, state, FIXED if feet_fixed else self.gains)
         build_us = (time.perf_counter() - start) * 1e6
-        solution = self.solver.solve(qp, self._warm_start(qp, k))
+        solution = None if feet_fixed else self._screened(window, objective, qp)
+        if solution is None:
+            solution = self.solver.solve(qp, self._warm_start(qp, k))
         solution.retried |= fused_failed  # the fused iteration's solver did not converge
         self._last_k = k
         if solution.found:
@@ -275,6 +279,31 @@ class PatternGenerator:
         return Plan(k, solution.found, zmp, jerks, solution, build_us, solution.solve_us, lambda: (window, qp),
                     bound, bound_us)
 
+    def _screened(self, window: Window, objective: Objective, qp: QP) -> Solution | None:
+        """The solution of ``qp`` (l1, linf) from ``mpc.screen`` where Sec. V-E's bound keeps every
+        step on its reference, as the compiled iteration finds it (the dual active-set backend, the
+        swept double support); else None."""
+        if self.gains.formulation not in ("l1", "linf") or self.solver.backend != "activeset" or len(window.ff_rows):
+            return None
+        start = time.perf_counter()
+        n2 = 2 * window.N
+        weights = self._variable_inputs(objective)[2]
+        screened, x, y, z, iterations = _call_screen(
+            np.ascontiguousarray(qp.H[:n2, :n2]), np.ascontiguousarray(qp.g[:n2]), objective.factor, window.samples,
+            window.coef, window.ff, window.swing, window.swing_box, window.zone_table,
+            np.ascontiguousarray(self.gains.S, dtype=np.float64), weights)
+        if not screened:
+            return None
+        return Solution(True, x, y, z, "SCREENED", int(iterations), False, (time.perf_counter() - start) * 1e6)
+
+    def _variable_inputs(self, objective: Objective) -> tuple:
+        """``mpc.fused_variable.variable_inputs`` of this objective's first period (kept)."""
+        variable = self._variable_static.get(objective.lipm.first_period)
+        if variable is None:
+            variable = variable_inputs(objective, self.gains)
+            self._variable_static[objective.lipm.first_period] = variable
+        return variable
+
     def _static(self, objective: Objective) -> tuple:
         """``mpc.fused.fused_inputs`` of this objective's first period (kept until a re-timing)."""
         static = self._fused_static.get(objective.lipm.first_period)
@@ -288,15 +317,12 @@ class PatternGenerator:
         """``plan`` of the formulation's QP (l2, l1, linf) in one compiled call
         (``mpc.fused_variable``); None if the dual active-set solver did not solve it (``plan`` then
         builds and solves it again with the solver, which falls back to proxsuite)."""
-        variable = self._variable_static.get(objective.lipm.first_period)
-        if variable is None:
-            variable = variable_inputs(objective, self.gains)
-            self._variable_static[objective.lipm.first_period] = variable
+        variable = self._variable_inputs(objective)
         # Kept for the rebuilt window: footholds replaces its arrays, never writes them in place.
         planned, touchdown, timeline = self.footholds.planned, self.footholds.touchdown, self.timeline
         state = np.ascontiguousarray(state, dtype=np.float64)
         swing_step = self.params.max_swing_speed * (self.lipm.T if swing_interval is None else swing_interval)
-        x, y, z, iterations, ok, zmp, jerks, dF_map, steps = _call_solve_variable(
+        x, y, z, iterations, ok, zmp, jerks, dF_map, steps, screened = _call_solve_variable(
             *self._static(objective), *variable, touchdown, planned, state, k, swing_step,
             np.nan if swing_reach is None else float(swing_reach))
         if not ok:
@@ -311,7 +337,7 @@ class PatternGenerator:
             window = self.window_at(k, swing_interval, False, planned, touchdown, swing_reach, timeline)
             return window, build_qp(window, objective, state, self.gains)
 
-        solution = Solution(True, x, y, z, "SOLVED", int(iterations), False, elapsed)
+        solution = Solution(True, x, y, z, "SCREENED" if screened else "SOLVED", int(iterations), False, elapsed)
         plan = Plan(k, True, zmp, jerks, solution, 0.0, elapsed, problem)
         if self.computes_xi_bound:
             bound_start = time.perf_counter()

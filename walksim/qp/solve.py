@@ -29,8 +29,9 @@ class Solution:
         found: whether a solver reported the problem solved (after the retries below).
         x: (n,) primal solution (NaN when not found).
         y: (n_in,) multipliers of the general constraints; z: (n,) of the bounds.
-        status: the status name of the accepted (or last) solve: BOX_SOLVED, SOLVED (active set)
-            or proxsuite's PROXQP_*.
+        status: the status name of the accepted (or last) solve: BOX_SOLVED, SOLVED (active set),
+            SCREENED (l1 or linf keeping every step on its reference by Sec. V-E's bound,
+            ``planning.mpc.screen``) or proxsuite's PROXQP_*.
         iterations: iterations of the accepted solve.
         retried: whether the first solver failed and another one (proxsuite, possibly with a larger
             rho and a looser tolerance) was needed.

@@ -7,7 +7,8 @@ runs the same kernels in the same order on the same inputs, so its solution is t
 to the bit (the tests compare them); the window and the QP are rebuilt by the ordinary builders
 when someone inspects them (``Plan.window``, ``Plan.qp``), and a solve that fails is redone by
 them, with proxsuite behind (``PatternGenerator.plan``). Only the swept F-F box (the default
-``double_support``) is fused: the F-F polygons are built in Python.
+``double_support``) is fused: the F-F polygons are built in Python. For ``l1`` and ``linf`` the
+exact-penalty screen (``screen``) comes first, in both paths.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 from ...qp.activeset import dual_solve
 from .objective import gradient_z, jerks_from_zmp
 from .qp import general_qp
+from .screen import screen
 from .window import ZMP_REF, bound_swing_zone, window_arrays
 
 DUAL_TOL = 1e-10  # ``activeset.solve_qp``'s default, which ``Solver.solve`` uses
@@ -41,8 +43,9 @@ def variable_inputs(objective, gains) -> tuple[np.ndarray, np.ndarray, np.ndarra
 @numba.njit(cache=True)
 def solve_variable(per_sample, thetas, per_step_int, per_step, matrices, scalars, blocks, S, weights, touchdown,
                    planned, state, k, swing_step, reach):
-    """(x, y, z, iterations, solved, zmp, jerks, dF_map, variable_steps) of the formulation's QP at
-    sample k, solved by the dual active-set solver as ``Solver.solve`` does.
+    """(x, y, z, iterations, solved, zmp, jerks, dF_map, variable_steps, screened) of the formulation's
+    QP at sample k, solved by the dual active-set solver as ``Solver.solve`` does, or, for ``l1`` and
+    ``linf`` where Sec. V-E's bound keeps every step on its reference, by ``screen.screen``.
 
     The first six arguments are ``fused.fused_inputs``, the next three ``variable_inputs``; then the
     sample of each landing (n_steps,), where each step is (n_steps, 2) [m] (``window.build_window``)
@@ -52,7 +55,7 @@ def solve_variable(per_sample, thetas, per_step_int, per_step, matrices, scalars
     y (m,), z (n,), the iterations, whether the solve succeeded (solved, x finite), the ZMP (N, 2)
     in the world [m] (Z_map x + Z_offset: x's first 2N entries, plus 0.0 as that sum gives), the
     CoM jerks (N, 2) [m/s^3], dF_map (2 m_v, n) (dF = dF_map x, left to numpy: its BLAS sums in
-    its own order) and the variable steps (m_v,).
+    its own order), the variable steps (m_v,) and whether the screen answered (dV = 0).
     """
     N = int(scalars[0])
     ds_margin, theta_max, step_width, has_zone = scalars[1], scalars[2], scalars[3], scalars[4] != 0.0
@@ -73,6 +76,17 @@ def solve_variable(per_sample, thetas, per_step_int, per_step, matrices, scalars
     g_block = gradient_z(P_c, velocity_gradient, velocity_ref, beta, state, samples[:, ZMP_REF : ZMP_REF + 2])
     for e in range(2 * N):
         g_block[e] = scale * g_block[e]
+    screened, x, y, z, it = screen(blocks[0], g_block, blocks[1], samples, coef, ff, swing, swing_box, zone_table, S,
+                                   weights)
+    if screened:  # general_qp's dF_map, without building the rest of the full QP
+        m_v, s = coef.shape[1], S.shape[1]
+        dF_map = np.zeros((2 * m_v, x.shape[0]))
+        for j in range(m_v):
+            for a in range(2):
+                for b in range(s):
+                    dF_map[2 * j + a, 2 * N + s * j + b] = S[a, b]
+        zmp = _zmp(x, N)
+        return x, y, z, it, True, zmp, jerks_from_zmp(P_zu_inv, P_zs, state, zmp), dF_map, variable, True
     H, g, C, l, u, lb, ub, Z_map, dF_map, factor, factor_ok = general_qp(
         blocks[0], g_block, blocks[1], np.eye(2 * N), np.zeros(2 * N), samples, coef, ff, swing, swing_box,
         zone_table, S, weights[0], weights[1], weights[2], weights[3] != 0.0, int(weights[4]), weights[5] != 0.0,
@@ -80,15 +94,23 @@ def solve_variable(per_sample, thetas, per_step_int, per_step, matrices, scalars
     n, m = g.shape[0], C.shape[0]
     if not factor_ok:  # a zero weight: solve_qp would factor H itself; left to the separate calls
         nan = np.full(n, np.nan)
-        return nan, np.zeros(m), np.zeros(n), 0, False, np.zeros((N, 2)), np.zeros((N, 2)), dF_map, variable
+        return nan, np.zeros(m), np.zeros(n), 0, False, np.zeros((N, 2)), np.zeros((N, 2)), dF_map, variable, False
     # solve_qp with a known factor: its copy is rotated in place (this one is not used again).
     x, y, z, it, status = dual_solve(factor, g, C, l, u, lb, ub, DUAL_TOL, 10 * (n + m) + 10)
     ok = status == 0
     for i in range(n):
         ok = ok and np.isfinite(x[i])
+    zmp = _zmp(x, N)
+    jerks = jerks_from_zmp(P_zu_inv, P_zs, state, zmp)
+    return x, y, z, it, ok, zmp, jerks, dF_map, variable, False
+
+
+@numba.njit(cache=True)
+def _zmp(x, N):
+    """The ZMP (N, 2) [m] of a solution x: Z_map x + Z_offset with Z_map = [I 0] and Z_offset = 0,
+    that is x's first 2N entries plus 0.0 (numpy's sum is exact but for -0)."""
     zmp = np.empty((N, 2))
     for i in range(N):
         for a in range(2):
-            zmp[i, a] = x[2 * i + a] + 0.0  # Z_map = [I 0], Z_offset = 0: numpy's sum is exact but for -0
-    jerks = jerks_from_zmp(P_zu_inv, P_zs, state, zmp)
-    return x, y, z, it, ok, zmp, jerks, dF_map, variable
+            zmp[i, a] = x[2 * i + a] + 0.0
+    return zmp
