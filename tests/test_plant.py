@@ -100,7 +100,7 @@ class _Steps:
     """``mujoco`` as the plant uses it, keeping ``ctrl`` and ``xfrc_applied`` at each physics step."""
 
     def __init__(self):
-        self.ctrl, self.xfrc, self.flags = [], [], []
+        self.ctrl, self.xfrc = [], []
 
     def __getattr__(self, name):
         return getattr(mujoco, name)
@@ -109,39 +109,7 @@ class _Steps:
         for _ in range(nstep):
             self.ctrl.append(data.ctrl.copy())
             self.xfrc.append(data.xfrc_applied.copy())
-            self.flags.append(int(model.opt.disableflags))
             mujoco.mj_step(model, data)
-
-
-@pytest.mark.parametrize("ramp", [True, False])
-def test_the_sensors_are_evaluated_on_a_ticks_last_physics_step_and_change_nothing(robot, monkeypatch, ramp):
-    """Every physics step of a tick but the last runs without MuJoCo's sensors (nothing reads them
-    in between) and the model's flags are as before after the tick; the same commands and push
-    forces stepped with the sensors always on give the same state and sensor readings to the bit."""
-    import walksim.plants.mujoco_plant as mujoco_plant
-
-    steps = _Steps()
-    monkeypatch.setattr(mujoco_plant, "mujoco", steps)
-    push = Push(force_in_world=np.array([0.0, 5.0, 1.0]), start=0.052, duration=0.015)
-    plant = MujocoPlant(robot, [push], command_ramp=ramp)
-    home = plant.reset().joint_positions
-    flags, sensors_off = int(plant.model.opt.disableflags), int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-    assert not flags & sensors_off and plant.model.nsensor > 0
-    reference = mujoco.MjData(plant.model)
-    mujoco.mj_resetDataKeyframe(plant.model, reference, plant.model.key("home").id)
-    mujoco.mj_forward(plant.model, reference)
-    rng = np.random.default_rng(5)
-    for tick in range(10):
-        command = Command(joint_targets=home + rng.uniform(-0.01, 0.01, robot.mj_model.nu),
-                          joint_velocities=rng.uniform(-0.5, 0.5, robot.mj_model.nu))
-        plant.step(command, (tick + 1) * PERIOD)
-        assert plant.model.opt.disableflags == flags
-        assert [f & sensors_off for f in steps.flags[5 * tick : 5 * tick + 5]] == [sensors_off] * 4 + [0], tick
-        for sub in range(5):
-            reference.ctrl[:], reference.xfrc_applied[:] = steps.ctrl[5 * tick + sub], steps.xfrc[5 * tick + sub]
-            mujoco.mj_step(plant.model, reference)
-        for name in ("qpos", "qvel", "qacc", "act", "sensordata", "efc_force"):
-            assert np.array_equal(getattr(plant.data, name), getattr(reference, name)), (tick, name)
 
 
 @pytest.mark.parametrize("ramp", [True, False])

@@ -28,7 +28,6 @@ from .servo_kernels import actuator_commands
 _call_plant_state = compiled(plant_state)
 _call_actuator_commands = compiled(actuator_commands)
 _NO_TORQUES = np.empty(0)  # actuator_commands' joint_torques for none
-_SENSORS_OFF = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
 class MujocoPlant:
@@ -101,30 +100,15 @@ class MujocoPlant:
         substeps = max(1, int(round((until - t) / h)))
         rows = self._actuator_commands(command, substeps)
         mj_step = mujoco.mj_step
-        # Nothing reads the sensors between two ticks: MuJoCo evaluates them (with the
-        # accelerometer's post-constraint pass, about a tenth of a step) on the tick's last
-        # physics step only. They are outputs: the dynamics are the same to the bit.
-        opt = model.opt
-        flags = opt.disableflags
-        opt.disableflags = flags | _SENSORS_OFF
-        try:
-            if self.pushes and any(p.start < until and p.end > t for p in self.pushes):
-                self._step_pushed(rows, t, substeps, flags)
-            elif len(rows) > 1:  # the ramped commands physics step by physics step
-                for row in rows[:-1]:
-                    ctrl[...] = row
-                    mj_step(model, data)
-                opt.disableflags = flags
-                ctrl[...] = rows[-1]
+        if self.pushes and any(p.start < until and p.end > t for p in self.pushes):
+            self._step_pushed(rows, t, substeps)
+        elif len(rows) > 1:  # the ramped commands physics step by physics step
+            for row in rows:
+                ctrl[...] = row
                 mj_step(model, data)
-            else:
-                ctrl[...] = rows[0]
-                if substeps > 1:
-                    mj_step(model, data, substeps - 1)
-                opt.disableflags = flags
-                mj_step(model, data)
-        finally:
-            opt.disableflags = flags
+        else:
+            ctrl[...] = rows[0]
+            mj_step(model, data, substeps)
         self.time = until
         return self._measure()
 
@@ -157,15 +141,12 @@ class MujocoPlant:
                 out[...] = actuator_targets
         return views
 
-    def _step_pushed(self, rows: list[np.ndarray], t: float, substeps: int, flags: int) -> None:
+    def _step_pushed(self, rows: list[np.ndarray], t: float, substeps: int) -> None:
         """``substeps`` physics steps from time t [s] with the forces of the pushes acting at each
-        step, and the commands ``rows`` (one per step, or one for all); the last step with the
-        model's disable flags ``flags`` (``step``)."""
+        step, and the commands ``rows`` (one per step, or one for all)."""
         model, data, ctrl, h = self.model, self.data, self._ctrl, self.timestep
         xfrc_applied = data.xfrc_applied
         for sub in range(substeps):
-            if sub == substeps - 1:
-                model.opt.disableflags = flags
             ctrl[...] = rows[sub] if len(rows) > 1 else rows[0]
             ts = t + sub * h
             xfrc_applied[:] = 0.0
