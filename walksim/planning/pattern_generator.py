@@ -287,11 +287,10 @@ class PatternGenerator:
             return None
         start = time.perf_counter()
         n2 = 2 * window.N
-        weights = self._variable_inputs(objective)[2]
+        _, S, weights = self._variable_inputs(objective)
         screened, x, y, z, iterations = _call_screen(
             np.ascontiguousarray(qp.H[:n2, :n2]), np.ascontiguousarray(qp.g[:n2]), objective.factor, window.samples,
-            window.coef, window.ff, window.swing, window.swing_box, window.zone_table,
-            np.ascontiguousarray(self.gains.S, dtype=np.float64), weights)
+            window.coef, window.ff, window.swing, window.swing_box, window.zone_table, S, weights)
         if not screened:
             return None
         return Solution(True, x, y, z, "SCREENED", int(iterations), False, (time.perf_counter() - start) * 1e6)

@@ -18,7 +18,7 @@ import numpy as np
 
 from ...qp.activeset import dual_solve
 from .objective import gradient_z, jerks_from_zmp
-from .qp import general_qp
+from .qp import displacement_map, general_qp
 from .screen import screen
 from .window import ZMP_REF, bound_swing_zone, window_arrays
 
@@ -79,12 +79,7 @@ def solve_variable(per_sample, thetas, per_step_int, per_step, matrices, scalars
     screened, x, y, z, it = screen(blocks[0], g_block, blocks[1], samples, coef, ff, swing, swing_box, zone_table, S,
                                    weights)
     if screened:  # general_qp's dF_map, without building the rest of the full QP
-        m_v, s = coef.shape[1], S.shape[1]
-        dF_map = np.zeros((2 * m_v, x.shape[0]))
-        for j in range(m_v):
-            for a in range(2):
-                for b in range(s):
-                    dF_map[2 * j + a, 2 * N + s * j + b] = S[a, b]
+        dF_map = displacement_map(N, coef.shape[1], S, x.shape[0])
         zmp = _zmp(x, N)
         return x, y, z, it, True, zmp, jerks_from_zmp(P_zu_inv, P_zs, state, zmp), dF_map, variable, True
     H, g, C, l, u, lb, ub, Z_map, dF_map, factor, factor_ok = general_qp(

@@ -172,6 +172,18 @@ def _with_polygon_rows(ff_rows, C, l, u, Z_block, Z_offset):
 
 
 @numba.njit(cache=True)
+def displacement_map(N, m_v, S, n):
+    """dF_map (2 m_v, n) of ``general_qp``'s variables x = (Z (2N,), dV (s m_v,), ...): dF_j = S dV_j."""
+    s = S.shape[1]
+    dF_map = np.zeros((2 * m_v, n))
+    for j in range(m_v):
+        for a in range(2):
+            for b in range(s):
+                dF_map[2 * j + a, 2 * N + s * j + b] = S[a, b]
+    return dF_map
+
+
+@numba.njit(cache=True)
 def general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef, ff, swing, swing_box, zones,
                 S, mu, xi, nu, is_l1, linf_groups, swing_rows):
     """(H, g, C, l, u, lb, ub, Z_map, dF_map, factor, factor_ok) of a formulation in Z or U.
@@ -222,11 +234,7 @@ def general_qp(H_block, g_block, factor_block, Z_block, Z_offset, samples, coef,
         lb[i_w + q] = 0.0
     Z_map = np.zeros((2 * N, n))
     Z_map[:, : 2 * N] = Z_block
-    dF_map = np.zeros((2 * m_v, n))
-    for j in range(m_v):
-        for a in range(2):
-            for b in range(s):
-                dF_map[2 * j + a, 2 * N + s * j + b] = S[a, b]
+    dF_map = displacement_map(N, m_v, S, n)
 
     C = np.zeros((m, n))
     l = np.empty(m)

@@ -64,7 +64,7 @@ def screen(H_block, g_block, factor_block, samples, coef, ff, swing, swing_box, 
     m_v, s = coef.shape[1], S.shape[1]
     if not (is_l1 or n_w_groups > 0) or xi <= 0.0 or m_v == 0:
         return False, empty, empty, empty, 0
-    if not reference_feasible(swing if m_v > 0 else -1, swing_box, zone_table):
+    if not reference_feasible(swing, swing_box, zone_table):
         return False, empty, empty, empty, 0
     # The ZMP rows alone (no foot variables): general_qp with no variable step, as build_general
     # poses the fixed-feet problem (15).
@@ -98,7 +98,7 @@ def screen(H_block, g_block, factor_block, samples, coef, ff, swing, swing_box, 
             a[s * j + b] = S[0, b] * lx + S[1, b] * ly
     # The dual norm (xibound.dual_norm): l1 the largest a (at least 0); linf the sum of |a| over the
     # window, per direction with one w per direction.
-    n_w = n_w_groups
+    n_w = n_w_groups  # m_v > 0: general_qp's n_w
     sums = np.zeros(max(n_w, 1))
     bound = 0.0
     for e in range(m_v * s):
