@@ -140,23 +140,19 @@ class Footholds:
         """The touch-down of step ``step`` (in swing, not landed) and of every later step moves by
         ``shift`` samples (``keep_later``: of that step alone, ``Timeline.retimed``): ``timeline``
         is the retimed one; the swing goes on from fraction ``s_now`` at time t [s]."""
-        if keep_later:
-            self.timeline = timeline
-            self.touchdown = self.touchdown.copy()
-            self.touchdown[step] += shift
-        else:
-            self.shift_later(timeline, step - 1, shift)
+        self.shift_later(timeline, step - 1, shift, step + 1 if keep_later else None)
         self.swing_anchor[step] = (t, s_now)
 
-    def shift_later(self, timeline: Timeline, step: int, shift: int) -> None:
-        """The steps after ``step`` land ``shift`` samples later (earlier if negative): ``timeline``
-        is the retimed one (``retime``, ``PatternGenerator.reset_phase``). A landed step keeps, as
-        its scheduled touch-down in the records, the one it had when it landed."""
+    def shift_later(self, timeline: Timeline, step: int, shift: int, until: int | None = None) -> None:
+        """The steps after ``step`` (up to ``until``, excluded; None: all) land ``shift`` samples
+        later (earlier if negative): ``timeline`` is the retimed one (``retime``,
+        ``PatternGenerator.reset_phase``). A landed step keeps, as its scheduled touch-down in the
+        records, the one it had when it landed."""
         if step in self.touchdown_pose and timeline.touchdown[step] != self.timeline.touchdown[step]:
             self.scheduled_at_touchdown.setdefault(step, int(self.timeline.touchdown[step]))
         self.timeline = timeline
         self.touchdown = self.touchdown.copy()
-        self.touchdown[step + 1:] += shift
+        self.touchdown[step + 1:until] += shift
 
     def deviation(self) -> float:
         """Largest planar distance [m] of a planned step from its reference now."""
