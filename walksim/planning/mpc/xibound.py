@@ -34,22 +34,18 @@ from .objective import Objective
 from .params import Gains
 from .qp import build_general
 from ...qp.solve import Solver
-from .window import Z_HI, Z_LO, Z_NEXT_FIXED, Z_PREV_FIXED, Z_YAW, Window
+from .screen import reference_feasible as _reference_feasible
+from .window import Window
+from ..._aot import compiled
 
 _FIXED = Gains("fixed")
+_call_reference_feasible = compiled(_reference_feasible)
 
 
 def reference_feasible(window: Window) -> bool:
-    """Whether dF = 0 satisfies the swing step's box and the safety zones (13) of ``window``."""
-    if window.swing >= 0 and not (window.swing_box[0] <= 0.0).all() & (window.swing_box[1] >= 0.0).all():
-        return False
-    t = window.zone_table
-    if not len(t):
-        return True
-    d = t[:, Z_NEXT_FIXED : Z_NEXT_FIXED + 2] - t[:, Z_PREV_FIXED : Z_PREV_FIXED + 2]
-    c, s = np.cos(t[:, Z_YAW]), np.sin(t[:, Z_YAW])
-    base = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])  # R^T (F_next - F_prev)
-    return bool(np.all(base >= t[:, Z_LO : Z_LO + 2]) and np.all(base <= t[:, Z_HI : Z_HI + 2]))
+    """Whether dF = 0 satisfies the swing step's box and the safety zones (13) of ``window``
+    (``screen.reference_feasible``, the exact-penalty screen's test)."""
+    return bool(_call_reference_feasible(window.swing, window.swing_box, window.zone_table))
 
 
 def multipliers_from_zmp(window: Window, objective: Objective, state: np.ndarray, zmp: np.ndarray) -> np.ndarray:
