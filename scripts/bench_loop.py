@@ -58,9 +58,9 @@ PARTS = {
     "MPC glue": [("walksim.control.controller", "WalkingController", ["replan"])],
     "swing": [("walksim.control.controller", "WalkingController",
                ["feet_targets", "swing_step", "swing_correction"])],
-    "IK targets": [("walksim.control.controller", "WalkingController", ["control", "_ik_targets"])],
+    "IK targets": [("walksim.control.controller", "WalkingController", ["control", "_control_fused", "_ik_targets"])],
     "IK": [("walksim.control.ik", "WholeBodyIK", ["solve", "solve_poses"]),
-           ("walksim.control.command", "JointCommand", ["solve"])],  # (with the loads' torques: one call)
+           ("walksim.control.command", "JointCommand", ["solve", "tick"])],  # (with the loads' torques: one call)
     "falls": [("walksim.plants.mujoco_plant", "MujocoPlant", ["fallen"])],
 }
 

@@ -51,6 +51,11 @@ ENTRY_POINTS = {
         "(float64[::1], int64[::1], float64[::1], float64[::1], float64[::1], float64[::1], float64[:, ::1], float64,"
         " float64, int64, float64, int64, float64[::1], float64, int64[::1], float64[::1], float64[::1], float64[::1],"
         " float64[::1], float64[::1], float64[::1], float64[::1])",
+    "walksim.control.tick_kernels:tick_command":
+        "(float64[:, ::1], float64[:, ::1], float64, float64, float64, float64[::1], float64, float64, float64[::1],"
+        " float64, float64[::1], float64[::1], int64, float64[::1], int64[::1], float64[::1], float64[::1],"
+        " float64[::1], float64, int64, float64, int64, float64[::1], float64, boolean, float64[::1], float64[::1],"
+        " float64[::1], float64[::1], float64[::1], float64[::1])",
     "walksim.control.tick_kernels:measured_state":
         "(float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], int64[::1], float64[::1],"
         " float64[::1], float64[::1], float64[::1], float64[::1])",

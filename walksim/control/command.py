@@ -1,5 +1,6 @@
 """A tick's joint command in one compiled call: the IK towards flat soles, the joint targets and
-their velocity, and the contact loads' torques (``tick_kernels.joint_command``).
+their velocity, and the contact loads' torques (``tick_kernels.joint_command``); with the CoM and
+ZMP targets from the plan before them (``tick_kernels.tick_command``, ``JointCommand.tick``).
 
 The same numbers as ``WholeBodyIK.solve_poses``, then ``q[q_index]``, ``(targets - oldest) / span``
 and ``ContactLoads.torques``: the kernel runs those computations in their order (the loads on the
@@ -14,9 +15,10 @@ import numpy as np
 from .._aot import compiled
 from .ik import IkResult, WholeBodyIK
 from .load import ContactLoads
-from .tick_kernels import joint_command
+from .tick_kernels import joint_command, tick_command
 
 _call_joint_command = compiled(joint_command)
+_call_tick_command = compiled(tick_command)
 _NONE = np.zeros(0, dtype=np.int64)
 _EMPTY = np.zeros(0)
 
@@ -88,3 +90,34 @@ class JointCommand:
             zmp, acceleration, q_out, targets, velocities, torques)
         return IkResult(q_out, com_error, pos, rot, torso, it, converged), targets, velocities, (
             torques if loads is not None else None)
+
+    def tick(self, plan_state: np.ndarray, jerks: np.ndarray, first_period: float, T: float, tau: float,
+             origin: np.ndarray, com_height: float, h_over_g: float, com_measured: np.ndarray | None, feedback: float,
+             left: np.ndarray, right: np.ndarray, stance: int, q: np.ndarray, q_oldest: np.ndarray,
+             span: float) -> tuple[tuple, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+        """A control tick's command from the plan (``WalkingController.control`` of flat soles):
+        the plan's CoM state tau [s] after its start (plan_state (3, 2) in the plan frame, whose
+        origin (2,) [m] is in the world, under jerks (N, 2) [m/s^3], the first lasting first_period,
+        the others T [s]) gives the CoM target (3,) at com_height [m] and the ZMP (2,) in the world
+        (c - h_over_g c_ddot); the IK goes from q (nq,) towards that CoM target corrected by
+        feedback times its error to com_measured (3,) [m] (None: uncorrected), the soles' targets
+        left and right (4,) x, y, z [m], yaw [rad] in the world and the torso's yaw, their mean; the
+        loads (the IK's feet: left, then right) carry the plan's force all on the stance sole (row
+        ``stance``: 0 left, 1 right) or, with stance -1, shared as ``load.weight_shares`` shares it.
+        Arrays C-contiguous float64 (the controller's own; the tests check it).
+
+        Returns ((com_error, foot_position_error, foot_orientation_error, torso_error, iterations,
+        converged) of the IK, its q (nq,), the CoM target (3,) [m], the ZMP (2,) [m], the joint
+        targets (nu,) [rad], their velocity (targets - q_oldest) / span [rad/s] and the loads'
+        torques (nu,) [N m] (None without loads))."""
+        ik, nu = self.ik, self.nu
+        com, zmp, q_out, targets, velocities = np.empty(3), np.empty(2), np.empty(self.nq), np.empty(nu), np.empty(nu)
+        loads = self.loads is not None
+        torques = np.empty(nu) if loads else _EMPTY
+        ik_result = _call_tick_command(
+            plan_state, jerks, first_period, T, tau, origin, com_height, h_over_g,
+            _EMPTY if com_measured is None else com_measured, np.nan if com_measured is None else feedback, left, right,
+            stance, q, self._ints, self._floats, ik.workspace, self._scratch, float(ik.tolerance), int(ik.max_iterations),
+            float(ik.weights.lm_damping), int(ik.halvings), q_oldest, span, loads, com, zmp, q_out, targets, velocities,
+            torques)
+        return ik_result, q_out, com, zmp, targets, velocities, torques if loads else None

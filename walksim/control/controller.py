@@ -136,6 +136,9 @@ class WalkingController:
         self._sole_poses = np.empty((len(SOLE_FRAMES), 4))  # the soles' targets in SOLE_FRAMES' order, for JointCommand
         # whether swing_correction can move the swing sole's target (else the IK takes the soles' poses)
         self._corrects_swing = sim.swing_trunk_correction != "off" or sim.swing_leg_correction != 0.0
+        #: whether ``control`` gives the tick's command in one compiled call (``JointCommand.tick``)
+        self.fused_tick = self.command is not None and not self._corrects_swing and list(SOLE_FRAMES) == ["left", "right"]
+        self._h_over_g = self.lipm.com_height / self.lipm.gravity
         self._awaiting_contact: dict[str, int] = {}  # side -> step whose sole's contact is not yet measured
         self.contact_force = CONTACT_SHARE * robot.mass * 9.81
         _, _, soles = self.estimate(measurement)
@@ -533,6 +536,8 @@ class WalkingController:
         ``com_measured`` (3,) [m], if given, adds a proportional correction of the CoM tracking
         error to the IK's CoM target (the position-controlled joints lag behind the plan).
         """
+        if self.fused_tick:
+            return self._control_fused(t, com_measured)
         planned = self.predicted_state(t)  # plan frame
         # Python floats, elementwise the same operations as numpy's on the (2,) rows
         (px, py), _, (ax, ay) = planned.tolist()
@@ -587,3 +592,22 @@ class WalkingController:
         self.q_history.append(targets)
         self.q_ik = result.q
         return ControlOutput(targets, velocities, com, zmp, feet, result.residual, ik_us, torques)
+
+    def _control_fused(self, t: float, com_measured: np.ndarray | None) -> ControlOutput:
+        """``control`` of flat soles (no swing correction) with the compiled joint command: the same
+        numbers, the plan's CoM and ZMP, the torso's yaw and the loads' shares computed in the
+        command's call (``JointCommand.tick``)."""
+        feet = self.feet_targets(t)
+        swing_step = self.swing_step(t)
+        stance = -1 if swing_step is None else (1 if self.footholds.side(swing_step) == "left" else 0)  # (its row)
+        self.feet_commanded = feet
+        span = len(self.q_history) * self.control_period
+        start = time.perf_counter()
+        (com_error, position_error, _, _, _, _), q, com, zmp, targets, velocities, torques = self.command.tick(
+            self.plan_state, self.plan.jerks, self.plan_first_period, self.lipm.T, t - self.plan_time,
+            self.footholds.origin_in_world, self.com_height, self._h_over_g, com_measured, self.sim.com_feedback,
+            feet["left"], feet["right"], stance, self.q_ik, self.q_history[0], span)
+        ik_us = (time.perf_counter() - start) * 1e6  # (the IK's solve, with the targets, command and torques around it)
+        self.q_history.append(targets)
+        self.q_ik = q
+        return ControlOutput(targets, velocities, com, zmp, feet, max(com_error, position_error), ik_us, torques)

@@ -18,6 +18,7 @@ import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
+from ..planning.lipm import propagate
 from .ik_kernels import ik_solve_poses
 from .tree_kernels import (center_of_mass, com_velocity, forward_kinematics, frame_jacobian, generalized_gravity,
                            joint_jacobians, quaternion_matrix, se3_mul)
@@ -218,3 +219,58 @@ def joint_command(q0, ints, floats, work, scratch, com_target, sole_poses, torso
         contact_torques(q_out, joints, placements, inertias, frame_joints, frame_placements, gravity, v_index,
                         load_frames, shares, zmp, com_acceleration, floats[2], floats[3], liMi, oMi, J6, J, torques)
     return res
+
+
+@numba.njit(cache=True)
+def _dot2(a0, a1, b0, b1):
+    """(a0, a1) . (b0, b1) as numpy's ``ndarray.dot`` of two contiguous 2-vectors: OpenBLAS's ddot
+    tail on this machine, the second product fused into the first."""
+    return _fma(a1, b1, a0 * b0)
+
+
+@numba.njit(cache=True)
+def tick_command(plan_state, jerks, first_period, T, tau, origin, com_height, h_over_g, com_measured, feedback,
+                 left, right, stance, q0, ints, floats, work, scratch, tolerance, max_iterations, lm_scale, halvings,
+                 q_oldest, span, loads, com, zmp, q_out, targets, velocities, torques):
+    """A tick's command from the plan, as ``WalkingController.control`` computes it for flat soles:
+    the plan's CoM state (3, 2) tau [s] after its start (``lipm.propagate`` of plan_state (3, 2) under
+    jerks (N, 2), the first period first_period [s], then T), in the plan frame of origin (2,) [m] in
+    the world; into com (3,) the CoM target at com_height [m] and into zmp (2,) the plan's ZMP
+    c - h_over_g c_ddot [m], both in the world; the IK's CoM target com plus feedback times its error
+    to com_measured (3,) [m] (not read where feedback is NaN: the target itself); the soles' targets
+    left, right (4,) x, y, z [m], yaw [rad] in the world, the torso's yaw their mean; the contact
+    force's shares (``load.weight_shares``: all on the sole of row ``stance``, 0 left or 1 right, or
+    split by where the ZMP lies between the soles where stance is -1); then ``joint_command`` with
+    them (its other arguments; the loads' torques where ``loads``). Returns ``joint_command``'s."""
+    planned = propagate(plan_state, jerks, first_period, T, tau)
+    px, py, ax, ay = planned[0, 0], planned[0, 1], planned[2, 0], planned[2, 1]
+    ox, oy = origin[0], origin[1]
+    cx, cy = px + ox, py + oy
+    com[0], com[1], com[2] = cx, cy, com_height
+    zmp[0], zmp[1] = px - h_over_g * ax + ox, py - h_over_g * ay + oy
+    com_ik = com.copy()
+    if not np.isnan(feedback):
+        com_ik[0] = cx + feedback * (cx - com_measured[0])
+        com_ik[1] = cy + feedback * (cy - com_measured[1])
+    sole_poses = np.empty((2, 4))
+    for a in range(4):
+        sole_poses[0, a], sole_poses[1, a] = left[a], right[a]
+    yaw = (0.0 + left[3] + right[3]) / 2  # (Python's sum from 0, in either order the same)
+    if not loads:
+        frames, shares = np.zeros(0, dtype=np.int64), np.zeros(0)
+    elif stance >= 0:
+        frames, shares = np.full(1, stance, dtype=np.int64), np.ones(1)
+    else:
+        ux, uy = left[0] - right[0], left[1] - right[1]
+        share = _dot2(zmp[0] - right[0], zmp[1] - right[1], ux, uy) / _dot2(ux, uy, ux, uy)
+        if 0.0 > share:  # (Python's min(max(share, 0.0), 1.0), NaN kept)
+            share = 0.0
+        if 1.0 < share:
+            share = 1.0
+        frames, shares = np.arange(2), np.empty(2)
+        shares[0], shares[1] = share, 1.0 - share
+    acceleration = np.empty(2)
+    acceleration[0], acceleration[1] = ax, ay
+    return joint_command(q0, ints, floats, work, scratch, com_ik, sole_poses, yaw, tolerance, max_iterations, lm_scale,
+                         halvings, q_oldest, span, frames, shares, zmp, acceleration, q_out, targets, velocities,
+                         torques)

@@ -1,0 +1,70 @@
+"""The controller's tick in one compiled call (``WalkingController.fused_tick``, ``JointCommand.tick``):
+the same commands, to the bit, as the tick computed in Python around ``JointCommand.solve``."""
+
+import numpy as np
+import pytest
+
+from walksim import Observer, simulate
+from walksim.resources import scenarios_dir
+from walksim.scenario import load_scenario
+from walksim.simulate import make_controller, make_plant
+
+SCENARIOS = scenarios_dir()
+
+
+class _Commands(Observer):
+    """Every tick's command, as bytes (joint targets, velocities, torques, the CoM and ZMP targets,
+    the IK's residual)."""
+
+    def __init__(self):
+        self.ticks = []
+
+    def tick(self, record):
+        c, plan = record.command, record.command.plan
+        self.ticks.append((c.joint_targets.tobytes(), c.joint_velocities.tobytes(),
+                           None if c.joint_torques is None else c.joint_torques.tobytes(),
+                           plan.com_in_world.tobytes(), plan.zmp_in_world.tobytes(), plan.ik_residual))
+
+
+def _commands(scenario, formulation, fused):
+    plant = make_plant(scenario)
+    controller = make_controller(scenario, formulation, plant, plant.reset())
+    assert controller.fused_tick
+    controller.fused_tick = fused
+    commands = _Commands()
+    result = simulate(scenario, formulation, controller=controller, observers=[commands])
+    return commands.ticks, result
+
+
+@pytest.mark.parametrize("name, formulation, sets", [
+    ("push_lateral", "l1", ["duration=4.0"]),  # single and double supports, a push, a moved step
+    ("walk_forward", "fixed", ["duration=2.0", "sim.load_feedforward=false"]),  # no loads
+    ("walk_forward", "l2", ["duration=2.0", "sim.com_feedback=0.0"]),
+])
+def test_the_fused_tick_gives_the_python_ticks_commands(name, formulation, sets):
+    scenario = load_scenario(SCENARIOS / f"{name}.toml", sets)
+    fused, fused_result = _commands(scenario, formulation, True)
+    python, python_result = _commands(scenario, formulation, False)
+    assert len(fused) == len(python) > 100
+    for k, (a, b) in enumerate(zip(fused, python)):
+        assert a == b, f"tick {k}"
+    assert [s.actual for s in fused_result.footsteps] == [s.actual for s in python_result.footsteps]
+
+
+def test_a_swing_correction_keeps_the_python_tick():
+    """The swing corrections move the swing sole's SE3: the tick stays in Python."""
+    scenario = load_scenario(SCENARIOS / "walk_forward.toml", ["duration=0.1", "sim.swing_trunk_correction=\"full\""])
+    plant = make_plant(scenario)
+    assert not make_controller(scenario, "l1", plant, plant.reset()).fused_tick
+
+
+def test_the_kernels_two_vector_dot_is_numpys():
+    """``tick_kernels._dot2`` (the double support's shares) against ``ndarray.dot`` of two
+    contiguous 2-vectors, on random ones: equal to round-off (to the bit with OpenBLAS on a core
+    with fused multiply-adds, as ``_blas_dot6``)."""
+    from walksim.control.tick_kernels import _dot2
+
+    rng = np.random.default_rng(5)
+    for _ in range(2000):
+        a, b = rng.normal(size=2), rng.normal(size=2)
+        np.testing.assert_allclose(_dot2(a[0], a[1], b[0], b[1]), a.dot(b), rtol=1e-15, atol=1e-300)
