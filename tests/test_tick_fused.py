@@ -1,5 +1,7 @@
 """The controller's tick in one compiled call (``WalkingController.fused_tick``, ``JointCommand.tick``):
-the same commands, to the bit, as the tick computed in Python around ``JointCommand.solve``."""
+the same commands, to the bit, as the tick computed in Python around ``JointCommand.solve``; and the
+re-plan's compiled states (``tick_kernels.replan_states``) and displaced steps (``Footholds.displace``)
+against the numpy and Python they replace."""
 
 import numpy as np
 import pytest
@@ -68,3 +70,58 @@ def test_the_kernels_two_vector_dot_is_numpys():
     for _ in range(2000):
         a, b = rng.normal(size=2), rng.normal(size=2)
         np.testing.assert_allclose(_dot2(a[0], a[1], b[0], b[1]), a.dot(b), rtol=1e-15, atol=1e-300)
+
+
+def test_the_replans_states_are_the_python_blends():
+    """``tick_kernels.replan_states`` against ``lipm.propagate`` and ``WalkingController._blend`` (the
+    measurement into the plan frame on Python floats), on random states: equal to the bit."""
+    from walksim.control.controller import WalkingController
+    from walksim.control.tick_kernels import replan_states
+    from walksim.planning.lipm import propagate
+
+    scenario = load_scenario(SCENARIOS / "walk_forward.toml", ["duration=0.1"])
+    plant = make_plant(scenario)
+    controller = make_controller(scenario, "l1", plant, plant.reset())
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        com, velocity, origin = rng.normal(size=3), rng.normal(size=3), rng.normal(size=2)
+        plan_state, jerks = rng.normal(size=(3, 2)), rng.normal(size=(16, 2))
+        first_period, T, tau = rng.uniform(0.02, 0.1), controller.lipm.T, rng.uniform(0.0, 0.1)
+        weights = [controller._blend_weight(w, tau) for w in rng.uniform(0.0, 1.0, 2)]
+        predicted, a, b = np.empty((3, 2)), np.empty((3, 2)), np.empty((3, 2))
+        replan_states(com, velocity, origin, plan_state, jerks, first_period, T, tau, *weights, predicted, a, b)
+        expected = propagate(plan_state, jerks, first_period, T, tau)
+        assert predicted.tobytes() == expected.tobytes()
+        measured = np.array([com[:2] - origin, velocity[:2]])
+        for w, state in zip(weights, (a, b)):
+            (p0, p1), (v0, v1), acceleration = expected.tolist()
+            (m0, m1), (n0, n1) = measured.tolist()
+            blend = np.array([[p0 + w * (m0 - p0), p1 + w * (m1 - p1)], [v0 + w * (n0 - v0), v1 + w * (n1 - v1)],
+                              acceleration])
+            assert state.tobytes() == blend.tobytes()
+
+
+def test_displaced_steps_are_numpys_sums():
+    """``Footholds.displace`` against ``move`` of ``reference[steps] + dF``, on random displacements."""
+    from walksim.planning.footholds import Footholds
+
+    scenario = load_scenario(SCENARIOS / "walk_forward.toml", ["duration=0.1"])
+    plant = make_plant(scenario)
+    footholds = make_controller(scenario, "l1", plant, plant.reset()).footholds
+    other = Footholds(footholds.steps, footholds.reference, footholds.timeline, footholds.T, footholds.origin_in_world)
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        steps = np.sort(rng.choice(len(footholds.steps), size=rng.integers(0, 4), replace=False)).astype(np.int64)
+        dF = rng.normal(size=(len(steps), 2)) * 0.01
+        before = other.planned = footholds.planned
+        footholds.displace(steps, dF)
+        other.move(steps, footholds.reference[steps] + dF)
+        assert footholds.planned.tobytes() == other.planned.tobytes()
+        assert (footholds.planned is before) == (len(steps) == 0)  # (replaced, never written in place)
+        for m in range(len(footholds.steps)):
+            if m in footholds.landed_pose:  # (where it landed)
+                continue
+            p = footholds.planned[m]
+            expected = np.array([p[0] + footholds.origin_in_world[0], p[1] + footholds.origin_in_world[1],
+                                 footholds.steps[m].yaw])
+            assert footholds.pose_in_world(m).tobytes() == expected.tobytes()

@@ -56,6 +56,9 @@ ENTRY_POINTS = {
         " float64, float64[::1], float64[::1], int64, float64[::1], int64[::1], float64[::1], float64[::1],"
         " float64[::1], float64, int64, float64, int64, float64[::1], float64, boolean, float64[::1], float64[::1],"
         " float64[::1], float64[::1], float64[::1], float64[::1])",
+    "walksim.control.tick_kernels:replan_states":
+        "(float64[::1], float64[::1], float64[::1], float64[:, ::1], float64[:, ::1], float64, float64, float64,"
+        " float64, float64, float64[:, ::1], float64[:, ::1], float64[:, ::1])",
     "walksim.control.tick_kernels:measured_state":
         "(float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], int64[::1], float64[::1],"
         " float64[::1], float64[::1], float64[::1], float64[::1])",

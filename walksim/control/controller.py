@@ -34,8 +34,10 @@ from .load import ContactLoads, weight_shares
 from .reach import LateralReach, lateral_reach
 from .sole_speed import swing_sole_speed
 from .swing import step_profiles, swing_target
+from .tick_kernels import replan_states
 
 _call_propagate = compiled(propagate)
+_call_replan_states = compiled(replan_states)
 
 
 @dataclass
@@ -458,25 +460,30 @@ class WalkingController:
         T = self.lipm.T
         k = self._sample(t)
         first_period = (k + 1) * T - t
-        (cx, cy, _), (vx, vy, _), (ox, oy) = com.tolist(), com_velocity.tolist(), self.footholds.origin_in_world.tolist()
-        measured = np.array([[cx - ox, cy - oy], [vx, vy]])  # (from_world on Python floats)
-        predicted = self.predicted_state(t)
-        interval = T if self.plan is None else t - self.plan_time
+        if self.plan is None:  # the measured state, at rest
+            (cx, cy, _), (vx, vy, _), (ox, oy) = com.tolist(), com_velocity.tolist(), self.footholds.origin_in_world.tolist()
+            measured = np.array([[cx - ox, cy - oy], [vx, vy]])  # (from_world on Python floats)
+            predicted, interval = None, T
+            steps_state = self._blend(None, measured, self.footstep_feedback, interval)
+            state = self._blend(None, measured, self.sim.state_feedback, interval)
+        else:  # the prediction and its two blends with the measurement (com, com_velocity: C-contiguous) in one call
+            interval = t - self.plan_time
+            predicted, steps_state, state = np.empty((3, 2)), np.empty((3, 2)), np.empty((3, 2))
+            _call_replan_states(com, com_velocity, self.footholds.origin_in_world, self.plan_state, self.plan.jerks,
+                                self.plan_first_period, T, interval, self._blend_weight(self.footstep_feedback, interval),
+                                self._blend_weight(self.sim.state_feedback, interval), predicted, steps_state, state)
         us, failures, bound, bound_us = 0.0, 0, None, 0.0
         reach = self.swing_reach(k, com, predicted)
         if self.pg.timing is not None:  # the touch-down, from the formulation's QP at the footstep QP's state
             start = time.perf_counter()
-            choice = self.pg.choose_timing(k, t, self._blend(predicted, measured, self.footstep_feedback, interval),
-                                           first_period, interval, reach)
+            choice = self.pg.choose_timing(k, t, steps_state.copy(), first_period, interval, reach)
             us += (time.perf_counter() - start) * 1e6
             failures += 0 if choice is None else choice.failures
         if self.pg.gains.formulation != "fixed":
-            steps = self.pg.plan(k, self._blend(predicted, measured, self.footstep_feedback, interval), first_period,
-                                 interval, swing_reach=reach)
+            steps = self.pg.plan(k, steps_state, first_period, interval, swing_reach=reach)
             us += steps.build_us + steps.solve_us
             failures += not steps.found  # the steps stay where the last plan put them
             bound, bound_us = steps.xi_bound, steps.xi_bound_us
-        state = self._blend(predicted, measured, self.sim.state_feedback, interval)
         plan = self.pg.plan(k, state, first_period, interval, feet_fixed=True)
         if plan.found:
             self.plan, self.plan_state, self.plan_time, self.plan_first_period = plan, state, t, first_period
@@ -512,11 +519,15 @@ class WalkingController:
         (2, 2) by 1 - (1 - w)^(interval / T); the measurement with zero acceleration at the start."""
         if predicted is None:
             return np.vstack([measured, np.zeros((1, 2))])
-        w = 1.0 - (1.0 - weight_per_T) ** (interval / self.lipm.T)
+        w = self._blend_weight(weight_per_T, interval)
         # Python floats: elementwise numpy's operations (p + w (m - p)), at a fraction of their cost
         (p0, p1), (v0, v1), acceleration = predicted.tolist()
         (m0, m1), (n0, n1) = measured.tolist()
         return np.array([[p0 + w * (m0 - p0), p1 + w * (m1 - p1)], [v0 + w * (n0 - v0), v1 + w * (n1 - v1)], acceleration])
+
+    def _blend_weight(self, weight_per_T: float, interval: float) -> float:
+        """``_blend``'s weight 1 - (1 - w)^(interval / T) of the measurement after interval [s]."""
+        return 1.0 - (1.0 - weight_per_T) ** (interval / self.lipm.T)
 
     def _sole_target(self, side: str, target: np.ndarray) -> pin.SE3:
         """The SE3 in the world of a sole's (x, y, z, yaw) target (4,): the last one of that side

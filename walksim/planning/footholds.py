@@ -72,8 +72,8 @@ class Footholds:
         """(x, y, yaw) in the world of a step: where it landed, or where the plan has it."""
         if step in self.landed_pose:
             return self.landed_pose[step]
-        p = self.planned[step]
-        return np.array([p[0] + self.origin_in_world[0], p[1] + self.origin_in_world[1], self.steps[step].yaw])
+        (x, y), (ox, oy) = self.planned[step].tolist(), self.origin_in_world.tolist()  # (numpy's sums, on Python floats)
+        return np.array([x + ox, y + oy, self.steps[step].yaw])
 
     def to_world(self, xy: np.ndarray) -> np.ndarray:
         """Plan-frame positions (..., 2) into the world [m]."""
@@ -88,6 +88,18 @@ class Footholds:
         if len(steps):
             self.planned = self.planned.copy()
             self.planned[steps] = positions
+
+    def displace(self, steps: np.ndarray, dF: np.ndarray) -> None:
+        """``move`` these steps (k,) (distinct indices) to their reference plus dF (k, 2) [m]
+        (plan frame): numpy's ``reference[steps] + dF`` on Python floats, the same sums at a
+        fraction of fancy indexing's cost."""
+        steps = steps.tolist()
+        if steps:
+            planned, reference = self.planned.copy(), self.reference
+            for m, (dx, dy) in zip(steps, dF.tolist()):
+                x, y = reference[m].tolist()
+                planned[m] = (x + dx, y + dy)
+            self.planned = planned
 
     def unwrapped(self, step: int, pose_in_world: np.ndarray) -> np.ndarray:
         """A measured pose (x, y, yaw in the world) with its yaw, measured in (-pi, pi], moved by

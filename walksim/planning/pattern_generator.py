@@ -328,7 +328,7 @@ class PatternGenerator:
             return None
         self._last_k, self._last_x = k, x
         dF = dF_map.dot(x).reshape(-1, 2)  # numpy's BLAS, as plan's
-        self.footholds.move(steps, self.table.reference[steps] + dF)  # the steps' position_in_world + dF
+        self.footholds.displace(steps, dF)  # the steps' reference + dF
         elapsed = (time.perf_counter() - start) * 1e6
         state = state.copy()
 
