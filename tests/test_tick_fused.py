@@ -73,8 +73,9 @@ def test_the_kernels_two_vector_dot_is_numpys():
 
 
 def test_the_replans_states_are_the_python_blends():
-    """``tick_kernels.replan_states`` against ``lipm.propagate`` and ``WalkingController._blend`` (the
-    measurement into the plan frame on Python floats), on random states: equal to the bit."""
+    """``tick_kernels.replan_states`` against ``lipm.propagate``, ``WalkingController._blend`` (the
+    measurement into the plan frame on Python floats) and ``swing_reach``'s CoM offset (numpy's
+    sums and its dot), on random states: equal to the bit."""
     from walksim.control.controller import WalkingController
     from walksim.control.tick_kernels import replan_states
     from walksim.planning.lipm import propagate
@@ -88,10 +89,17 @@ def test_the_replans_states_are_the_python_blends():
         plan_state, jerks = rng.normal(size=(3, 2)), rng.normal(size=(16, 2))
         first_period, T, tau = rng.uniform(0.02, 0.1), controller.lipm.T, rng.uniform(0.0, 0.1)
         weights = [controller._blend_weight(w, tau) for w in rng.uniform(0.0, 1.0, 2)]
+        stance, yaw, feedback = rng.normal(size=3), rng.uniform(-np.pi, np.pi), rng.uniform(0.0, 3.0)
+        lateral = np.array([-np.sin(yaw), np.cos(yaw)])
         predicted, a, b = np.empty((3, 2)), np.empty((3, 2)), np.empty((3, 2))
-        replan_states(com, velocity, origin, plan_state, jerks, first_period, T, tau, *weights, predicted, a, b)
+        offset = replan_states(com, velocity, origin, plan_state, jerks, first_period, T, tau, *weights, stance, lateral,
+                               feedback, predicted, a, b)
         expected = propagate(plan_state, jerks, first_period, T, tau)
         assert predicted.tobytes() == expected.tobytes()
+        (px, py), (cx, cy, _), (sx, sy, _) = (expected[0] + origin).tolist(), com.tolist(), stance.tolist()
+        assert offset == float(lateral.dot(np.array([px + feedback * (px - cx) - sx, py + feedback * (py - cy) - sy])))
+        assert np.isnan(replan_states(com, velocity, origin, plan_state, jerks, first_period, T, tau, *weights,
+                                      np.zeros(0), np.zeros(0), feedback, predicted, a, b))
         measured = np.array([com[:2] - origin, velocity[:2]])
         for w, state in zip(weights, (a, b)):
             (p0, p1), (v0, v1), acceleration = expected.tolist()

@@ -58,7 +58,7 @@ ENTRY_POINTS = {
         " float64[::1], float64[::1], float64[::1], float64[::1])",
     "walksim.control.tick_kernels:replan_states":
         "(float64[::1], float64[::1], float64[::1], float64[:, ::1], float64[:, ::1], float64, float64, float64,"
-        " float64, float64, float64[:, ::1], float64[:, ::1], float64[:, ::1])",
+        " float64, float64, float64[::1], float64[::1], float64, float64[:, ::1], float64[:, ::1], float64[:, ::1])",
     "walksim.control.tick_kernels:measured_state":
         "(float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], int64[::1], float64[::1],"
         " float64[::1], float64[::1], float64[::1], float64[::1])",

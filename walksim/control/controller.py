@@ -38,6 +38,7 @@ from .tick_kernels import replan_states
 
 _call_propagate = compiled(propagate)
 _call_replan_states = compiled(replan_states)
+_EMPTY = np.zeros(0)
 
 
 @dataclass
@@ -131,6 +132,7 @@ class WalkingController:
         self._swing_of: tuple = (None, None, -1, None)  # swing_step_at's last (k, timeline, landed steps, swing)
         self.q_measured: np.ndarray | None = None  # Pinocchio q of the last estimate (swing_correction)
         self.com_measured, self.com_velocity_measured = np.zeros(3), np.zeros(3)  # [m, m/s] in the world, of the last estimate
+        self._lateral_of: tuple = (None, None, None)  # swing_reach's last (stance sole's pose, towards the swing, lateral (2,))
         self._correction_weight: tuple[int, float] = (-1, 1.0)  # (swing step, its gate's weight so far)
         self._soles: dict[str, np.ndarray] | None = None  # sole_poses of the last estimate, once computed
         self._sole_targets: dict[str, tuple[bytes, pin.SE3]] = {}  # side -> (its target's bytes, its SE3): _sole_target
@@ -229,22 +231,44 @@ class WalkingController:
         in the world) at time t [s]: if it is farther than ``sim.support_relocalise`` from where
         the controller has it (it slid, or re-landed after a bounce), the MPC fixes the step there
         and the sole's IK target moves there in ``sim.touchdown_blend``. Returns whether it moved."""
-        (x, y, _), (lx, ly, _) = sole_pose_in_world.tolist(), self.footholds.landed_pose[step].tolist()
-        if np.hypot(x - lx, y - ly) <= self.sim.support_relocalise:  # (numpy's hypot: libm's; math.hypot rounds otherwise)
+        x, y, _ = sole_pose_in_world.tolist()
+        if not self._slid(step, x, y):
             return False
         self._blend_to(step, t)
         self.footholds.fix(step, sole_pose_in_world)
         return True
 
+    def _slid(self, step: int, x: float, y: float) -> bool:
+        """Whether a sole measured at x, y [m] in the world is farther than ``sim.support_relocalise``
+        from where landed step ``step`` is held (``relocalise``'s test)."""
+        lx, ly, _ = self.footholds.landed_pose[step].tolist()
+        dx, dy, r = x - lx, y - ly, self.sim.support_relocalise
+        if dx * dx + dy * dy < 0.81 * r * r:  # within 0.9 r up to round-off: numpy's hypot is below r too
+            return False
+        # (numpy's hypot: libm's, math.hypot rounds otherwise; not <=: a NaN has slid)
+        return not np.hypot(dx, dy) <= r
+
     def relocalise_supports(self, t: float, forces_by_side: dict[str, float],
-                            sole_poses_by_side: dict[str, np.ndarray]) -> list[int]:
+                            sole_poses_by_side: dict[str, np.ndarray] | None = None) -> list[int]:
         """``relocalise`` every support step (``support_steps``) whose sole carries at least
         ``sim.touchdown_force`` [N, from ``forces_by_side``], at its measured pose (x, y, yaw in
-        the world, from ``sole_poses_by_side``). Returns the steps that moved."""
+        the world, from ``sole_poses_by_side``; None: the last estimate's, whose poses are computed
+        only where a sole slid, ``_slid`` testing their positions). Returns the steps that moved."""
         moved = []
+        positions = None
         for m in self.support_steps(t):
             side = self.footholds.steps[m].side
-            if forces_by_side.get(side, 0.0) >= self.touchdown_force and self.relocalise(m, sole_poses_by_side[side], t):
+            if forces_by_side.get(side, 0.0) < self.touchdown_force:
+                continue
+            if sole_poses_by_side is None:
+                if positions is None:
+                    positions = self.measured.sole_positions()
+                if not self._slid(m, *positions[side]):  # (relocalise's own test, before the sole's yaw)
+                    continue
+                pose = self.sole_poses()[side]
+            else:
+                pose = sole_poses_by_side[side]
+            if self.relocalise(m, pose, t):
                 moved.append(m)
         return moved
 
@@ -429,7 +453,7 @@ class WalkingController:
         self.record_contacts(t, measurement.sole_force)
         if tick % self.replan_ticks == 0:
             if tick > 0 and self.sim.relocalise_supports:
-                self.relocalise_supports(t, measurement.sole_force, self.sole_poses())
+                self.relocalise_supports(t, measurement.sole_force)
             summary = self.replan(t, com, com_velocity)
         else:
             summary = PlanSummary(plan=self.plan, footholds=self.footholds)
@@ -463,17 +487,21 @@ class WalkingController:
         if self.plan is None:  # the measured state, at rest
             (cx, cy, _), (vx, vy, _), (ox, oy) = com.tolist(), com_velocity.tolist(), self.footholds.origin_in_world.tolist()
             measured = np.array([[cx - ox, cy - oy], [vx, vy]])  # (from_world on Python floats)
-            predicted, interval = None, T
+            predicted, interval, direction = None, T, None
             steps_state = self._blend(None, measured, self.footstep_feedback, interval)
             state = self._blend(None, measured, self.sim.state_feedback, interval)
         else:  # the prediction and its two blends with the measurement (com, com_velocity: C-contiguous) in one call
             interval = t - self.plan_time
+            direction = self._reach_direction(k)
+            stance, lateral = (_EMPTY, _EMPTY) if direction is None else direction
             predicted, steps_state, state = np.empty((3, 2)), np.empty((3, 2)), np.empty((3, 2))
-            _call_replan_states(com, com_velocity, self.footholds.origin_in_world, self.plan_state, self.plan.jerks,
-                                self.plan_first_period, T, interval, self._blend_weight(self.footstep_feedback, interval),
-                                self._blend_weight(self.sim.state_feedback, interval), predicted, steps_state, state)
+            offset = _call_replan_states(
+                com, com_velocity, self.footholds.origin_in_world, self.plan_state, self.plan.jerks,
+                self.plan_first_period, T, interval, self._blend_weight(self.footstep_feedback, interval),
+                self._blend_weight(self.sim.state_feedback, interval), stance, lateral, self.sim.com_feedback, predicted,
+                steps_state, state)
         us, failures, bound, bound_us = 0.0, 0, None, 0.0
-        reach = self.swing_reach(k, com, predicted)
+        reach = None if direction is None else self.reach(offset)  # (swing_reach's)
         if self.pg.timing is not None:  # the touch-down, from the formulation's QP at the footstep QP's state
             start = time.perf_counter()
             choice = self.pg.choose_timing(k, t, steps_state.copy(), first_period, interval, reach)
@@ -499,20 +527,34 @@ class WalkingController:
         ``predicted`` (3, 2) in the plan frame, corrected by ``sim.com_feedback`` times its error
         to the measured ``com`` (3,) in the world); None outside a single support, before the first
         plan, once the swing sole has landed, or without ``sim.swing_reach``."""
-        if self.reach is None or predicted is None:
+        direction = None if predicted is None else self._reach_direction(k)
+        if direction is None:
+            return None
+        stance, lateral = direction
+        sx, sy, _ = stance.tolist()
+        # Python floats: numpy's elementwise operations (to_world, the feedback)
+        (px, py), (ox, oy) = predicted[0].tolist(), self.footholds.origin_in_world.tolist()
+        px, py = px + ox, py + oy
+        (cx, cy, _), feedback = com.tolist(), self.sim.com_feedback
+        offset = np.array([px + feedback * (px - cx) - sx, py + feedback * (py - cy) - sy])
+        return self.reach(float(lateral.dot(offset)))  # (ndarray.dot: @'s BLAS call, at less cost)
+
+    def _reach_direction(self, k: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """``swing_reach``'s stance sole pose (3,) x, y [m], yaw [rad] in the world and its lateral
+        direction (2,) towards the swing side at sample k; None where it gives None before a plan."""
+        if self.reach is None:
             return None
         swing = self.swing_step_at(k)
         if swing is None:
             return None
-        sx, sy, yaw = self.footholds.pose_in_world(swing - 1).tolist()
-        # Python floats: numpy's elementwise operations (to_world, the feedback), numpy's sin and cos
-        (px, py), (ox, oy) = predicted[0].tolist(), self.footholds.origin_in_world.tolist()
-        px, py = px + ox, py + oy
-        (cx, cy, _), feedback = com.tolist(), self.sim.com_feedback
+        stance = self.footholds.pose_in_world(swing - 1)
         towards_swing = 1.0 if self.footholds.side(swing) == "left" else -1.0
-        lateral = np.array([towards_swing * -np.sin(yaw), towards_swing * np.cos(yaw)])
-        offset = np.array([px + feedback * (px - cx) - sx, py + feedback * (py - cy) - sy])
-        return self.reach(float(lateral.dot(offset)))  # (ndarray.dot: @'s BLAS call, at less cost)
+        kept = self._lateral_of  # (kept while the stance sole's pose is: a landed one is replaced, never written in place)
+        if kept[0] is not stance or kept[1] != towards_swing:
+            yaw = stance.tolist()[2]  # (numpy's sin and cos, on a Python float)
+            kept = self._lateral_of = (stance, towards_swing,
+                                       np.array([towards_swing * -np.sin(yaw), towards_swing * np.cos(yaw)]))
+        return stance, kept[2]
 
     def _blend(self, predicted: np.ndarray | None, measured: np.ndarray, weight_per_T: float, interval: float) -> np.ndarray:
         """(3, 2) state: ``predicted`` with its position and velocity moved towards ``measured``

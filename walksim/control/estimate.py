@@ -64,6 +64,13 @@ class MeasuredKinematics:
                              com_velocity)
         return q, com, com_velocity
 
+    def sole_positions(self) -> dict[str, tuple[float, float]]:
+        """Each sole's x, y [m] in the world at the last ``update``, as Python floats (``sole_poses``'
+        first two, without their yaw)."""
+        if self.kinematics == "pinocchio":
+            return {side: tuple(pose[:2].tolist()) for side, pose in self.sole_poses().items()}
+        return {side: (x, y) for side, (x, y, _, _) in zip(self.sole_frame_ids, self._soles.tolist())}
+
     def sole_poses(self) -> dict[str, np.ndarray]:
         """Each sole's pose (x, y, yaw) [m, m, rad] in the world at the last ``update`` (new arrays)."""
         if self.kinematics == "pinocchio":

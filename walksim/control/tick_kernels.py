@@ -277,17 +277,25 @@ def tick_command(plan_state, jerks, first_period, T, tau, origin, com_height, h_
 
 
 @numba.njit(cache=True)
-def replan_states(com, com_velocity, origin, plan_state, jerks, first_period, T, tau, w_steps, w_state, predicted,
-                  steps_state, state):
+def replan_states(com, com_velocity, origin, plan_state, jerks, first_period, T, tau, w_steps, w_state, stance, lateral,
+                  feedback, predicted, steps_state, state):
     """A re-plan's initial states, as ``WalkingController.replan`` and ``_blend`` compute them: into
     predicted (3, 2) the plan's CoM state tau [s] after its start (``lipm.propagate`` of plan_state
     (3, 2) under jerks (N, 2), the first period first_period [s], then T); into steps_state and
     state (3, 2) its position and velocity moved towards the measured ones (com, com_velocity (3,)
     [m, m/s] in the world, the position into the plan frame of origin (2,) [m]) by the weights
-    w_steps and w_state (the footstep QP's and the CoM plan's), its acceleration kept. Plan frame."""
+    w_steps and w_state (the footstep QP's and the CoM plan's), its acceleration kept. Plan frame.
+
+    Returns the swing reach's CoM offset [m] (``WalkingController.swing_reach``): the predicted CoM
+    in the world, corrected by feedback times its error to com, from the stance sole (stance (>= 2,)
+    x, y [m] in the world) along ``lateral`` (2,) (NaN where lateral is empty: no swing reach)."""
     predicted[:, :] = propagate(plan_state, jerks, first_period, T, tau)
     for a in range(2):
         m, n = com[a] - origin[a], com_velocity[a]
         p, v, acceleration = predicted[0, a], predicted[1, a], predicted[2, a]
         steps_state[0, a], steps_state[1, a], steps_state[2, a] = p + w_steps * (m - p), v + w_steps * (n - v), acceleration
         state[0, a], state[1, a], state[2, a] = p + w_state * (m - p), v + w_state * (n - v), acceleration
+    if lateral.shape[0] == 0:
+        return np.nan
+    px, py = predicted[0, 0] + origin[0], predicted[0, 1] + origin[1]
+    return _dot2(lateral[0], lateral[1], px + feedback * (px - com[0]) - stance[0], py + feedback * (py - com[1]) - stance[1])

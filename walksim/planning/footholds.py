@@ -61,6 +61,8 @@ class Footholds:
         self.measured = False
         self.swing_anchor: dict[int, tuple[float, float]] = {}
         self.scheduled_at_touchdown: dict[int, int] = {}
+        # pose_in_world's last planned step (step, planned, origin_in_world, pose), not to be written in place
+        self._pose_of: tuple = (None, None, None, None)
         # swing_fraction's last (step, t [s], timeline, anchor, fraction): a re-timing replaces both
         self._fraction_of: tuple = (None, None, None, None, 0.0)
 
@@ -69,11 +71,18 @@ class Footholds:
         return self.steps[step].side
 
     def pose_in_world(self, step: int) -> np.ndarray:
-        """(x, y, yaw) in the world of a step: where it landed, or where the plan has it."""
+        """(x, y, yaw) in the world of a step: where it landed, or where the plan has it (an array
+        shared with later calls: not to be written in place)."""
         if step in self.landed_pose:
             return self.landed_pose[step]
-        (x, y), (ox, oy) = self.planned[step].tolist(), self.origin_in_world.tolist()  # (numpy's sums, on Python floats)
-        return np.array([x + ox, y + oy, self.steps[step].yaw])
+        planned, origin = self.planned, self.origin_in_world
+        kept = self._pose_of  # (the swing step's, asked every tick: kept while planned is, which is replaced, never written)
+        if kept[0] == step and kept[1] is planned and kept[2] is origin:
+            return kept[3]
+        (x, y), (ox, oy) = planned[step].tolist(), origin.tolist()  # (numpy's sums, on Python floats)
+        pose = np.array([x + ox, y + oy, self.steps[step].yaw])
+        self._pose_of = (step, planned, origin, pose)
+        return pose
 
     def to_world(self, xy: np.ndarray) -> np.ndarray:
         """Plan-frame positions (..., 2) into the world [m]."""
