@@ -13,16 +13,18 @@ from walksim.plants.robot import SOLE_FRAMES, Robot
 from test_ik_compiled import walking_poses
 
 
-@pytest.mark.parametrize("with_loads", [True, False])
-def test_one_call_gives_the_separate_calls_bits(with_loads):
+@pytest.mark.parametrize("with_loads, ik_options", [(True, {}), (False, {}), (True, {"halvings": 3}),
+                                                     (True, {"max_iterations": 1})])
+def test_one_call_gives_the_separate_calls_bits(with_loads, ik_options):
     """Along a walk of yawing soles and a swaying CoM, single and double supports alternating:
     q, residuals and iterations of ``solve_poses``, ``q[q_index]``, ``(targets - oldest) / span``
-    and the loads' torques, each equal to the bit (the two IKs warm-started alike)."""
+    and the loads' torques (at the joint placements the IK keeps from its last evaluation), each
+    equal to the bit (the two IKs warm-started alike), with and without the line search."""
     robot = Robot.load("nao_scale")
     model = robot.pin_model
     q_home, _ = robot.mujoco_to_pinocchio(robot.home_qpos, np.zeros(robot.mj_model.nv))
     frames = {side: model.getFrameId(f) for side, f in SOLE_FRAMES.items()}
-    ik_a, ik_b = (WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q_home) for _ in range(2))
+    ik_a, ik_b = (WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q_home, **ik_options) for _ in range(2))
     loads = ContactLoads(model, frames, robot.pin_v_index) if with_loads else None
     command = JointCommand(ik_a, loads, robot.pin_q_index)
     data = model.createData()

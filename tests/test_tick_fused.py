@@ -110,8 +110,10 @@ def test_the_replans_states_are_the_python_blends():
 
 
 def test_displaced_steps_are_numpys_sums():
-    """``Footholds.displace`` against ``move`` of ``reference[steps] + dF``, on random displacements."""
+    """``Footholds.displace`` and the compiled ``fused_variable.displaced`` (the pattern generator's)
+    against ``move`` of ``reference[steps] + dF``, on random displacements."""
     from walksim.planning.footholds import Footholds
+    from walksim.planning.mpc.fused_variable import displaced
 
     scenario = load_scenario(SCENARIOS / "walk_forward.toml", ["duration=0.1"])
     plant = make_plant(scenario)
@@ -122,9 +124,10 @@ def test_displaced_steps_are_numpys_sums():
         steps = np.sort(rng.choice(len(footholds.steps), size=rng.integers(0, 4), replace=False)).astype(np.int64)
         dF = rng.normal(size=(len(steps), 2)) * 0.01
         before = other.planned = footholds.planned
+        compiled = displaced(before, footholds.reference, steps, dF)
         footholds.displace(steps, dF)
         other.move(steps, footholds.reference[steps] + dF)
-        assert footholds.planned.tobytes() == other.planned.tobytes()
+        assert footholds.planned.tobytes() == other.planned.tobytes() == compiled.tobytes()
         assert (footholds.planned is before) == (len(steps) == 0)  # (replaced, never written in place)
         for m in range(len(footholds.steps)):
             if m in footholds.landed_pose:  # (where it landed)

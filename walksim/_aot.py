@@ -70,6 +70,8 @@ ENTRY_POINTS = {
         "(int64[:, ::1], float64[::1], int64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1],"
         " float64[:, :, ::1], float64[:, ::1], float64[::1], int64[::1], float64[:, ::1], float64[:, ::1], int64,"
         " float64, float64)",
+    "walksim.planning.mpc.fused_variable:displaced":
+        "(float64[:, ::1], float64[:, ::1], int64[::1], float64[:, ::1])",
     "walksim.planning.mpc.screen:reference_feasible": "(int64, float64[:, ::1], float64[:, ::1])",
     "walksim.planning.mpc.screen:screen":
         "(float64[:, ::1], float64[::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], boolean[::1], int64,"

@@ -152,8 +152,8 @@ def ik_step(J, e, task_weights, damping, posture, q_reference, q, lower, upper, 
 
 @numba.njit(cache=True)
 def _workspace_sizes(n, nv, n_frames):
-    """The lengths of the parts of ``ik_solve``'s workspace, in ``_split``'s order, for a tree of
-    n joints (the universe included), nv velocities and n_frames task frames (the feet and the torso)."""
+    """The lengths of the parts of ``ik_solve``'s workspace, in ``workspace_views``' order, for a
+    tree of n joints (the universe included), nv velocities and n_frames task frames (the feet and the torso)."""
     nq, n_tasks = nv + 1, 3 + 6 * (n_frames - 1) + 3
     return (1, nq, 3, 12 * n, 12 * n, 16 * n_frames, 6 * nv, n_tasks * nv, n_tasks, nv * nv, nv, nv, nv, nv)
 
@@ -165,7 +165,7 @@ def workspace_size(n_joints, nv, n_frames):
 
 
 @numba.njit(cache=True)
-def _split(work, n, nv, n_frames):
+def workspace_views(work, n, nv, n_frames):
     """The views of ``ik_solve``'s workspace (``workspace_size``): (kept, q_kept, com, liMi, oMi,
     frames, J6, J, e, H, g, lb, ub, x0). ``kept`` (1,) is 1 where q_kept (nq,) holds the q whose
     kinematics (com, liMi, oMi, frames) the workspace holds, from the last solve's final step."""
@@ -210,7 +210,7 @@ def ik_solve(q0, joints, placements, inertias, frame_joints, frame_placements, c
     n, nq = joints.shape[0], q0.shape[0]
     nv = nq - 1
     n_frames = frame_joints.shape[0]
-    kept, q_kept, com, liMi, oMi, frames, J6, J, e, H, g, lb, ub, x0 = _split(work, n, nv, n_frames)
+    kept, q_kept, com, liMi, oMi, frames, J6, J, e, H, g, lb, ub, x0 = workspace_views(work, n, nv, n_frames)
     positions_target = np.empty((n_frames - 1, 3))
     rotations_target = np.empty((n_frames, 3, 3))
     for f in range(n_frames):

@@ -19,7 +19,7 @@ from numba import types
 from numba.extending import intrinsic
 
 from ..planning.lipm import propagate
-from .ik_kernels import ik_solve_poses
+from .ik_kernels import ik_solve_poses, workspace_views
 from .tree_kernels import (center_of_mass, com_velocity, forward_kinematics, frame_jacobian, generalized_gravity,
                            joint_jacobians, quaternion_matrix, se3_mul)
 
@@ -122,8 +122,17 @@ def contact_torques(q, joints, placements, inertias, frame_joints, frame_placeme
     ``shares`` (k,) (their shares, summing to 1); zmp (2,) [m] in the world and com_acceleration
     (2,) [m/s^2] of the plan; mass [kg] and g [m/s^2] of the force m (c_ddot_x, c_ddot_y, g).
     liMi, oMi (n, 3, 4), J6 and J (6, nv): scratch."""
-    nv = J.shape[1]
     forward_kinematics(q, joints, placements, liMi, oMi)
+    _torques_at(joints, inertias, frame_joints, frame_placements, gravity, v_index, frames, shares, zmp, com_acceleration,
+                mass, g, liMi, oMi, J6, J, out)
+
+
+@numba.njit(cache=True)
+def _torques_at(joints, inertias, frame_joints, frame_placements, gravity, v_index, frames, shares, zmp,
+                com_acceleration, mass, g, liMi, oMi, J6, J, out):
+    """``contact_torques`` at the configuration whose joint placements liMi, oMi (n, 3, 4) are given
+    (read only); J6 and J (6, nv): scratch."""
+    nv = J.shape[1]
     gravity_torques = np.empty(nv)
     generalized_gravity(joints, inertias, liMi, gravity, gravity_torques)
     for k in range(v_index.shape[0]):
@@ -215,9 +224,11 @@ def joint_command(q0, ints, floats, work, scratch, com_target, sole_poses, torso
     for k in range(q_index.shape[0]):
         targets[k] = q_out[q_index[k]]
         velocities[k] = (targets[k] - q_oldest[k]) / span
-    if load_frames.shape[0] > 0:
-        contact_torques(q_out, joints, placements, inertias, frame_joints, frame_placements, gravity, v_index,
-                        load_frames, shares, zmp, com_acceleration, floats[2], floats[3], liMi, oMi, J6, J, torques)
+    if load_frames.shape[0] > 0:  # at q_out, whose joint placements the IK's workspace keeps (its last evaluation)
+        views = workspace_views(work, joints.shape[0], q_out.shape[0] - 1, frame_joints.shape[0])
+        ik_liMi, ik_oMi = views[3], views[4]
+        _torques_at(joints, inertias, frame_joints, frame_placements, gravity, v_index, load_frames, shares, zmp,
+                    com_acceleration, floats[2], floats[3], ik_liMi, ik_oMi, J6, J, torques)
     return res
 
 

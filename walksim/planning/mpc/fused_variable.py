@@ -109,3 +109,14 @@ def _zmp(x, N):
         for a in range(2):
             zmp[i, a] = x[2 * i + a] + 0.0
     return zmp
+
+
+@numba.njit(cache=True)
+def displaced(planned, reference, steps, dF):
+    """A copy of planned (n_steps, 2) [m] with the steps (k,) at their reference (n_steps, 2) plus
+    dF (k, 2) [m], the footstep QP's displacements (``Footholds.displace``'s sums). Plan frame."""
+    out = planned.copy()
+    for j in range(steps.shape[0]):
+        for a in range(2):
+            out[steps[j], a] = reference[steps[j], a] + dF[j, a]
+    return out
