@@ -33,7 +33,7 @@ from .ik import IkTargets, IkWeights, WholeBodyIK
 from .load import ContactLoads, weight_shares
 from .reach import LateralReach, lateral_reach
 from .sole_speed import swing_sole_speed
-from .swing import step_profiles, swing_target
+from .swing import step_profiles, swing_values
 from .tick_kernels import replan_states
 
 _call_propagate = compiled(propagate)
@@ -132,6 +132,8 @@ class WalkingController:
         self._swing_of: tuple = (None, None, -1, None)  # swing_step_at's last (k, timeline, landed steps, swing)
         self.q_measured: np.ndarray | None = None  # Pinocchio q of the last estimate (swing_correction)
         self.com_measured, self.com_velocity_measured = np.zeros(3), np.zeros(3)  # [m, m/s] in the world, of the last estimate
+        # feet_targets' last swing (step, lift-off pose, target, timeline, their six floats, duration [s], descent [m])
+        self._swing_path: tuple = (None, None, None, None, (), 0.0, 0.0)
         self._lateral_of: tuple = (None, None, None)  # swing_reach's last (stance sole's pose, towards the swing, lateral (2,))
         self._correction_weight: tuple[int, float] = (-1, 1.0)  # (swing step, its gate's weight so far)
         self._soles: dict[str, np.ndarray] | None = None  # sole_poses of the last estimate, once computed
@@ -320,14 +322,20 @@ class WalkingController:
                     target = self.frozen_target[swing] = self.footholds.pose_in_world(swing)
             else:
                 target = self.footholds.pose_in_world(swing)
-            lift, land = self.footholds.timeline.swing_samples(swing)
-            duration = (land - lift) * self.lipm.T
-            descent = self.sim.landing_speed * duration
+            path, timeline = self._swing_path, self.footholds.timeline
+            if path[0] != swing or path[1] is not start or path[2] is not target or path[3] is not timeline:
+                # (kept while the swing's poses and timeline are: each is replaced, never written in place)
+                lift, land = timeline.swing_samples(swing)
+                duration = (land - lift) * self.lipm.T
+                path = self._swing_path = (swing, start, target, timeline, (*start.tolist(), *target.tolist()), duration,
+                                           self.sim.landing_speed * duration)
+            ends, duration, descent = path[4], path[5], path[6]
             s_height = None
             if self.sim.landing_delay > 0.0:  # the height reaches the floor landing_delay after the schedule
                 s_height = s * duration / (duration + self.sim.landing_delay)
-            targets[self.footholds.steps[swing].side] = swing_target(start, target, s, self.sim.swing_height, descent,
-                                                                      s_height, self.swing_profiles[swing])
+            # (swing_target's values from the lift-off and target poses as Python floats)
+            targets[self.footholds.steps[swing].side] = np.array(swing_values(
+                *ends, s, self.sim.swing_height, descent, s_height, self.swing_profiles[swing]))
         return targets
 
     def early_touchdown(self, t: float, forces_by_side: dict[str, float]) -> int | None:

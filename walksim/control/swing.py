@@ -56,7 +56,7 @@ def swing_pose(start_xy: np.ndarray, start_yaw: float, target_xy: np.ndarray, ta
     ``s_height`` (default s): the fraction the height follows, where it runs behind s.
     """
     (x0, y0), (x1, y1) = np.asarray(start_xy).tolist(), np.asarray(target_xy).tolist()
-    x, y, z, yaw = _swing_values(x0, y0, float(start_yaw), x1, y1, float(target_yaw), s, height, descent, s_height,
+    x, y, z, yaw = swing_values(x0, y0, float(start_yaw), x1, y1, float(target_yaw), s, height, descent, s_height,
                                  profile)
     return np.array([x, y, z]), yaw
 
@@ -67,10 +67,10 @@ def swing_target(start_pose: np.ndarray, target_pose: np.ndarray, s: float, heig
     world, as one (4,) x, y, z [m], yaw [rad] (the IK's target of the sole)."""
     x0, y0, yaw0 = start_pose.tolist()
     x1, y1, yaw1 = target_pose.tolist()
-    return np.array(_swing_values(x0, y0, yaw0, x1, y1, yaw1, s, height, descent, s_height, profile))
+    return np.array(swing_values(x0, y0, yaw0, x1, y1, yaw1, s, height, descent, s_height, profile))
 
 
-def _swing_values(x0: float, y0: float, yaw0: float, x1: float, y1: float, yaw1: float, s: float, height: float,
+def swing_values(x0: float, y0: float, yaw0: float, x1: float, y1: float, yaw1: float, s: float, height: float,
                   descent: float, s_height: float | None, profile: str) -> tuple[float, float, float, float]:
     """``swing_pose``'s x, y, z [m] and yaw [rad] on Python floats (the same operations as numpy's
     scalars, at a fraction of their cost)."""
