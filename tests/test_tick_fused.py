@@ -136,3 +136,36 @@ def test_displaced_steps_are_numpys_sums():
             expected = np.array([p[0] + footholds.origin_in_world[0], p[1] + footholds.origin_in_world[1],
                                  footholds.steps[m].yaw])
             assert footholds.pose_in_world(m).tobytes() == expected.tobytes()
+
+
+def test_a_screened_plan_puts_its_steps_on_their_reference_without_the_dot(monkeypatch):
+    """Along push_lateral with l1: for each screened footstep plan, numpy's dF = dF_map x is a signed
+    zero and ``fused_variable.referenced`` gives ``displaced``'s steps to the bit (the pattern
+    generator's path without the dot); a zero reference coordinate is refused."""
+    import walksim.planning.pattern_generator as module
+    from walksim.planning.mpc.fused_variable import displaced, referenced
+
+    real, checked = module._call_solve_variable, []
+
+    def checking(*args):
+        out = real(*args)
+        x, dF_map, steps, screened = out[0], out[7], out[8], out[9]
+        planned, reference = args[10], checking.reference
+        if screened and len(steps):
+            dF = dF_map.dot(x).reshape(-1, 2)
+            assert not dF.any()
+            moved, exact = referenced(planned, reference, steps)
+            assert exact and moved.tobytes() == displaced(planned, reference, steps, dF).tobytes()
+            checked.append(len(steps))
+        return out
+
+    scenario = load_scenario(SCENARIOS / "push_lateral.toml", ["duration=4.0"])
+    plant = make_plant(scenario)
+    controller = make_controller(scenario, "l1", plant, plant.reset())
+    checking.reference = controller.pg.table.reference
+    monkeypatch.setattr(module, "_call_solve_variable", checking)
+    simulate(scenario, "l1", controller=controller)
+    assert len(checked) > 100
+    reference = controller.pg.table.reference.copy()
+    reference[3, 1] = -0.0
+    assert not referenced(controller.footholds.planned, reference, np.array([2, 3]))[1]

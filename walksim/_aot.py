@@ -72,6 +72,7 @@ ENTRY_POINTS = {
         " float64, float64)",
     "walksim.planning.mpc.fused_variable:displaced":
         "(float64[:, ::1], float64[:, ::1], int64[::1], float64[:, ::1])",
+    "walksim.planning.mpc.fused_variable:referenced": "(float64[:, ::1], float64[:, ::1], int64[::1])",
     "walksim.planning.mpc.screen:reference_feasible": "(int64, float64[:, ::1], float64[:, ::1])",
     "walksim.planning.mpc.screen:screen":
         "(float64[:, ::1], float64[::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], boolean[::1], int64,"

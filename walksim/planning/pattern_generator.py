@@ -23,7 +23,7 @@ from .lipm import Lipm
 from .mpc.objective import Objective, shared_objective
 from .mpc.params import Gains, MpcParams
 from .mpc.fused import fused_inputs, shifted_start, solve_fixed
-from .mpc.fused_variable import displaced, solve_variable, variable_inputs
+from .mpc.fused_variable import displaced, referenced, solve_variable, variable_inputs
 from .mpc.screen import screen
 from .mpc.qp import QP, build_fixed, build_qp
 from ..qp.solve import Solution, Solver
@@ -37,6 +37,7 @@ _call_solve_fixed = compiled(solve_fixed)
 _call_solve_variable = compiled(solve_variable)
 _call_screen = compiled(screen)
 _call_displaced = compiled(displaced)
+_call_referenced = compiled(referenced)
 FUSED_FORMULATIONS = ("l2", "l1", "linf")
 
 
@@ -328,9 +329,12 @@ class PatternGenerator:
         if not ok:
             return None
         self._last_k, self._last_x = k, x
-        dF = dF_map.dot(x).reshape(-1, 2)  # numpy's BLAS, as plan's
         if len(steps):  # the steps' reference + dF (Footholds.displace's sums, in one compiled call)
-            self.footholds.planned = _call_displaced(self.footholds.planned, self.table.reference, steps, dF)
+            moved, exact = _call_referenced(self.footholds.planned, self.table.reference, steps) if screened else (None, False)
+            if not exact:  # (a screened dF is a signed zero: the reference itself, but where it is zero)
+                dF = dF_map.dot(x).reshape(-1, 2)  # numpy's BLAS, as plan's
+                moved = _call_displaced(self.footholds.planned, self.table.reference, steps, dF)
+            self.footholds.planned = moved
         elapsed = (time.perf_counter() - start) * 1e6
         state = state.copy()
 

@@ -120,3 +120,21 @@ def displaced(planned, reference, steps, dF):
         for a in range(2):
             out[steps[j], a] = reference[steps[j], a] + dF[j, a]
     return out
+
+
+@numba.njit(cache=True)
+def referenced(planned, reference, steps):
+    """(a copy of planned (n_steps, 2) [m] with the steps (k,) at their reference (n_steps, 2),
+    exact): ``displaced`` of a screened solution, whose dF = dF_map x is a signed zero (every
+    product has a zero factor: dV = 0, the ZMP's columns of dF_map are 0, its x finite), without
+    numpy's dot: reference + (+-0) is the reference itself where it is not zero. exact is False
+    (and the copy not to be used) where a step's reference has a zero coordinate, whose sum with
+    -0 or +0 takes the zero's sign from that of dF."""
+    out = planned.copy()
+    for j in range(steps.shape[0]):
+        for a in range(2):
+            r = reference[steps[j], a]
+            if r == 0.0:
+                return out, False
+            out[steps[j], a] = r
+    return out, True
