@@ -169,3 +169,18 @@ def test_a_screened_plan_puts_its_steps_on_their_reference_without_the_dot(monke
     reference = controller.pg.table.reference.copy()
     reference[3, 1] = -0.0
     assert not referenced(controller.footholds.planned, reference, np.array([2, 3]))[1]
+
+
+def test_the_iks_tree_with_its_first_frames_is_the_soles_tree():
+    """``KinematicTree.first_frames`` of the IK's tree (the soles, then the torso), which the
+    estimate and the loads take: the arrays ``from_model`` reads for the soles alone."""
+    from walksim.control.tree import KinematicTree
+    from walksim.plants.robot import SOLE_FRAMES, Robot
+
+    model = Robot.load("nao_scale").pin_model
+    ids = [model.getFrameId(f) for f in SOLE_FRAMES.values()]
+    a = KinematicTree.from_model(model, [*ids, model.getFrameId("torso")]).first_frames(len(ids))
+    b = KinematicTree.from_model(model, ids)
+    for name in ("joints", "placements", "inertias", "frame_joints", "frame_placements"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes() and x.flags.c_contiguous, name

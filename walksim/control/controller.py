@@ -103,10 +103,13 @@ class WalkingController:
         self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0, IkWeights(lm_damping=scenario.sim.ik_lm_damping),
                               max_iterations=scenario.sim.ik_max_iterations, halvings=scenario.sim.ik_line_search)
         self.q_ik = q0
-        self.measured = MeasuredKinematics(robot, self.sole_frame_ids, self.ik.kinematics)  # (the IK's: the same tree)
+        # the IK's kinematics and its tree (its first frames are the soles: not read from the model again)
+        soles = None if self.ik.tree is None else self.ik.tree.first_frames(len(SOLE_FRAMES))
+        self.measured = MeasuredKinematics(robot, self.sole_frame_ids, self.ik.kinematics, soles)
         sim = scenario.sim
         self.sim = sim
-        self.loads = ContactLoads(model, self.sole_frame_ids, robot.pin_v_index, self.ik.kinematics) if sim.load_feedforward else None
+        self.loads = (ContactLoads(model, self.sole_frame_ids, robot.pin_v_index, self.ik.kinematics, soles)
+                      if sim.load_feedforward else None)
         # the IK, the joint targets, their velocities and the loads' torques in one compiled call (flat soles)
         self.command = JointCommand(self.ik, self.loads, robot.pin_q_index) if self.ik.kinematics == "compiled" else None
         self.control_period = 1.0 / sim.control_rate

@@ -25,9 +25,12 @@ class MeasuredKinematics:
             ``KinematicTree``; ValueError for a model it does not support) or "pinocchio"
             (``Robot.pinocchio_state`` and Pinocchio's ``centerOfMass``). Both give the same
             numbers (bit for bit where Pinocchio's Eigen and numpy's BLAS sum as the kernels assume).
+        tree: the compiled kinematics' ``KinematicTree`` of the model with the soles' frames, in
+            ``sole_frame_ids``' order (None: read from the model).
     """
 
-    def __init__(self, robot: Robot, sole_frame_ids: dict[str, int], kinematics: str = "compiled"):
+    def __init__(self, robot: Robot, sole_frame_ids: dict[str, int], kinematics: str = "compiled",
+                 tree: KinematicTree | None = None):
         if kinematics not in ("compiled", "pinocchio"):
             raise ValueError(f"kinematics must be 'compiled' or 'pinocchio', not {kinematics!r}")
         model = robot.pin_model
@@ -35,8 +38,9 @@ class MeasuredKinematics:
         self.kinematics = kinematics
         self.sole_frame_ids = sole_frame_ids
         self.data = model.createData()  # the Pinocchio path's: the last update's joint placements
+        self._nq = model.nq
         if kinematics == "compiled":
-            t = KinematicTree.from_model(model, list(sole_frame_ids.values()))
+            t = KinematicTree.from_model(model, list(sole_frame_ids.values())) if tree is None else tree
             n, n_frames, nu, nv = model.njoints, len(sole_frame_ids), len(robot.pin_q_index), model.nv
             # tick_kernels.measured_state's layout
             self._ints = np.concatenate([[n, n_frames, nu, nv], robot.pin_q_index, robot.pin_v_index, t.joints.ravel(),
@@ -55,7 +59,7 @@ class MeasuredKinematics:
                                               m.joint_positions, m.joint_velocities)
             com = pin.centerOfMass(self.robot.pin_model, self.data, q, v)  # (a copy of data.com[0])
             return q, com, self.data.vcom[0].copy()
-        q, com, com_velocity = np.empty(self.robot.pin_model.nq), np.empty(3), np.empty(3)
+        q, com, com_velocity = np.empty(self._nq), np.empty(3), np.empty(3)
         f = np.ascontiguousarray
         _call_measured_state(f(m.base_position_in_world, dtype=float), f(m.base_quaternion_in_world, dtype=float),
                              f(m.base_linear_velocity_in_world, dtype=float),

@@ -35,10 +35,12 @@ class ContactLoads:
             ``KinematicTree``; ValueError for a model it does not support) or "pinocchio"
             (Pinocchio's algorithms from Python). Both give the same torques (bit for bit where
             Pinocchio's Eigen and numpy's BLAS sum as ``tick_kernels`` assumes).
+        tree: the compiled kinematics' ``KinematicTree`` of the model with the soles' frames, in
+            ``sole_frame_ids``' order (None: read from the model).
     """
 
     def __init__(self, model: pin.Model, sole_frame_ids: dict[str, int], v_index: np.ndarray,
-                 kinematics: str = "compiled"):
+                 kinematics: str = "compiled", tree: KinematicTree | None = None):
         if kinematics not in ("compiled", "pinocchio"):
             raise ValueError(f"kinematics must be 'compiled' or 'pinocchio', not {kinematics!r}")
         self.model = model
@@ -49,7 +51,7 @@ class ContactLoads:
         self.gravity = float(np.linalg.norm(model.gravity.linear))
         self.kinematics = kinematics
         if kinematics == "compiled":
-            t = self.tree = KinematicTree.from_model(model, list(sole_frame_ids.values()))
+            t = self.tree = KinematicTree.from_model(model, list(sole_frame_ids.values())) if tree is None else tree
             n, nv = model.njoints, model.nv
             self._tree_args = (t.joints, t.placements, t.inertias, t.frame_joints, t.frame_placements,
                                np.ascontiguousarray(model.gravity.linear, dtype=float),

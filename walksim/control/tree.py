@@ -71,3 +71,9 @@ class KinematicTree:
         frame_joints = np.array([f.parentJoint for f in frames], dtype=np.int64)
         frame_placements = np.array([_placement(f.placement) for f in frames])
         return cls(joints, placements, inertias, frame_joints, frame_placements)
+
+    def first_frames(self, n: int) -> "KinematicTree":
+        """This tree with its first n task frames only (a tree of the same model and those frames,
+        as ``from_model`` reads it, without reading the model again)."""
+        return KinematicTree(self.joints, self.placements, self.inertias, self.frame_joints[:n].copy(),
+                             self.frame_placements[:n].copy())
