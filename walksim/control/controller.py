@@ -468,6 +468,10 @@ class WalkingController:
             summary = self.replan(t, com, com_velocity)
         else:
             summary = PlanSummary(plan=self.plan, footholds=self.footholds)
+        if self.fused_tick:  # (control's fields as a tuple: no ControlOutput to build and read)
+            targets, velocities, summary.com_in_world, summary.zmp_in_world, _, summary.ik_residual, summary.ik_us, \
+                torques = self._control_fused(t, com)
+            return Command(joint_targets=targets, joint_velocities=velocities, joint_torques=torques, plan=summary)
         out = self.control(t, com)
         summary.com_in_world, summary.zmp_in_world = out.com_target_in_world, out.zmp_target_in_world
         summary.ik_us, summary.ik_residual = out.ik_us, out.ik_residual
@@ -601,7 +605,7 @@ class WalkingController:
         error to the IK's CoM target (the position-controlled joints lag behind the plan).
         """
         if self.fused_tick:
-            return self._control_fused(t, com_measured)
+            return ControlOutput(*self._control_fused(t, com_measured))
         planned = self.predicted_state(t)  # plan frame
         # Python floats, elementwise the same operations as numpy's on the (2,) rows
         (px, py), _, (ax, ay) = planned.tolist()
@@ -657,10 +661,10 @@ class WalkingController:
         self.q_ik = result.q
         return ControlOutput(targets, velocities, com, zmp, feet, result.residual, ik_us, torques)
 
-    def _control_fused(self, t: float, com_measured: np.ndarray | None) -> ControlOutput:
+    def _control_fused(self, t: float, com_measured: np.ndarray | None) -> tuple:
         """``control`` of flat soles (no swing correction) with the compiled joint command: the same
         numbers, the plan's CoM and ZMP, the torso's yaw and the loads' shares computed in the
-        command's call (``JointCommand.tick``)."""
+        command's call (``JointCommand.tick``); ``ControlOutput``'s fields, in its order."""
         feet = self.feet_targets(t)
         swing_step = self.swing_step(t)
         stance = -1 if swing_step is None else (1 if self.footholds.side(swing_step) == "left" else 0)  # (its row)
@@ -674,4 +678,4 @@ class WalkingController:
         ik_us = (time.perf_counter() - start) * 1e6  # (the IK's solve, with the targets, command and torques around it)
         self.q_history.append(targets)
         self.q_ik = q
-        return ControlOutput(targets, velocities, com, zmp, feet, max(com_error, position_error), ik_us, torques)
+        return targets, velocities, com, zmp, feet, max(com_error, position_error), ik_us, torques
