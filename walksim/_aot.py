@@ -51,6 +51,14 @@ ENTRY_POINTS = {
         "(float64[::1], int64[::1], float64[::1], float64[::1], float64[::1], float64[::1], float64[:, ::1], float64,"
         " float64, int64, float64, int64, float64[::1], float64, int64[::1], float64[::1], float64[::1], float64[::1],"
         " float64[::1], float64[::1], float64[::1], float64[::1])",
+    "walksim.control.tick_kernels:tick_command":
+        "(float64[:, ::1], float64[:, ::1], float64, float64, float64, float64[::1], float64, float64, float64[::1],"
+        " float64, float64[::1], float64[::1], int64, float64[::1], int64[::1], float64[::1], float64[::1],"
+        " float64[::1], float64, int64, float64, int64, float64[::1], float64, boolean, float64[::1], float64[::1],"
+        " float64[::1], float64[::1], float64[::1], float64[::1])",
+    "walksim.control.tick_kernels:replan_states":
+        "(float64[::1], float64[::1], float64[::1], float64[:, ::1], float64[:, ::1], float64, float64, float64,"
+        " float64, float64, float64[::1], float64[::1], float64, float64[:, ::1], float64[:, ::1], float64[:, ::1])",
     "walksim.control.tick_kernels:measured_state":
         "(float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], float64[::1], int64[::1], float64[::1],"
         " float64[::1], float64[::1], float64[::1], float64[::1])",
@@ -62,6 +70,9 @@ ENTRY_POINTS = {
         "(int64[:, ::1], float64[::1], int64[:, ::1], float64[:, ::1], float64[:, ::1], float64[::1],"
         " float64[:, :, ::1], float64[:, ::1], float64[::1], int64[::1], float64[:, ::1], float64[:, ::1], int64,"
         " float64, float64)",
+    "walksim.planning.mpc.fused_variable:displaced":
+        "(float64[:, ::1], float64[:, ::1], int64[::1], float64[:, ::1])",
+    "walksim.planning.mpc.fused_variable:referenced": "(float64[:, ::1], float64[:, ::1], int64[::1])",
     "walksim.planning.mpc.screen:reference_feasible": "(int64, float64[:, ::1], float64[:, ::1])",
     "walksim.planning.mpc.screen:screen":
         "(float64[:, ::1], float64[::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], boolean[::1], int64,"

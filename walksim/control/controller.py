@@ -33,9 +33,12 @@ from .ik import IkTargets, IkWeights, WholeBodyIK
 from .load import ContactLoads, weight_shares
 from .reach import LateralReach, lateral_reach
 from .sole_speed import swing_sole_speed
-from .swing import step_profiles, swing_target
+from .swing import step_profiles, swing_values
+from .tick_kernels import replan_states
 
 _call_propagate = compiled(propagate)
+_call_replan_states = compiled(replan_states)
+_EMPTY = np.zeros(0)
 
 
 @dataclass
@@ -100,10 +103,13 @@ class WalkingController:
         self.ik = WholeBodyIK(model, list(SOLE_FRAMES.values()), "torso", q0, IkWeights(lm_damping=scenario.sim.ik_lm_damping),
                               max_iterations=scenario.sim.ik_max_iterations, halvings=scenario.sim.ik_line_search)
         self.q_ik = q0
-        self.measured = MeasuredKinematics(robot, self.sole_frame_ids, self.ik.kinematics)  # (the IK's: the same tree)
+        # the IK's kinematics and its tree (its first frames are the soles: not read from the model again)
+        soles = None if self.ik.tree is None else self.ik.tree.first_frames(len(SOLE_FRAMES))
+        self.measured = MeasuredKinematics(robot, self.sole_frame_ids, self.ik.kinematics, soles)
         sim = scenario.sim
         self.sim = sim
-        self.loads = ContactLoads(model, self.sole_frame_ids, robot.pin_v_index, self.ik.kinematics) if sim.load_feedforward else None
+        self.loads = (ContactLoads(model, self.sole_frame_ids, robot.pin_v_index, self.ik.kinematics, soles)
+                      if sim.load_feedforward else None)
         # the IK, the joint targets, their velocities and the loads' torques in one compiled call (flat soles)
         self.command = JointCommand(self.ik, self.loads, robot.pin_q_index) if self.ik.kinematics == "compiled" else None
         self.control_period = 1.0 / sim.control_rate
@@ -129,6 +135,9 @@ class WalkingController:
         self._swing_of: tuple = (None, None, -1, None)  # swing_step_at's last (k, timeline, landed steps, swing)
         self.q_measured: np.ndarray | None = None  # Pinocchio q of the last estimate (swing_correction)
         self.com_measured, self.com_velocity_measured = np.zeros(3), np.zeros(3)  # [m, m/s] in the world, of the last estimate
+        # feet_targets' last swing (step, lift-off pose, target, timeline, their six floats, duration [s], descent [m])
+        self._swing_path: tuple = (None, None, None, None, (), 0.0, 0.0)
+        self._lateral_of: tuple = (None, None, None)  # swing_reach's last (stance sole's pose, towards the swing, lateral (2,))
         self._correction_weight: tuple[int, float] = (-1, 1.0)  # (swing step, its gate's weight so far)
         self._soles: dict[str, np.ndarray] | None = None  # sole_poses of the last estimate, once computed
         self._sole_targets: dict[str, tuple[bytes, pin.SE3]] = {}  # side -> (its target's bytes, its SE3): _sole_target
@@ -136,6 +145,9 @@ class WalkingController:
         self._sole_poses = np.empty((len(SOLE_FRAMES), 4))  # the soles' targets in SOLE_FRAMES' order, for JointCommand
         # whether swing_correction can move the swing sole's target (else the IK takes the soles' poses)
         self._corrects_swing = sim.swing_trunk_correction != "off" or sim.swing_leg_correction != 0.0
+        #: whether ``control`` gives the tick's command in one compiled call (``JointCommand.tick``)
+        self.fused_tick = self.command is not None and not self._corrects_swing and list(SOLE_FRAMES) == ["left", "right"]
+        self._h_over_g = self.lipm.com_height / self.lipm.gravity
         self._awaiting_contact: dict[str, int] = {}  # side -> step whose sole's contact is not yet measured
         self.contact_force = CONTACT_SHARE * robot.mass * 9.81
         _, _, soles = self.estimate(measurement)
@@ -224,22 +236,44 @@ class WalkingController:
         in the world) at time t [s]: if it is farther than ``sim.support_relocalise`` from where
         the controller has it (it slid, or re-landed after a bounce), the MPC fixes the step there
         and the sole's IK target moves there in ``sim.touchdown_blend``. Returns whether it moved."""
-        (x, y, _), (lx, ly, _) = sole_pose_in_world.tolist(), self.footholds.landed_pose[step].tolist()
-        if np.hypot(x - lx, y - ly) <= self.sim.support_relocalise:  # (numpy's hypot: libm's; math.hypot rounds otherwise)
+        x, y, _ = sole_pose_in_world.tolist()
+        if not self._slid(step, x, y):
             return False
         self._blend_to(step, t)
         self.footholds.fix(step, sole_pose_in_world)
         return True
 
+    def _slid(self, step: int, x: float, y: float) -> bool:
+        """Whether a sole measured at x, y [m] in the world is farther than ``sim.support_relocalise``
+        from where landed step ``step`` is held (``relocalise``'s test)."""
+        lx, ly, _ = self.footholds.landed_pose[step].tolist()
+        dx, dy, r = x - lx, y - ly, self.sim.support_relocalise
+        if dx * dx + dy * dy < 0.81 * r * r:  # within 0.9 r up to round-off: numpy's hypot is below r too
+            return False
+        # (numpy's hypot: libm's, math.hypot rounds otherwise; not <=: a NaN has slid)
+        return not np.hypot(dx, dy) <= r
+
     def relocalise_supports(self, t: float, forces_by_side: dict[str, float],
-                            sole_poses_by_side: dict[str, np.ndarray]) -> list[int]:
+                            sole_poses_by_side: dict[str, np.ndarray] | None = None) -> list[int]:
         """``relocalise`` every support step (``support_steps``) whose sole carries at least
         ``sim.touchdown_force`` [N, from ``forces_by_side``], at its measured pose (x, y, yaw in
-        the world, from ``sole_poses_by_side``). Returns the steps that moved."""
+        the world, from ``sole_poses_by_side``; None: the last estimate's, whose poses are computed
+        only where a sole slid, ``_slid`` testing their positions). Returns the steps that moved."""
         moved = []
+        positions = None
         for m in self.support_steps(t):
             side = self.footholds.steps[m].side
-            if forces_by_side.get(side, 0.0) >= self.touchdown_force and self.relocalise(m, sole_poses_by_side[side], t):
+            if forces_by_side.get(side, 0.0) < self.touchdown_force:
+                continue
+            if sole_poses_by_side is None:
+                if positions is None:
+                    positions = self.measured.sole_positions()
+                if not self._slid(m, *positions[side]):  # (relocalise's own test, before the sole's yaw)
+                    continue
+                pose = self.sole_poses()[side]
+            else:
+                pose = sole_poses_by_side[side]
+            if self.relocalise(m, pose, t):
                 moved.append(m)
         return moved
 
@@ -291,14 +325,20 @@ class WalkingController:
                     target = self.frozen_target[swing] = self.footholds.pose_in_world(swing)
             else:
                 target = self.footholds.pose_in_world(swing)
-            lift, land = self.footholds.timeline.swing_samples(swing)
-            duration = (land - lift) * self.lipm.T
-            descent = self.sim.landing_speed * duration
+            path, timeline = self._swing_path, self.footholds.timeline
+            if path[0] != swing or path[1] is not start or path[2] is not target or path[3] is not timeline:
+                # (kept while the swing's poses and timeline are: each is replaced, never written in place)
+                lift, land = timeline.swing_samples(swing)
+                duration = (land - lift) * self.lipm.T
+                path = self._swing_path = (swing, start, target, timeline, (*start.tolist(), *target.tolist()), duration,
+                                           self.sim.landing_speed * duration)
+            ends, duration, descent = path[4], path[5], path[6]
             s_height = None
             if self.sim.landing_delay > 0.0:  # the height reaches the floor landing_delay after the schedule
                 s_height = s * duration / (duration + self.sim.landing_delay)
-            targets[self.footholds.steps[swing].side] = swing_target(start, target, s, self.sim.swing_height, descent,
-                                                                      s_height, self.swing_profiles[swing])
+            # (swing_target's values from the lift-off and target poses as Python floats)
+            targets[self.footholds.steps[swing].side] = np.array(swing_values(
+                *ends, s, self.sim.swing_height, descent, s_height, self.swing_profiles[swing]))
         return targets
 
     def early_touchdown(self, t: float, forces_by_side: dict[str, float]) -> int | None:
@@ -424,10 +464,14 @@ class WalkingController:
         self.record_contacts(t, measurement.sole_force)
         if tick % self.replan_ticks == 0:
             if tick > 0 and self.sim.relocalise_supports:
-                self.relocalise_supports(t, measurement.sole_force, self.sole_poses())
+                self.relocalise_supports(t, measurement.sole_force)
             summary = self.replan(t, com, com_velocity)
         else:
             summary = PlanSummary(plan=self.plan, footholds=self.footholds)
+        if self.fused_tick:  # (control's fields as a tuple: no ControlOutput to build and read)
+            targets, velocities, summary.com_in_world, summary.zmp_in_world, _, summary.ik_residual, summary.ik_us, \
+                torques = self._control_fused(t, com)
+            return Command(joint_targets=targets, joint_velocities=velocities, joint_torques=torques, plan=summary)
         out = self.control(t, com)
         summary.com_in_world, summary.zmp_in_world = out.com_target_in_world, out.zmp_target_in_world
         summary.ik_us, summary.ik_residual = out.ik_us, out.ik_residual
@@ -455,25 +499,34 @@ class WalkingController:
         T = self.lipm.T
         k = self._sample(t)
         first_period = (k + 1) * T - t
-        (cx, cy, _), (vx, vy, _), (ox, oy) = com.tolist(), com_velocity.tolist(), self.footholds.origin_in_world.tolist()
-        measured = np.array([[cx - ox, cy - oy], [vx, vy]])  # (from_world on Python floats)
-        predicted = self.predicted_state(t)
-        interval = T if self.plan is None else t - self.plan_time
+        if self.plan is None:  # the measured state, at rest
+            (cx, cy, _), (vx, vy, _), (ox, oy) = com.tolist(), com_velocity.tolist(), self.footholds.origin_in_world.tolist()
+            measured = np.array([[cx - ox, cy - oy], [vx, vy]])  # (from_world on Python floats)
+            predicted, interval, direction = None, T, None
+            steps_state = self._blend(None, measured, self.footstep_feedback, interval)
+            state = self._blend(None, measured, self.sim.state_feedback, interval)
+        else:  # the prediction and its two blends with the measurement (com, com_velocity: C-contiguous) in one call
+            interval = t - self.plan_time
+            direction = self._reach_direction(k)
+            stance, lateral = (_EMPTY, _EMPTY) if direction is None else direction
+            predicted, steps_state, state = np.empty((3, 2)), np.empty((3, 2)), np.empty((3, 2))
+            offset = _call_replan_states(
+                com, com_velocity, self.footholds.origin_in_world, self.plan_state, self.plan.jerks,
+                self.plan_first_period, T, interval, self._blend_weight(self.footstep_feedback, interval),
+                self._blend_weight(self.sim.state_feedback, interval), stance, lateral, self.sim.com_feedback, predicted,
+                steps_state, state)
         us, failures, bound, bound_us = 0.0, 0, None, 0.0
-        reach = self.swing_reach(k, com, predicted)
+        reach = None if direction is None else self.reach(offset)  # (swing_reach's)
         if self.pg.timing is not None:  # the touch-down, from the formulation's QP at the footstep QP's state
             start = time.perf_counter()
-            choice = self.pg.choose_timing(k, t, self._blend(predicted, measured, self.footstep_feedback, interval),
-                                           first_period, interval, reach)
+            choice = self.pg.choose_timing(k, t, steps_state.copy(), first_period, interval, reach)
             us += (time.perf_counter() - start) * 1e6
             failures += 0 if choice is None else choice.failures
         if self.pg.gains.formulation != "fixed":
-            steps = self.pg.plan(k, self._blend(predicted, measured, self.footstep_feedback, interval), first_period,
-                                 interval, swing_reach=reach)
+            steps = self.pg.plan(k, steps_state, first_period, interval, swing_reach=reach)
             us += steps.build_us + steps.solve_us
             failures += not steps.found  # the steps stay where the last plan put them
             bound, bound_us = steps.xi_bound, steps.xi_bound_us
-        state = self._blend(predicted, measured, self.sim.state_feedback, interval)
         plan = self.pg.plan(k, state, first_period, interval, feet_fixed=True)
         if plan.found:
             self.plan, self.plan_state, self.plan_time, self.plan_first_period = plan, state, t, first_period
@@ -489,31 +542,49 @@ class WalkingController:
         ``predicted`` (3, 2) in the plan frame, corrected by ``sim.com_feedback`` times its error
         to the measured ``com`` (3,) in the world); None outside a single support, before the first
         plan, once the swing sole has landed, or without ``sim.swing_reach``."""
-        if self.reach is None or predicted is None:
+        direction = None if predicted is None else self._reach_direction(k)
+        if direction is None:
+            return None
+        stance, lateral = direction
+        sx, sy, _ = stance.tolist()
+        # Python floats: numpy's elementwise operations (to_world, the feedback)
+        (px, py), (ox, oy) = predicted[0].tolist(), self.footholds.origin_in_world.tolist()
+        px, py = px + ox, py + oy
+        (cx, cy, _), feedback = com.tolist(), self.sim.com_feedback
+        offset = np.array([px + feedback * (px - cx) - sx, py + feedback * (py - cy) - sy])
+        return self.reach(float(lateral.dot(offset)))  # (ndarray.dot: @'s BLAS call, at less cost)
+
+    def _reach_direction(self, k: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """``swing_reach``'s stance sole pose (3,) x, y [m], yaw [rad] in the world and its lateral
+        direction (2,) towards the swing side at sample k; None where it gives None before a plan."""
+        if self.reach is None:
             return None
         swing = self.swing_step_at(k)
         if swing is None:
             return None
-        sx, sy, yaw = self.footholds.pose_in_world(swing - 1).tolist()
-        # Python floats: numpy's elementwise operations (to_world, the feedback), numpy's sin and cos
-        (px, py), (ox, oy) = predicted[0].tolist(), self.footholds.origin_in_world.tolist()
-        px, py = px + ox, py + oy
-        (cx, cy, _), feedback = com.tolist(), self.sim.com_feedback
+        stance = self.footholds.pose_in_world(swing - 1)
         towards_swing = 1.0 if self.footholds.side(swing) == "left" else -1.0
-        lateral = np.array([towards_swing * -np.sin(yaw), towards_swing * np.cos(yaw)])
-        offset = np.array([px + feedback * (px - cx) - sx, py + feedback * (py - cy) - sy])
-        return self.reach(float(lateral.dot(offset)))  # (ndarray.dot: @'s BLAS call, at less cost)
+        kept = self._lateral_of  # (kept while the stance sole's pose is: a landed one is replaced, never written in place)
+        if kept[0] is not stance or kept[1] != towards_swing:
+            yaw = stance.tolist()[2]  # (numpy's sin and cos, on a Python float)
+            kept = self._lateral_of = (stance, towards_swing,
+                                       np.array([towards_swing * -np.sin(yaw), towards_swing * np.cos(yaw)]))
+        return stance, kept[2]
 
     def _blend(self, predicted: np.ndarray | None, measured: np.ndarray, weight_per_T: float, interval: float) -> np.ndarray:
         """(3, 2) state: ``predicted`` with its position and velocity moved towards ``measured``
         (2, 2) by 1 - (1 - w)^(interval / T); the measurement with zero acceleration at the start."""
         if predicted is None:
             return np.vstack([measured, np.zeros((1, 2))])
-        w = 1.0 - (1.0 - weight_per_T) ** (interval / self.lipm.T)
+        w = self._blend_weight(weight_per_T, interval)
         # Python floats: elementwise numpy's operations (p + w (m - p)), at a fraction of their cost
         (p0, p1), (v0, v1), acceleration = predicted.tolist()
         (m0, m1), (n0, n1) = measured.tolist()
         return np.array([[p0 + w * (m0 - p0), p1 + w * (m1 - p1)], [v0 + w * (n0 - v0), v1 + w * (n1 - v1)], acceleration])
+
+    def _blend_weight(self, weight_per_T: float, interval: float) -> float:
+        """``_blend``'s weight 1 - (1 - w)^(interval / T) of the measurement after interval [s]."""
+        return 1.0 - (1.0 - weight_per_T) ** (interval / self.lipm.T)
 
     def _sole_target(self, side: str, target: np.ndarray) -> pin.SE3:
         """The SE3 in the world of a sole's (x, y, z, yaw) target (4,): the last one of that side
@@ -533,6 +604,8 @@ class WalkingController:
         ``com_measured`` (3,) [m], if given, adds a proportional correction of the CoM tracking
         error to the IK's CoM target (the position-controlled joints lag behind the plan).
         """
+        if self.fused_tick:
+            return ControlOutput(*self._control_fused(t, com_measured))
         planned = self.predicted_state(t)  # plan frame
         # Python floats, elementwise the same operations as numpy's on the (2,) rows
         (px, py), _, (ax, ay) = planned.tolist()
@@ -587,3 +660,22 @@ class WalkingController:
         self.q_history.append(targets)
         self.q_ik = result.q
         return ControlOutput(targets, velocities, com, zmp, feet, result.residual, ik_us, torques)
+
+    def _control_fused(self, t: float, com_measured: np.ndarray | None) -> tuple:
+        """``control`` of flat soles (no swing correction) with the compiled joint command: the same
+        numbers, the plan's CoM and ZMP, the torso's yaw and the loads' shares computed in the
+        command's call (``JointCommand.tick``); ``ControlOutput``'s fields, in its order."""
+        feet = self.feet_targets(t)
+        swing_step = self.swing_step(t)
+        stance = -1 if swing_step is None else (1 if self.footholds.side(swing_step) == "left" else 0)  # (its row)
+        self.feet_commanded = feet
+        span = len(self.q_history) * self.control_period
+        start = time.perf_counter()
+        (com_error, position_error, _, _, _, _), q, com, zmp, targets, velocities, torques = self.command.tick(
+            self.plan_state, self.plan.jerks, self.plan_first_period, self.lipm.T, t - self.plan_time,
+            self.footholds.origin_in_world, self.com_height, self._h_over_g, com_measured, self.sim.com_feedback,
+            feet["left"], feet["right"], stance, self.q_ik, self.q_history[0], span)
+        ik_us = (time.perf_counter() - start) * 1e6  # (the IK's solve, with the targets, command and torques around it)
+        self.q_history.append(targets)
+        self.q_ik = q
+        return targets, velocities, com, zmp, feet, max(com_error, position_error), ik_us, torques

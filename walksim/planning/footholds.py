@@ -61,6 +61,8 @@ class Footholds:
         self.measured = False
         self.swing_anchor: dict[int, tuple[float, float]] = {}
         self.scheduled_at_touchdown: dict[int, int] = {}
+        # pose_in_world's last planned step (step, planned, origin_in_world, pose), not to be written in place
+        self._pose_of: tuple = (None, None, None, None)
         # swing_fraction's last (step, t [s], timeline, anchor, fraction): a re-timing replaces both
         self._fraction_of: tuple = (None, None, None, None, 0.0)
 
@@ -69,11 +71,18 @@ class Footholds:
         return self.steps[step].side
 
     def pose_in_world(self, step: int) -> np.ndarray:
-        """(x, y, yaw) in the world of a step: where it landed, or where the plan has it."""
+        """(x, y, yaw) in the world of a step: where it landed, or where the plan has it (an array
+        shared with later calls: not to be written in place)."""
         if step in self.landed_pose:
             return self.landed_pose[step]
-        p = self.planned[step]
-        return np.array([p[0] + self.origin_in_world[0], p[1] + self.origin_in_world[1], self.steps[step].yaw])
+        planned, origin = self.planned, self.origin_in_world
+        kept = self._pose_of  # (the swing step's, asked every tick: kept while planned is, which is replaced, never written)
+        if kept[0] == step and kept[1] is planned and kept[2] is origin:
+            return kept[3]
+        (x, y), (ox, oy) = planned[step].tolist(), origin.tolist()  # (numpy's sums, on Python floats)
+        pose = np.array([x + ox, y + oy, self.steps[step].yaw])
+        self._pose_of = (step, planned, origin, pose)
+        return pose
 
     def to_world(self, xy: np.ndarray) -> np.ndarray:
         """Plan-frame positions (..., 2) into the world [m]."""
@@ -88,6 +97,18 @@ class Footholds:
         if len(steps):
             self.planned = self.planned.copy()
             self.planned[steps] = positions
+
+    def displace(self, steps: np.ndarray, dF: np.ndarray) -> None:
+        """``move`` these steps (k,) (distinct indices) to their reference plus dF (k, 2) [m]
+        (plan frame): numpy's ``reference[steps] + dF`` on Python floats, the same sums at a
+        fraction of fancy indexing's cost."""
+        steps = steps.tolist()
+        if steps:
+            planned, reference = self.planned.copy(), self.reference
+            for m, (dx, dy) in zip(steps, dF.tolist()):
+                x, y = reference[m].tolist()
+                planned[m] = (x + dx, y + dy)
+            self.planned = planned
 
     def unwrapped(self, step: int, pose_in_world: np.ndarray) -> np.ndarray:
         """A measured pose (x, y, yaw in the world) with its yaw, measured in (-pi, pi], moved by
