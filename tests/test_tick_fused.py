@@ -1,6 +1,6 @@
 """The controller's tick in one compiled call (``WalkingController.fused_tick``, ``JointCommand.tick``):
 the same commands, to the bit, as the tick computed in Python around ``JointCommand.solve``; and the
-re-plan's compiled states (``tick_kernels.replan_states``) and displaced steps (``Footholds.displace``)
+re-plan's compiled states (``tick_kernels.replan_states``) and displaced steps (``fused_variable.displaced``)
 against the numpy and Python they replace."""
 
 import numpy as np
@@ -110,8 +110,8 @@ def test_the_replans_states_are_the_python_blends():
 
 
 def test_displaced_steps_are_numpys_sums():
-    """``Footholds.displace`` and the compiled ``fused_variable.displaced`` (the pattern generator's)
-    against ``move`` of ``reference[steps] + dF``, on random displacements."""
+    """The compiled ``fused_variable.displaced`` (the pattern generator's) against ``move`` of
+    ``reference[steps] + dF`` (the separate path's), on random displacements."""
     from walksim.planning.footholds import Footholds
     from walksim.planning.mpc.fused_variable import displaced
 
@@ -125,10 +125,10 @@ def test_displaced_steps_are_numpys_sums():
         dF = rng.normal(size=(len(steps), 2)) * 0.01
         before = other.planned = footholds.planned
         compiled = displaced(before, footholds.reference, steps, dF)
-        footholds.displace(steps, dF)
         other.move(steps, footholds.reference[steps] + dF)
-        assert footholds.planned.tobytes() == other.planned.tobytes() == compiled.tobytes()
-        assert (footholds.planned is before) == (len(steps) == 0)  # (replaced, never written in place)
+        assert other.planned.tobytes() == compiled.tobytes()
+        assert compiled is not before and before.tobytes() == footholds.planned.tobytes()  # (a copy: planned unchanged)
+        footholds.planned = compiled
         for m in range(len(footholds.steps)):
             if m in footholds.landed_pose:  # (where it landed)
                 continue

@@ -98,18 +98,6 @@ class Footholds:
             self.planned = self.planned.copy()
             self.planned[steps] = positions
 
-    def displace(self, steps: np.ndarray, dF: np.ndarray) -> None:
-        """``move`` these steps (k,) (distinct indices) to their reference plus dF (k, 2) [m]
-        (plan frame): numpy's ``reference[steps] + dF`` on Python floats, the same sums at a
-        fraction of fancy indexing's cost."""
-        steps = steps.tolist()
-        if steps:
-            planned, reference = self.planned.copy(), self.reference
-            for m, (dx, dy) in zip(steps, dF.tolist()):
-                x, y = reference[m].tolist()
-                planned[m] = (x + dx, y + dy)
-            self.planned = planned
-
     def unwrapped(self, step: int, pose_in_world: np.ndarray) -> np.ndarray:
         """A measured pose (x, y, yaw in the world) with its yaw, measured in (-pi, pi], moved by
         a whole number of turns to within pi of the step's reference yaw (which keeps growing as
