@@ -51,7 +51,7 @@ class ControlOutput:
     zmp_target_in_world: np.ndarray  # (2,) [m] the plan's ZMP now
     feet_targets_in_world: dict[str, np.ndarray]  # side -> (4,) x, y, z, yaw
     ik_residual: float  # [m]
-    ik_us: float  # [us] the IK's solve (with the joint command and the loads' torques where one compiled call gives both)
+    ik_us: float  # [us] the IK's solve (with what the same compiled call also gives: the joint command, the loads' torques and, in the fused tick, the CoM and ZMP targets)
     joint_torques: np.ndarray | None = None  # (nu,) [N m] that carry the planned contact force (sim.load_feedforward)
 
 
