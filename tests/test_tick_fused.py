@@ -73,8 +73,8 @@ def test_the_kernels_two_vector_dot_is_numpys():
 
 
 def test_the_replans_states_are_the_python_blends():
-    """``tick_kernels.replan_states`` against ``lipm.propagate``, ``WalkingController._blend`` (the
-    measurement into the plan frame on Python floats) and ``swing_reach``'s CoM offset (numpy's
+    """``tick_kernels.replan_states`` against ``lipm.propagate``, the blends p + w (m - p) with the
+    measurement (into the plan frame, on Python floats) and the swing reach's CoM offset (numpy's
     sums and its dot), on random states: equal to the bit."""
     from walksim.control.controller import WalkingController
     from walksim.control.tick_kernels import replan_states

@@ -137,7 +137,7 @@ class WalkingController:
         self.com_measured, self.com_velocity_measured = np.zeros(3), np.zeros(3)  # [m, m/s] in the world, of the last estimate
         # feet_targets' last swing (step, lift-off pose, target, timeline, their six floats, duration [s], descent [m])
         self._swing_path: tuple = (None, None, None, None, (), 0.0, 0.0)
-        self._lateral_of: tuple = (None, None, None)  # swing_reach's last (stance sole's pose, towards the swing, lateral (2,))
+        self._lateral_of: tuple = (None, None, None)  # _reach_direction's last (stance sole's pose, towards the swing, lateral (2,))
         self._correction_weight: tuple[int, float] = (-1, 1.0)  # (swing step, its gate's weight so far)
         self._soles: dict[str, np.ndarray] | None = None  # sole_poses of the last estimate, once computed
         self._sole_targets: dict[str, tuple[bytes, pin.SE3]] = {}  # side -> (its target's bytes, its SE3): _sole_target
@@ -502,9 +502,9 @@ class WalkingController:
         if self.plan is None:  # the measured state, at rest
             (cx, cy, _), (vx, vy, _), (ox, oy) = com.tolist(), com_velocity.tolist(), self.footholds.origin_in_world.tolist()
             measured = np.array([[cx - ox, cy - oy], [vx, vy]])  # (from_world on Python floats)
-            predicted, interval, direction = None, T, None
-            steps_state = self._blend(None, measured, self.footstep_feedback, interval)
-            state = self._blend(None, measured, self.sim.state_feedback, interval)
+            interval, direction = T, None
+            steps_state = np.vstack([measured, np.zeros((1, 2))])  # (zero acceleration: either weight gives it)
+            state = steps_state.copy()
         else:  # the prediction and its two blends with the measurement (com, com_velocity: C-contiguous) in one call
             interval = t - self.plan_time
             direction = self._reach_direction(k)
@@ -516,7 +516,7 @@ class WalkingController:
                 self._blend_weight(self.sim.state_feedback, interval), stance, lateral, self.sim.com_feedback, predicted,
                 steps_state, state)
         us, failures, bound, bound_us = 0.0, 0, None, 0.0
-        reach = None if direction is None else self.reach(offset)  # (swing_reach's)
+        reach = None if direction is None else self.reach(offset)
         if self.pg.timing is not None:  # the touch-down, from the formulation's QP at the footstep QP's state
             start = time.perf_counter()
             choice = self.pg.choose_timing(k, t, steps_state.copy(), first_period, interval, reach)
@@ -536,27 +536,12 @@ class WalkingController:
                            mpc_us=us + plan.build_us + plan.solve_us, failures=failures, plan=self.plan,
                            footholds=self.footholds, xi_bound=bound, xi_bound_us=bound_us)
 
-    def swing_reach(self, k: int, com: np.ndarray, predicted: np.ndarray | None) -> float | None:
-        """How far sideways [m] from the stance sole the swing leg can land now (``control.reach``),
-        at the offset from the stance ankle of the CoM target that the IK is given (the plan's CoM
-        ``predicted`` (3, 2) in the plan frame, corrected by ``sim.com_feedback`` times its error
-        to the measured ``com`` (3,) in the world); None outside a single support, before the first
-        plan, once the swing sole has landed, or without ``sim.swing_reach``."""
-        direction = None if predicted is None else self._reach_direction(k)
-        if direction is None:
-            return None
-        stance, lateral = direction
-        sx, sy, _ = stance.tolist()
-        # Python floats: numpy's elementwise operations (to_world, the feedback)
-        (px, py), (ox, oy) = predicted[0].tolist(), self.footholds.origin_in_world.tolist()
-        px, py = px + ox, py + oy
-        (cx, cy, _), feedback = com.tolist(), self.sim.com_feedback
-        offset = np.array([px + feedback * (px - cx) - sx, py + feedback * (py - cy) - sy])
-        return self.reach(float(lateral.dot(offset)))  # (ndarray.dot: @'s BLAS call, at less cost)
-
     def _reach_direction(self, k: int) -> tuple[np.ndarray, np.ndarray] | None:
-        """``swing_reach``'s stance sole pose (3,) x, y [m], yaw [rad] in the world and its lateral
-        direction (2,) towards the swing side at sample k; None where it gives None before a plan."""
+        """For the swing reach (``control.reach``: how far sideways from the stance sole the swing leg
+        can land, at the offset from the stance ankle of the IK's CoM target, which ``replan_states``
+        computes): the stance sole's pose (3,) x, y [m], yaw [rad] in the world and its lateral
+        direction (2,) towards the swing side at sample k; None outside a single support, once the
+        swing sole has landed, or without ``sim.swing_reach``."""
         if self.reach is None:
             return None
         swing = self.swing_step_at(k)
@@ -571,19 +556,9 @@ class WalkingController:
                                        np.array([towards_swing * -np.sin(yaw), towards_swing * np.cos(yaw)]))
         return stance, kept[2]
 
-    def _blend(self, predicted: np.ndarray | None, measured: np.ndarray, weight_per_T: float, interval: float) -> np.ndarray:
-        """(3, 2) state: ``predicted`` with its position and velocity moved towards ``measured``
-        (2, 2) by 1 - (1 - w)^(interval / T); the measurement with zero acceleration at the start."""
-        if predicted is None:
-            return np.vstack([measured, np.zeros((1, 2))])
-        w = self._blend_weight(weight_per_T, interval)
-        # Python floats: elementwise numpy's operations (p + w (m - p)), at a fraction of their cost
-        (p0, p1), (v0, v1), acceleration = predicted.tolist()
-        (m0, m1), (n0, n1) = measured.tolist()
-        return np.array([[p0 + w * (m0 - p0), p1 + w * (m1 - p1)], [v0 + w * (n0 - v0), v1 + w * (n1 - v1)], acceleration])
-
     def _blend_weight(self, weight_per_T: float, interval: float) -> float:
-        """``_blend``'s weight 1 - (1 - w)^(interval / T) of the measurement after interval [s]."""
+        """The weight 1 - (1 - w)^(interval / T) of the measurement in a re-plan's state after
+        interval [s], for a weight w per T (``sim.state_feedback``, ``sim.footstep_feedback``)."""
         return 1.0 - (1.0 - weight_per_T) ** (interval / self.lipm.T)
 
     def _sole_target(self, side: str, target: np.ndarray) -> pin.SE3:
