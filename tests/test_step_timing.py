@@ -412,3 +412,24 @@ def test_phase_reset_on_the_robot_lifts_the_next_swing_off_sooner():
     assert steps[m].scheduled_time == pytest.approx(nominal[m])
     assert removed >= 1
     assert steps[m + 1].scheduled_time == pytest.approx(nominal[m + 1] - removed * T)
+
+
+def _steps_in_contact(timeline: Timeline, k: int, N: int) -> list[int]:
+    """horizon_steps by its definition: every sample's support step, and the next in double support."""
+    steps = set()
+    for j in range(k, k + N + 1):
+        kind, i, _ = timeline.phase(j)
+        steps |= {i, i + 1} if kind == DS else {i}
+    return sorted(steps)
+
+
+@pytest.mark.parametrize("ss, ds", [(4, 2), (3, 1), (1, 1), (2, 3)])
+def test_horizon_steps_are_the_steps_in_contact_on_built_and_retimed_timelines(ss, ds):
+    timeline = Timeline.build(Gait(n_steps=6, ss_samples=ss, ds_samples=ds), 9, tail_samples=7)
+    variants = [timeline, timeline.retimed(3, 2), timeline.retimed(2, 1).retimed(4, 3)]
+    if ss > 1:
+        variants += [timeline.retimed(3, -1), timeline.retimed(3, -1, keep_later=True)]
+    for tl in variants:
+        for k in range(len(tl.kind) + 3):
+            for N in (0, 1, 5, 16):
+                assert tl.horizon_steps(k, N) == _steps_in_contact(tl, k, N), (k, N)

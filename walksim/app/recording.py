@@ -30,6 +30,7 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.chunk import Chunk
 
 from ..errors import WalksimError
 from ..outputs import commit, discard, temporary
@@ -80,6 +81,50 @@ def closed_strips(polygons: list[np.ndarray]) -> pa.Array:
     batch_type = rr.components.LineStrip3DBatch._ARROW_DATATYPE
     values = pa.FixedSizeListArray.from_arrays(pa.array(points.ravel()), type=batch_type.value_type)
     return pa.ListArray.from_arrays(pa.array(offsets, type=pa.int32()), values, type=batch_type)
+
+
+class _Arrow:
+    """An arrow array as a component batch (what ``rr.ComponentColumn`` takes)."""
+
+    def __init__(self, array: pa.Array):
+        self.array = array
+
+    def as_arrow_array(self) -> pa.Array:
+        return self.array
+
+
+def geom_chunks(model: mujoco.MjModel) -> list[Chunk]:
+    """The static chunks of the robot's geoms: ``world/robot/<body>/<geom>``, each its pose in its
+    body's frame (Transform3D) and its shape (a box, capsule or sphere; others are drawn as
+    their transform alone), built as columns of all geoms of a kind at once (logging each geom
+    apart costs rerun ~0.2 ms)."""
+    geoms = [g for b in range(1, model.nbody) for g in np.flatnonzero(model.geom_bodyid == b)]
+    size, kind = model.geom_size[geoms], model.geom_type[geoms]
+    colours = (model.geom_rgba[geoms, :3] * 255).astype(np.uint8)
+    columns: list[list[tuple]] = [[] for _ in geoms]  # per geom: (descriptor, its one row)
+
+    def add(rows, archetype_columns) -> None:
+        for column in archetype_columns:
+            array = column.component_batch.as_arrow_array()
+            for j, row in enumerate(rows):
+                columns[row].append((column.descriptor, array.slice(j, 1)))
+
+    add(range(len(geoms)), rr.Transform3D.columns(translation=model.geom_pos[geoms],
+                                                  quaternion=model.geom_quat[geoms][:, [1, 2, 3, 0]]))  # x, y, z, w
+    shapes = {
+        mujoco.mjtGeom.mjGEOM_BOX: lambda s, c: rr.Boxes3D.columns(half_sizes=s, colors=c, fill_mode=["solid"] * len(s)),
+        mujoco.mjtGeom.mjGEOM_CAPSULE: lambda s, c: rr.Capsules3D.columns(
+            lengths=2 * s[:, 1], radii=s[:, 0], translations=np.column_stack([np.zeros((len(s), 2)), -s[:, 1]]), colors=c),
+        mujoco.mjtGeom.mjGEOM_SPHERE: lambda s, c: rr.Ellipsoids3D.columns(
+            half_sizes=np.repeat(s[:, :1], 3, axis=1), colors=c, fill_mode=["solid"] * len(s)),
+    }
+    for geom_type, build in shapes.items():
+        rows = np.flatnonzero(kind == geom_type)
+        if len(rows):
+            add(rows, build(size[rows], colours[rows]))
+    return [Chunk.from_columns(f"world/robot/{model.body(model.geom_bodyid[g]).name}/{model.geom(g).name or f'geom{g}'}",
+                               indexes=[], columns=[rr.ComponentColumn(d, _Arrow(a)) for d, a in cols])
+            for g, cols in zip(geoms, columns)]
 
 
 # Columns of the per-tick float buffer (``Recorder._values``, one row per tick; NaN: not there).
@@ -176,24 +221,7 @@ class Recorder(Observer):
         self._names = {b: model.body(b).name for b in self.bodies}
         period = getattr(controller, "period", None)
         self._allocate(int(round(scenario.duration / period)) + 1 if period else 0, len(self.bodies))
-        for b in self.bodies:
-            body = model.body(b).name
-            for g in np.flatnonzero(model.geom_bodyid == b):
-                name = model.geom(g).name or f"geom{g}"
-                path = f"world/robot/{body}/{name}"
-                pos, quat = model.geom_pos[g], model.geom_quat[g]
-                rec.log(path, rr.Transform3D(translation=pos, quaternion=rr.Quaternion(xyzw=[*quat[1:], quat[0]])), static=True)
-                size, kind = model.geom_size[g], model.geom_type[g]
-                colour = (np.array(model.geom_rgba[g][:3]) * 255).astype(np.uint8)
-                if kind == mujoco.mjtGeom.mjGEOM_BOX:
-                    shape = rr.Boxes3D(half_sizes=[size], colors=[colour], fill_mode="solid")
-                elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
-                    shape = rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]], translations=[[0, 0, -size[1]]], colors=[colour])
-                elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-                    shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[colour], fill_mode="solid")
-                else:
-                    continue
-                rec.log(path, shape, static=True)
+        rr.send_chunks(geom_chunks(model), recording=rec)
         sole = model.geom("l_sole")
         self.foot_half = np.array([sole.size[0], sole.size[1], 0.001])
         self.foot_offset = {"left": sole.pos[:2].copy(), "right": sole.pos[:2] * np.array([1.0, -1.0])}
@@ -206,8 +234,10 @@ class Recorder(Observer):
 
     def _feet(self, xy, yaws, sides):
         """Centres (k, 3), half sizes (k, 3) and quaternions (k, 4) xyzw of foot rectangles, from
-        the steps' positions xy (k, 2) in the world [m], yaws (k,) [rad] and sides (k,)."""
-        offsets = np.array([self.foot_offset[side] for side in sides])
+        the steps' positions xy (k, 2) in the world [m], yaws (k,) [rad] and sides (k,) ("left" or
+        "right", or a bool array: left)."""
+        left = np.asarray(sides) if isinstance(sides, np.ndarray) else np.array([side == "left" for side in sides])
+        offsets = np.where(left[:, None], self.foot_offset["left"], self.foot_offset["right"])
         c, s = np.cos(yaws), np.sin(yaws)
         centres = np.column_stack([xy[:, 0] + c * offsets[:, 0] - s * offsets[:, 1],
                                    xy[:, 1] + s * offsets[:, 0] + c * offsets[:, 1], np.full(len(yaws), 0.001)])
@@ -307,8 +337,9 @@ class Recorder(Observer):
         self._planned.append(footholds.planned)  # (replaced, never written in place: Footholds)
         self._references.append(footholds.reference)
         timeline = footholds.timeline
-        future = [m for m in timeline.horizon_steps(plan.k, self.N) if timeline.touchdown[m] > plan.k]
-        if future:
+        steps = timeline.horizon_steps(plan.k, self.N)  # consecutive: those that land after k are its last ones
+        future = np.arange(steps[0], steps[-1] + 1)[timeline.touchdown[steps[0]:steps[-1] + 1] > plan.k]
+        if len(future):
             self._future[0].append(t)
             self._future[1].append(future)
             self._future[2].append(footholds.planned)
@@ -348,11 +379,13 @@ class Recorder(Observer):
         times, future, planned = self._future
         if times:
             steps = np.concatenate(future)
-            xy = footholds.to_world(np.concatenate([p[f] for p, f in zip(planned, future)]))
-            yaws = np.array([footholds.steps[m].yaw for m in steps])
+            lengths = [len(f) for f in future]
+            sample = np.repeat(np.arange(len(times)), lengths)
+            xy = footholds.to_world(np.stack(planned)[sample, steps])
+            yaws = np.array([s.yaw for s in footholds.steps])[steps]
+            left = np.array([s.side == "left" for s in footholds.steps])[steps]
             rec.log("world/footsteps/planned", rr.Boxes3D.from_fields(colors=[colours["world/footsteps/planned"]]), static=True)
-            self._send_boxes("world/footsteps/planned", times, *self._feet(xy, yaws, [footholds.side(m) for m in steps]),
-                             [len(f) for f in future])
+            self._send_boxes("world/footsteps/planned", times, *self._feet(xy, yaws, left), lengths)
         if self._windows:
             windows = self._windows
             lo, hi = np.concatenate([w.lo for w in windows]), np.concatenate([w.hi for w in windows])

@@ -196,14 +196,14 @@ class Timeline:
         return out
 
     def horizon_steps(self, k: int, N: int) -> list[int]:
-        """The steps in contact at some sample of k..k+N (the support polygons a horizon offers)."""
-        steps = set()
-        for j in range(k, k + N + 1):
-            kind, i, _ = self.phase(j)
-            steps.add(i)
-            if kind == DS:
-                steps.add(i + 1)
-        return sorted(steps)
+        """The steps in contact at some sample of k..k+N (the support polygons a horizon offers).
+
+        From one sample to the next the support step grows by at most one (a single support on i,
+        then i and i + 1 in double support, then i + 1), so they are the steps from sample k's
+        support to sample k + N's (and the step after it in a double support)."""
+        _, first, _ = self.phase(k)
+        kind, last, _ = self.phase(k + N)
+        return list(range(first, last + (2 if kind == DS else 1)))
 
     def retimed(self, support: int, shift: int, keep_later: bool = False) -> "Timeline":
         """The timeline with the single support on step ``support`` lasting ``shift`` samples more
