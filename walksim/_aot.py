@@ -30,6 +30,10 @@ _DIGEST_BITS = 60  # of the kernel sources' sha1, exported as an int64
 # "module:function" -> argument types. Arrays are C-contiguous (``::1``) where every caller passes
 # one; MuJoCo's contact fields are strided views, hence ``sense``'s any-layout arrays.
 ENTRY_POINTS = {
+    "walksim.app.record_kernels:buffer_tick":
+        "(int64, float64, float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], float64[:, ::1], int64,"
+        " float64[:], float64[:], float64, float64[:], float64, float64[::1], float64[:, :, ::1], float64[:, :, ::1],"
+        " float64[:, ::1])",
     "walksim.control.ik_kernels:task_errors":
         "(float64[::1], float64[::1], float64[::1], float64[:, ::1], float64[:, :, ::1], float64[:, :, ::1])",
     "walksim.control.ik_kernels:ik_step":

@@ -32,9 +32,11 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import Chunk
 
+from .._aot import compiled
 from ..errors import WalksimError
 from ..outputs import commit, discard, temporary
 from ..simulate import Observer, TickRecord
+from .record_kernels import COM, COM_PLANNED, COM_VEL, IK_US, MARGIN, N_VALUES, TILT, ZMP_MEASURED, ZMP_PLANNED, buffer_tick
 
 TIMELINE = "sim_time"
 
@@ -127,10 +129,8 @@ def geom_chunks(model: mujoco.MjModel) -> list[Chunk]:
             for g, cols in zip(geoms, columns)]
 
 
-# Columns of the per-tick float buffer (``Recorder._values``, one row per tick; NaN: not there).
-COM, COM_VEL, COM_PLANNED = slice(0, 3), slice(3, 6), slice(6, 9)  # (3,) each, world [m], [m/s]
-ZMP_PLANNED, ZMP_MEASURED = slice(9, 11), slice(11, 13)  # (2,) each, world [m]
-MARGIN, TILT, IK_US, N_VALUES = 13, 14, 15, 16  # [m], [deg], [us]
+_call_buffer_tick = compiled(buffer_tick)
+_NAN3, _NAN2 = np.full(3, np.nan), np.full(2, np.nan)  # what a tick lacks
 
 
 class Recorder(Observer):
@@ -170,7 +170,7 @@ class Recorder(Observer):
         self.xi_bounds: list[float] = []  # the xi bound of Sec. V-E at each sample (NaN: not computed)
         self._planned: list[np.ndarray] = []  # footholds.planned (n_steps, 2), plan frame [m]
         self._references: list[np.ndarray] = []  # footholds.reference (n_steps, 2), plan frame [m]
-        self._future: tuple[list, list, list] = ([], [], [])  # steps still to land: times [s], indices, planned
+        self._future: tuple[list, list, list] = ([], [], [])  # steps still to land: times [s], (first, end) step ranges, planned
         self._box_centres: list[np.ndarray] = []  # (N, 2) each window's box centres before rotation, plan frame [m]
         self._windows: list = []  # each sample's MPC window (its boxes' lo, hi (N, 2) [m], yaw (N,) [rad])
         self._footholds = None
@@ -189,8 +189,8 @@ class Recorder(Observer):
         (~0.2 us), and the arrays are allocated once with the MjData."""
         data = self._data = plant.data
         self._model = plant.model
-        self._xpos, self._xquat = data.xpos[1:], data.xquat[1:]  # self.bodies: 1 .. nbody - 1
-        self._subtree_com, self._subtree_linvel = data.subtree_com[1], data.subtree_linvel[1]
+        self._xpos, self._xquat, self._xmat = data.xpos, data.xquat, data.xmat  # (nbody, 3 | 4 | 9)
+        self._subtree_com, self._subtree_linvel = data.subtree_com, data.subtree_linvel
 
     def _allocate(self, ticks: int, bodies: int) -> None:
         """Buffers for ``ticks`` ticks: times (s), body poses (ticks, bodies, 3 | 4 (w, x, y, z)),
@@ -266,30 +266,17 @@ class Recorder(Observer):
             if landed_state != self._landed_state:  # (what _landed logs can change only then)
                 self._landed_state = landed_state
                 self._landed(t, plan.footholds, k)
-        self._times[i] = t
-        self._pos[i] = self._xpos
-        self._quat[i] = self._xquat
-        v = self._values[i]  # (prefilled with NaN: what a tick lacks stays NaN)
-        v[COM] = self._subtree_com
-        contact = record.contact
-        margin = None
+        com_planned, zmp_planned, ik_us = _NAN3, _NAN2, math.nan
         if plan is not None:
-            if plan.com_in_world is not None:
-                v[COM_PLANNED] = plan.com_in_world
-            zmp = plan.zmp_in_world
-            if zmp is not None:
-                v[9], v[10] = zmp[0], zmp[1]  # ZMP_PLANNED (two items: ~half a slice's cost)
-            if plan.ik_us is not None:
-                v[IK_US] = plan.ik_us
-        if contact is not None:
-            measured, margin = contact.zmp, contact.margin
-            if measured is not None:
-                v[11], v[12] = measured[0], measured[1]  # ZMP_MEASURED
-            if margin is not None:
-                v[MARGIN] = margin
+            com_planned = _NAN3 if plan.com_in_world is None else plan.com_in_world
+            zmp_planned = _NAN2 if plan.zmp_in_world is None else plan.zmp_in_world
+            ik_us = math.nan if plan.ik_us is None else plan.ik_us
+        contact = record.contact
+        measured, margin = (None, None) if contact is None else (contact.zmp, contact.margin)
         mujoco.mj_subtreeVel(self._model, self._data)
-        v[COM_VEL] = self._subtree_linvel
-        v[TILT] = plant.torso_tilt()
+        _call_buffer_tick(i, t, self._xpos, self._xquat, self._xmat, self._subtree_com, self._subtree_linvel, self.torso,
+                          com_planned, zmp_planned, ik_us, _NAN2 if measured is None else measured,
+                          math.nan if margin is None else margin, self._times, self._pos, self._quat, self._values)
         self._sample_of_tick[i] = len(self.mpc_times) - 1  # its foot deviation: that of the latest re-plan
         self.n = i + 1
         if self._ticks_per_sample is None:
@@ -337,11 +324,12 @@ class Recorder(Observer):
         self._planned.append(footholds.planned)  # (replaced, never written in place: Footholds)
         self._references.append(footholds.reference)
         timeline = footholds.timeline
-        steps = timeline.horizon_steps(plan.k, self.N)  # consecutive: those that land after k are its last ones
-        future = np.arange(steps[0], steps[-1] + 1)[timeline.touchdown[steps[0]:steps[-1] + 1] > plan.k]
-        if len(future):
+        steps = timeline.horizon_steps(plan.k, self.N)
+        # (consecutive, and their touch-downs never decrease: those still to land are the last ones)
+        first, end = steps[0] + int(np.count_nonzero(timeline.touchdown[steps[0]:steps[-1] + 1] <= plan.k)), steps[-1] + 1
+        if first < end:
             self._future[0].append(t)
-            self._future[1].append(future)
+            self._future[1].append((first, end))
             self._future[2].append(footholds.planned)
         w = plan.window  # (the fused CoM plan builds it here, on the timeline of now)
         if w.coef.shape[1]:  # steps the plan moved (the robot's CoM plan moves none: its QP is not rebuilt)
@@ -378,10 +366,9 @@ class Recorder(Observer):
         colours = {"world/footsteps/planned": [220, 60, 60], "world/mpc/zmp_boxes": [80, 120, 230]}
         times, future, planned = self._future
         if times:
-            steps = np.concatenate(future)
-            lengths = [len(f) for f in future]
-            sample = np.repeat(np.arange(len(times)), lengths)
-            xy = footholds.to_world(np.stack(planned)[sample, steps])
+            lengths = [end - first for first, end in future]
+            steps = np.arange(sum(lengths)) - np.repeat(np.cumsum(lengths) - lengths - [first for first, _ in future], lengths)
+            xy = footholds.to_world(np.concatenate([p[first:end] for p, (first, end) in zip(planned, future)]))
             yaws = np.array([s.yaw for s in footholds.steps])[steps]
             left = np.array([s.side == "left" for s in footholds.steps])[steps]
             rec.log("world/footsteps/planned", rr.Boxes3D.from_fields(colors=[colours["world/footsteps/planned"]]), static=True)
