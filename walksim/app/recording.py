@@ -171,8 +171,7 @@ class Recorder(Observer):
         self._planned: list[np.ndarray] = []  # footholds.planned (n_steps, 2), plan frame [m]
         self._references: list[np.ndarray] = []  # footholds.reference (n_steps, 2), plan frame [m]
         self._future: tuple[list, list, list] = ([], [], [])  # steps still to land: times [s], (first, end) step ranges, planned
-        self._box_centres: list[np.ndarray] = []  # (N, 2) each window's box centres before rotation, plan frame [m]
-        self._windows: list = []  # each sample's MPC window (its boxes' lo, hi (N, 2) [m], yaw (N,) [rad])
+        self._plans: list = []  # each sample's plan (its window: the boxes' lo, hi (N, 2) [m], yaw (N,) [rad])
         self._footholds = None
         # Per touch-down that changed the landed steps: sim time [s], log time [ns], poses (k, 3) world, sides.
         self._actual: list[tuple[float, int, np.ndarray, list[str]]] = []
@@ -331,13 +330,15 @@ class Recorder(Observer):
             self._future[0].append(t)
             self._future[1].append((first, end))
             self._future[2].append(footholds.planned)
-        w = plan.window  # (the fused CoM plan builds it here, on the timeline of now)
-        if w.coef.shape[1]:  # steps the plan moved (the robot's CoM plan moves none: its QP is not rebuilt)
+        self._plans.append(plan)  # (its window is built in finish, out of the loop, where it costs a fifth)
+
+    @staticmethod
+    def _box_centre(plan, w) -> np.ndarray:
+        """(N, 2) the window's box centres before rotation, plan frame [m], with the steps the plan moved."""
+        if w.coef.shape[1]:  # (the robot's CoM plan moves none: its QP is not rebuilt)
             dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
-            self._box_centres.append(w.centre + w.coef @ dF)
-        else:
-            self._box_centres.append(w.centre + 0.0)
-        self._windows.append(w)
+            return w.centre + w.coef @ dF
+        return w.centre + 0.0
 
     def push(self, t: float, position: np.ndarray, force: np.ndarray | None) -> None:
         """The push arrow at the pushed body (None: no push acts, clear it)."""
@@ -373,13 +374,13 @@ class Recorder(Observer):
             left = np.array([s.side == "left" for s in footholds.steps])[steps]
             rec.log("world/footsteps/planned", rr.Boxes3D.from_fields(colors=[colours["world/footsteps/planned"]]), static=True)
             self._send_boxes("world/footsteps/planned", times, *self._feet(xy, yaws, left), lengths)
-        if self._windows:
-            windows = self._windows
+        if self._plans:
+            windows = [plan.window for plan in self._plans]  # (built on the timeline each was solved on)
             lo, hi = np.concatenate([w.lo for w in windows]), np.concatenate([w.hi for w in windows])
             yaw = np.concatenate([w.yaw for w in windows])
             local = (lo + hi) / 2
             c, s = np.cos(yaw), np.sin(yaw)
-            centres = footholds.to_world(np.concatenate(self._box_centres))
+            centres = footholds.to_world(np.concatenate([self._box_centre(plan, w) for plan, w in zip(self._plans, windows)]))
             centres = centres + np.column_stack([c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1]])
             rows = len(yaw)
             rec.log("world/mpc/zmp_boxes", rr.Boxes3D.from_fields(colors=[colours["world/mpc/zmp_boxes"]]), static=True)

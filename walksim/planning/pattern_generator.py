@@ -356,7 +356,8 @@ class PatternGenerator:
         proxsuite)."""
         static = self._static(objective)
         last_x = self._last_x if self._last_x is not None else _EMPTY
-        planned, touchdown = self.footholds.planned, self.footholds.touchdown  # never written in place
+        # Kept for the window built later: the arrays are replaced, never written in place.
+        planned, touchdown, timeline = self.footholds.planned, self.footholds.touchdown, self.timeline
         x, z, zmp, jerks, iterations, ok = _call_solve_fixed(*static, touchdown, planned, state, last_x, k - self._last_k, k)
         elapsed = (time.perf_counter() - start) * 1e6
         if not ok:
@@ -365,7 +366,7 @@ class PatternGenerator:
         state = state.copy()
 
         def window() -> Window:
-            return self.window_at(k, None, True, planned, touchdown)
+            return self.window_at(k, None, True, planned, touchdown, timeline=timeline)
 
         def problem() -> tuple[Window, QP]:
             return plan.window, build_fixed(plan.window, objective, state)
