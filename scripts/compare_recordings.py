@@ -6,7 +6,8 @@ A change to how the recording is written (``walksim.app.recording``) must not ch
 holds: record the same run before and after, and compare. Each entity is read as rows: its
 static components (the last write of each wins, as in the viewer), and its temporal rows in
 ``sim_time`` order (within one time, in the order they were written), each with its components'
-values. Floats are compared exactly (NaN equal to NaN).
+values, and what the viewer reads each component column as (its archetype, component type and
+arrow type). Floats are compared exactly (NaN equal to NaN).
 
 Some values are wall-clock measurements and differ between any two runs, so they are compared
 in shape only (times, row count, which values are NaN): the solve times ``plots/{mpc,ik}_us``
@@ -57,13 +58,17 @@ def _result_text(text):
 
 def load(path: str) -> dict[str, dict]:
     """entity -> {"static": {component: value}, "rows": [(sim_time ns, {component: value})],
-    "timelines": set of timeline names}."""
+    "timelines": set of timeline names, "descriptors": {component: (archetype, component type, arrow type)}}."""
     raw: dict[str, dict] = {}
     for chunk in RrdReader(str(path)).stream().to_chunks():
         entity = str(chunk.entity_path)
         batch = chunk.to_record_batch()
         names = batch.schema.names
-        entry = raw.setdefault(entity, {"static": [], "rows": [], "timelines": set()})
+        entry = raw.setdefault(entity, {"static": [], "rows": [], "timelines": set(), "descriptors": {}})
+        for field in batch.schema:  # what the viewer reads a column as
+            meta = field.metadata or {}
+            if meta.get(b"rerun:kind") == b"data":
+                entry["descriptors"][field.name] = (meta.get(b"rerun:archetype"), meta.get(b"rerun:component_type"), str(field.type))
         row_ids = [str(r) for r in batch.column("rerun.controls.RowId").to_pylist()]
         times = batch.column(TIMELINE).cast(pa.int64()).to_pylist() if TIMELINE in names else None
         entry["timelines"] |= {n for n in names if n in ("log_time", TIMELINE)}
@@ -85,7 +90,8 @@ def load(path: str) -> dict[str, dict]:
         if entity == "/meta/result" and "TextDocument:text" in static:
             static["TextDocument:text"] = _result_text(static["TextDocument:text"])
         rows = [(t, values) for t, _, values in sorted(entry["rows"], key=lambda r: (r[0], r[1]))]
-        out[entity] = {"static": _canonical(static), "rows": _canonical(rows, shape_only), "timelines": entry["timelines"]}
+        out[entity] = {"static": _canonical(static), "rows": _canonical(rows, shape_only), "timelines": entry["timelines"],
+                       "descriptors": entry["descriptors"]}
     return out
 
 
@@ -105,6 +111,10 @@ def main() -> int:
         notes = []
         if ea["timelines"] != eb["timelines"]:
             notes.append(f"timelines {sorted(ea['timelines'])} vs {sorted(eb['timelines'])}")
+        if ea["descriptors"] != eb["descriptors"]:
+            changed = sorted(c for c in set(ea["descriptors"]) | set(eb["descriptors"])
+                             if ea["descriptors"].get(c) != eb["descriptors"].get(c))
+            notes.append(f"component descriptors differ ({', '.join(changed)})")
         if ea["static"] != eb["static"]:
             notes.append(f"static components differ ({sorted(ea['static'])} vs {sorted(eb['static'])})")
         if len(ea["rows"]) != len(eb["rows"]):

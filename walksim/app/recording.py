@@ -15,8 +15,9 @@ Entity tree (documented in the README):
 - ``meta/scenario``, ``meta/result``: text documents
 
 Everything but the push arrow is buffered during the run (per tick: a copy of the body poses
-and a row of values; per MPC sample: references to the plan's arrays) and sent in ``finish``,
-one ``send_columns`` per entity, with its geometry computed for all rows at once.
+and a row of values, in one compiled call; per MPC sample: the plan, whose window is built in
+``finish``) and sent in ``finish``, with its geometry computed for all rows at once: the per-tick
+columns of every entity in one record batch, the per-sample ones one ``send_columns`` per entity.
 """
 
 from __future__ import annotations
@@ -129,6 +130,24 @@ def geom_chunks(model: mujoco.MjModel) -> list[Chunk]:
             for g, cols in zip(geoms, columns)]
 
 
+def send_entities(rec: rr.RecordingStream, index: rr.TimeColumn, columns: list[tuple[str, rr.ComponentColumn]]) -> None:
+    """Columns of many entities over one time index, as ``send_columns`` would send each
+    (entity, column), in one record batch that rerun splits per entity (a ``send_columns`` per
+    entity costs ~0.1 ms)."""
+    time = index.as_arrow_array()  # (rerun's conversion of the times)
+    name = index.timeline_name()
+    fields = [pa.field(name, time.type, metadata={"rerun:kind": "index", "rerun:index_name": name})]
+    arrays = [time]
+    for entity, column in columns:
+        descriptor, array = column.component_descriptor(), column.as_arrow_array()
+        entity = "/" + entity.lstrip("/")
+        arrays.append(array)
+        fields.append(pa.field(f"{entity}:{descriptor.component}", array.type, metadata={
+            "rerun:kind": "data", "rerun:entity_path": entity, "rerun:archetype": descriptor.archetype,
+            "rerun:component": descriptor.component, "rerun:component_type": descriptor.component_type}))
+    rr.send_record_batch(pa.RecordBatch.from_arrays(arrays, schema=pa.schema(fields)), recording=rec, index=name)
+
+
 _call_buffer_tick = compiled(buffer_tick)
 _NAN3, _NAN2 = np.full(3, np.nan), np.full(2, np.nan)  # what a tick lacks
 
@@ -142,9 +161,9 @@ class Recorder(Observer):
         scenario_text: the scenario document, logged once as text.
 
     Each tick only copies what it needs into preallocated arrays (and, once per MPC sample,
-    keeps references to the plan's arrays, which are replaced, never written in place); the
-    geometry is computed for all ticks and samples at once in ``finish``, which sends each
-    entity in one ``send_columns``. Only the push arrow is logged as it happens.
+    keeps the plan and references to its arrays, which are replaced, never written in place);
+    the geometry is computed for all ticks and samples at once in ``finish``, which sends each
+    entity's columns at once. Only the push arrow is logged as it happens.
     """
 
     def __init__(self, path: str | None, spawn: bool = False, scenario_text: str = "", application_id: str = "walksim"):
@@ -408,18 +427,19 @@ class Recorder(Observer):
         """Send the buffered columns and the result; close the recording."""
         rec, n = self.rec, self.n
         if n:
-            index = [rr.TimeColumn(TIMELINE, duration=self._times[:n])]
+            index = rr.TimeColumn(TIMELINE, duration=self._times[:n])
             pos, quat, v = self._pos[:n], self._quat[:n], self._values[:n]
             # All bodies converted at once (rows body-major), each body sent as its slice of rows.
             translations = rr.components.Translation3DBatch(pos.transpose(1, 0, 2).reshape(-1, 3)).as_arrow_array()
             rotations = rr.components.RotationQuatBatch(
                 quat[:, :, [1, 2, 3, 0]].transpose(1, 0, 2).reshape(-1, 4)).as_arrow_array()  # x, y, z, w
+            columns = []  # (entity, column): every per-tick column, sent at once
             for j, b in enumerate(self.bodies):
-                rec.send_columns(f"world/robot/{self._names[b]}", indexes=index, columns=[
-                    rr.ComponentColumn(rr.Transform3D.descriptor_translation(),
-                                       rr.components.Translation3DBatch(translations.slice(j * n, n))),
-                    rr.ComponentColumn(rr.Transform3D.descriptor_quaternion(),
-                                       rr.components.RotationQuatBatch(rotations.slice(j * n, n)))])
+                entity = f"world/robot/{self._names[b]}"
+                columns += [(entity, rr.ComponentColumn(rr.Transform3D.descriptor_translation(),
+                                                        rr.components.Translation3DBatch(translations.slice(j * n, n)))),
+                            (entity, rr.ComponentColumn(rr.Transform3D.descriptor_quaternion(),
+                                                        rr.components.RotationQuatBatch(rotations.slice(j * n, n))))]
             com, vel, zero = v[:, COM], v[:, COM_VEL], np.zeros(n)
             points = {
                 "world/com/measured": com, "world/com/planned": v[:, COM_PLANNED],
@@ -427,8 +447,7 @@ class Recorder(Observer):
                 "world/zmp/planned": np.column_stack([v[:, ZMP_PLANNED], zero]),
                 "world/capture_point": np.column_stack([com[:, 0] + vel[:, 0] / self.omega, com[:, 1] + vel[:, 1] / self.omega, zero]),
             }
-            for path, positions in points.items():
-                rec.send_columns(path, indexes=index, columns=rr.Points3D.columns(positions=positions))
+            columns += [(path, column) for path, positions in points.items() for column in rr.Points3D.columns(positions=positions)]
             ik = v[:, IK_US].copy()
             solved = np.flatnonzero(np.isfinite(ik))
             if len(solved):  # the first IK solve loads the kernels: on its own entity
@@ -442,8 +461,8 @@ class Recorder(Observer):
                 deviation[sample >= 0] = per_sample[sample[sample >= 0]]
             scalars = {"zmp_margin": v[:, MARGIN], "foot_deviation": deviation, "com_height": com[:, 2],
                        "torso_tilt": v[:, TILT], "ik_us": ik}
-            for key, values in scalars.items():
-                rec.send_columns(f"plots/{key}", indexes=index, columns=rr.Scalars.columns(scalars=values))
+            columns += [(f"plots/{key}", column) for key, values in scalars.items() for column in rr.Scalars.columns(scalars=values)]
+            send_entities(rec, index, columns)
         self._send_samples()
         if self.mpc_times:  # the first re-plan loads the kernels: on its own entity
             rec.set_time(TIMELINE, duration=self.mpc_times[0])
