@@ -29,7 +29,10 @@ time is printed separately: it is paid once per process), and prints:
 - the logging cost: the same run alternately without and with a rerun recording, for each of
   ``--log-seconds`` simulated seconds (medians of ``--repeats``): the run's wall time (the
   recorder's start and ticks), the whole cost with the recorder's construction and finish (which
-  writes the file), and the process's CPU time over that (rerun's threads included).
+  writes the file), and the process's CPU time over that (rerun's threads included); and the
+  recorder's own calls (construction, start, ticks, finish) over the rest of the same run, a
+  ratio taken at one moment, so steady when the machine's speed changes between runs, but
+  without what the recorder costs the loop indirectly (the caches it takes from the controller).
 """
 
 from __future__ import annotations
@@ -174,6 +177,28 @@ def main() -> None:
         return
     from walksim.app.recording import Recorder
 
+    class TimedRecorder(Recorder):
+        """The recorder with its own calls timed (``spent`` [s]: construction, start, ticks, finish)."""
+
+        def __init__(self, path):
+            start = time.perf_counter()
+            super().__init__(path)
+            self.spent = time.perf_counter() - start
+
+        def start(self, *args):
+            self._timed(super().start, *args)
+
+        def tick(self, record):
+            self._timed(super().tick, record)
+
+        def finish(self, result):
+            self._timed(super().finish, result)
+
+        def _timed(self, call, *args):
+            start = time.perf_counter()
+            call(*args)
+            self.spent += time.perf_counter() - start
+
     for seconds in [float(s) for s in args.log_seconds.split(",")]:
         logged_scenario = load_scenario(args.scenario, [*args.set, f"duration={seconds}"], pushes=False)
         # Per variant: the run's wall_time (simulate's loop: the recorder's start and ticks), the
@@ -181,19 +206,23 @@ def main() -> None:
         # and its finish, which converts, sends and writes everything), and the process's CPU time
         # over the whole call (rerun's threads included; steadier than wall time on a busy machine).
         runs: dict[str, list[tuple[float, float, float]]] = {"plain": [], "logged": []}
+        own = []  # the recorder's own calls over the rest of its run (one moment: steady when the machine's speed is not)
         size = 0
         with tempfile.TemporaryDirectory() as tmp:
             for i in range(args.repeats):  # alternated, so that a change in the machine's load hits both
                 for variant in ("plain", "logged"):
                     path = f"{tmp}/run{i}.rrd"
                     wall, cpu = time.perf_counter(), time.process_time()
-                    observers = [Recorder(path)] if variant == "logged" else []
+                    observers = [TimedRecorder(path)] if variant == "logged" else []
                     run = simulate(logged_scenario, args.formulation, observers=observers, push=False)
                     runs[variant].append((run.wall_time, time.perf_counter() - wall, time.process_time() - cpu))
+                    if observers:
+                        own.append(observers[0].spent / (runs[variant][-1][1] - observers[0].spent))
                 size = Path(path).stat().st_size
         (p, p_all, p_cpu), (q, q_all, q_cpu) = ([median(r[j] for r in runs[v]) for j in range(3)] for v in ("plain", "logged"))
         print(f"logging {seconds:.0f} s: median wall {p:.2f} s without, {q:.2f} s with a recording (x{q / p:.2f}); "
-              f"with its construction and finish x{q_all / p_all:.2f}, CPU x{q_cpu / p_cpu:.2f}; recording {size / 1e6:.1f} MB")
+              f"with its construction and finish x{q_all / p_all:.2f}, CPU x{q_cpu / p_cpu:.2f}; the recorder's own calls "
+              f"{median(own) * 100:.1f} % of the rest of its run; recording {size / 1e6:.1f} MB")
 
 if __name__ == "__main__":
     main()
