@@ -1,23 +1,17 @@
 """scripts/compare_recordings.py: what it reads as equal and what it flags."""
 
-import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
 import rerun as rr
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "compare_recordings.py"
+from conftest import load_script
+
 
 
 @pytest.fixture
 def compare_recordings():
-    if not SCRIPT.is_file():
-        pytest.skip("the repository's scripts/ are not here (the tests run against an installed package)")
-    spec = importlib.util.spec_from_file_location("compare_recordings", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("compare_recordings")
 
 
 def _write(path, positions, component=None):

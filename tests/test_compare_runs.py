@@ -1,12 +1,11 @@
 """scripts/compare_runs.py's records: the --set they were made with, and old records without it."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "compare_runs.py"
+from conftest import load_script
+
 
 RUN = {"scenario": "walk_forward", "formulation": "l1", "fell": False, "fall_time": None, "fall_reason": None,
        "sim_time": 6.0, "zmp_margin_min": 0.01,
@@ -16,12 +15,7 @@ RUN = {"scenario": "walk_forward", "formulation": "l1", "fell": False, "fall_tim
 
 @pytest.fixture
 def compare_runs():
-    if not SCRIPT.is_file():
-        pytest.skip("the repository's scripts/ are not here (the tests run against an installed package)")
-    spec = importlib.util.spec_from_file_location("compare_runs", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script("compare_runs")
 
 
 def test_records_with_other_sets_are_not_compared(compare_runs, tmp_path, capsys):
