@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields, is_dataclass
 from typing import Any
 
 import numpy as np
@@ -142,9 +142,11 @@ class RunResult:
         return self.expected is None or self.expected == self.outcome
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
+        """The result as JSON's types (``dataclasses.asdict`` and ``json_safe`` in one pass, about
+        five times faster: a recording writes it at every run's end), with its ``outcome``."""
+        d = plain(self)
         d["outcome"] = self.outcome
-        return json_safe(d)
+        return d
 
     def write_json(self, path: str, option: str = "--json") -> None:
         """Write atomically (``walksim.outputs``): a temporary file in the same directory replaces
@@ -242,6 +244,22 @@ def _early(step: FootstepRecord) -> str:
 def _slid(step: FootstepRecord) -> str:
     """', then moved 12 mm' for a sole that moved after touch-down while supporting, else ''."""
     return f", then moved {step.slid * 1e3:.0f} mm" if step.slid > 0.0 else ""
+
+
+def plain(obj: Any) -> Any:
+    """``json_safe(dataclasses.asdict(obj))`` for walksim's records: dataclasses as dicts of their
+    fields, lists, tuples and dicts rebuilt, other values as they are, NaN and infinity as None."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, list):
+        return [plain(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: plain(v) for k, v in obj.items()}
+    if isinstance(obj, tuple):
+        return [plain(v) for v in obj]  # (asdict keeps a tuple; json_safe and JSON make it a list)
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: plain(getattr(obj, f.name)) for f in fields(obj)}
+    return obj
 
 
 def json_safe(obj: Any) -> Any:
