@@ -58,7 +58,7 @@ def _result_text(text):
 
 def load(path: str) -> dict[str, dict]:
     """entity -> {"static": {component: value}, "rows": [(sim_time ns, {component: value})],
-    "timelines": set of timeline names, "descriptors": {component: (archetype, component type, arrow type)}}."""
+    "timelines": set of (timeline name, arrow type), "descriptors": {component: (archetype, component type, arrow type)}}."""
     raw: dict[str, dict] = {}
     for chunk in RrdReader(str(path)).stream().to_chunks():
         entity = str(chunk.entity_path)
@@ -71,7 +71,7 @@ def load(path: str) -> dict[str, dict]:
                 entry["descriptors"][field.name] = (meta.get(b"rerun:archetype"), meta.get(b"rerun:component_type"), str(field.type))
         row_ids = [str(r) for r in batch.column("rerun.controls.RowId").to_pylist()]
         times = batch.column(TIMELINE).cast(pa.int64()).to_pylist() if TIMELINE in names else None
-        entry["timelines"] |= {n for n in names if n in ("log_time", TIMELINE)}
+        entry["timelines"] |= {(n, str(batch.schema.field(n).type)) for n in names if n in ("log_time", TIMELINE)}
         components = {n: batch.column(n).to_pylist() for n in names if n not in SKIP_COLUMNS}
         for i, row_id in enumerate(row_ids):
             values = {n: v[i] for n, v in components.items() if v[i] is not None}

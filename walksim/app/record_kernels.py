@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import math
-
 import numba
+
+from ..plants.contact_kernels import tilt_degrees
 
 # Columns of the per-tick float buffer (``Recorder._values``, one row per tick; NaN: not there).
 COM, COM_VEL, COM_PLANNED = slice(0, 3), slice(3, 6), slice(6, 9)  # (3,) each, world [m], [m/s]
 ZMP_PLANNED, ZMP_MEASURED = slice(9, 11), slice(11, 13)  # (2,) each, world [m]
 MARGIN, TILT, IK_US, N_VALUES = 13, 14, 15, 16  # [m], [deg], [us]
-RAD_TO_DEG = 180.0 / math.pi  # (math.degrees' factor: the same product)
 
 
 @numba.njit(cache=True)
@@ -20,18 +19,19 @@ def buffer_tick(i, t, xpos, xquat, xmat, subtree_com, subtree_linvel, torso, com
     (nbody, 3) and ``xquat`` (nbody, 4) w, x, y, z, in the world), and into ``values`` (see the
     columns above) the CoM and its velocity (``subtree_com[1]``, ``subtree_linvel[1]``), the
     torso's tilt from ``xmat[torso]`` (its z axis' world z), the planned CoM (3,) and ZMP (2,), the
-    IK's time [us], the measured ZMP (2,) and its margin [m] (NaN where a tick has none)."""
+    IK's time [us], the measured ZMP (2,) and its margin [m] (NaN where a tick has none).
+    Raises ValueError for a planned CoM or a ZMP of another length (numba does not check bounds)."""
+    if com_planned.shape[0] != 3 or zmp_planned.shape[0] != 2 or zmp_measured.shape[0] != 2:
+        raise ValueError("buffer_tick: the planned CoM must be (3,), the ZMPs (2,)")
     times[i] = t
     pos[i] = xpos[1:]
     quat[i] = xquat[1:]
     v = values[i]
-    for j in range(3):
-        v[j] = subtree_com[1, j]
-        v[3 + j] = subtree_linvel[1, j]
-        v[6 + j] = com_planned[j]
-    for j in range(2):
-        v[9 + j] = zmp_planned[j]
-        v[11 + j] = zmp_measured[j]
-    v[13] = margin
-    v[14] = math.acos(min(max(xmat[torso, 8], -1.0), 1.0)) * RAD_TO_DEG
-    v[15] = ik_us
+    v[COM] = subtree_com[1]
+    v[COM_VEL] = subtree_linvel[1]
+    v[COM_PLANNED] = com_planned
+    v[ZMP_PLANNED] = zmp_planned
+    v[ZMP_MEASURED] = zmp_measured
+    v[MARGIN] = margin
+    v[TILT] = tilt_degrees(xmat[torso, 8])
+    v[IK_US] = ik_us

@@ -133,7 +133,9 @@ def geom_chunks(model: mujoco.MjModel) -> list[Chunk]:
 def send_entities(rec: rr.RecordingStream, index: rr.TimeColumn, columns: list[tuple[str, rr.ComponentColumn]]) -> None:
     """Columns of many entities over one time index, as ``send_columns`` would send each
     (entity, column), in one record batch that rerun splits per entity (a ``send_columns`` per
-    entity costs ~0.1 ms)."""
+    entity costs ~0.1 ms). The columns are described by rerun's ``rerun:*`` field metadata, as
+    ``Chunk.to_record_batch`` writes it in rerun-sdk 0.41 (pinned): after a bump,
+    ``scripts/compare_recordings.py`` must find the recordings unchanged."""
     time = index.as_arrow_array()  # (rerun's conversion of the times)
     name = index.timeline_name()
     fields = [pa.field(name, time.type, metadata={"rerun:kind": "index", "rerun:index_name": name})]
@@ -254,7 +256,7 @@ class Recorder(Observer):
         """Centres (k, 3), half sizes (k, 3) and quaternions (k, 4) xyzw of foot rectangles, from
         the steps' positions xy (k, 2) in the world [m], yaws (k,) [rad] and sides (k,) ("left" or
         "right", or a bool array: left)."""
-        left = np.asarray(sides) if isinstance(sides, np.ndarray) else np.array([side == "left" for side in sides])
+        left = sides if isinstance(sides, np.ndarray) and sides.dtype == bool else np.asarray(sides) == "left"
         offsets = np.where(left[:, None], self.foot_offset["left"], self.foot_offset["right"])
         c, s = np.cos(yaws), np.sin(yaws)
         centres = np.column_stack([xy[:, 0] + c * offsets[:, 0] - s * offsets[:, 1],
@@ -352,8 +354,9 @@ class Recorder(Observer):
         self._plans.append(plan)  # (its window is built in finish, out of the loop, where it costs a fifth)
 
     @staticmethod
-    def _box_centre(plan, w) -> np.ndarray:
-        """(N, 2) the window's box centres before rotation, plan frame [m], with the steps the plan moved."""
+    def _box_centre(plan) -> np.ndarray:
+        """(N, 2) the plan's window's box centres before rotation, plan frame [m], with the steps it moved."""
+        w = plan.window
         if w.coef.shape[1]:  # (the robot's CoM plan moves none: its QP is not rebuilt)
             dF = (plan.qp.dF_map @ plan.solution.x).reshape(-1, 2)
             return w.centre + w.coef @ dF
@@ -399,7 +402,7 @@ class Recorder(Observer):
             yaw = np.concatenate([w.yaw for w in windows])
             local = (lo + hi) / 2
             c, s = np.cos(yaw), np.sin(yaw)
-            centres = footholds.to_world(np.concatenate([self._box_centre(plan, w) for plan, w in zip(self._plans, windows)]))
+            centres = footholds.to_world(np.concatenate([self._box_centre(plan) for plan in self._plans]))
             centres = centres + np.column_stack([c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1]])
             rows = len(yaw)
             rec.log("world/mpc/zmp_boxes", rr.Boxes3D.from_fields(colors=[colours["world/mpc/zmp_boxes"]]), static=True)

@@ -4,6 +4,8 @@ compiles them ahead of time (``walksim._aot``) without MuJoCo."""
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -195,3 +197,11 @@ def plant_state(geom, frame, efc_address, dim, friction, pos, efc_force, pyramid
     return (zmp, force, hull, margin, base_position, base_quaternion, base_linear_velocity, base_angular_velocity,
             joint_positions, joint_velocities, finite, floor_touch(geom, floor, soles), xmat[torso, 8],
             subtree_com[1, 2])
+
+
+@numba.njit(cache=True)
+def tilt_degrees(torso_z: float) -> float:
+    """Angle [deg] between the torso's z axis and the world's, from the former's world z (clipped
+    to [-1, 1]); math.degrees' product, so that Python (``tilt_degrees.py_func``) and kernels agree
+    to the bit."""
+    return math.acos(min(max(torso_z, -1.0), 1.0)) * (180.0 / math.pi)

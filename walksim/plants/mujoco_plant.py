@@ -19,7 +19,7 @@ import numpy as np
 
 from .._aot import compiled
 from .base import Command, FallCriteria, Measurement
-from .contact_kernels import plant_state
+from .contact_kernels import plant_state, tilt_degrees
 from .pushes import Push
 from .robot import SOLE_FRAMES, Robot
 from .sensing import SoleSensing, SoleSensor
@@ -211,9 +211,7 @@ class MujocoPlant:
         return Measurement(self.time, position, quaternion, linear, angular, q, v, force_by_side.copy())
 
 
-def _tilt(torso_z: float) -> float:
-    """Angle [deg] between the torso's z axis and the world's, from the former's world z."""
-    return math.degrees(math.acos(min(max(torso_z, -1.0), 1.0)))
+_tilt = tilt_degrees.py_func  # (the same code as the recorder's kernel)
 
 
 def sole_pose_in_world(data: mujoco.MjData, site: str) -> np.ndarray:
