@@ -343,13 +343,10 @@ class Recorder(Observer):
         self.xi_bounds.append(np.nan if summary.xi_bound is None else summary.xi_bound)
         self._planned.append(footholds.planned)  # (replaced, never written in place: Footholds)
         self._references.append(footholds.reference)
-        timeline = footholds.timeline
-        steps = timeline.horizon_steps(plan.k, self.N)
-        # (consecutive, and their touch-downs never decrease: those still to land are the last ones)
-        first, end = steps[0] + int(np.count_nonzero(timeline.touchdown[steps[0]:steps[-1] + 1] <= plan.k)), steps[-1] + 1
-        if first < end:
+        future = footholds.steps_to_land(plan.k, self.N)
+        if future:
             self._future[0].append(t)
-            self._future[1].append((first, end))
+            self._future[1].append((future.start, future.stop))
             self._future[2].append(footholds.planned)
         self._plans.append(plan)  # (its window is built in finish, out of the loop, where it costs a fifth)
 

@@ -181,7 +181,7 @@ class VideoRecorder(Observer):
             k = int(np.floor(record.time / self.T + 1e-9))
             if k != self._sample:  # the steps of the horizon still to land, as planned at this sample
                 self._sample = k
-                future = [m for m in footholds.timeline.horizon_steps(k, self.N) if footholds.touchdown[m] > k]
+                future = list(footholds.steps_to_land(k, self.N))
                 yaws = np.array([footholds.steps[m].yaw for m in future])
                 sides = [footholds.side(m) for m in future]
                 self._planned = self._rectangles(footholds.to_world(footholds.planned[future]), yaws, sides) if future else None

@@ -70,6 +70,14 @@ class Footholds:
         """"left" or "right"."""
         return self.steps[step].side
 
+    def steps_to_land(self, k: int, N: int) -> range:
+        """The steps of the horizon at sample k (``Timeline.horizon_steps``) that land after k
+        (``touchdown``: a step that touched down early has landed). The horizon's steps are
+        consecutive and their touch-downs never decrease, so these are its last ones."""
+        steps = self.timeline.horizon_steps(k, N)
+        first, end = steps[0], steps[-1] + 1
+        return range(first + int(np.count_nonzero(self.touchdown[first:end] <= k)), end)
+
     def pose_in_world(self, step: int) -> np.ndarray:
         """(x, y, yaw) in the world of a step: where it landed, or where the plan has it (an array
         shared with later calls: not to be written in place)."""
