@@ -38,6 +38,7 @@ time is printed separately: it is paid once per process), and prints:
 from __future__ import annotations
 
 import argparse
+import collections
 import tempfile
 import time
 from pathlib import Path
@@ -177,27 +178,13 @@ def main() -> None:
         return
     from walksim.app.recording import Recorder
 
+    from bench_recorder import timed as time_calls  # (this script's directory is on the path)
+
     class TimedRecorder(Recorder):
-        """The recorder with its own calls timed (``spent`` [s]: construction, start, ticks, finish)."""
+        """The recorder, its own calls timed into ``spent`` [s] (construction, start, ticks, finish)."""
 
-        def __init__(self, path):
-            start = time.perf_counter()
-            super().__init__(path)
-            self.spent = time.perf_counter() - start
-
-        def start(self, *args):
-            self._timed(super().start, *args)
-
-        def tick(self, record):
-            self._timed(super().tick, record)
-
-        def finish(self, result):
-            self._timed(super().finish, result)
-
-        def _timed(self, call, *args):
-            start = time.perf_counter()
-            call(*args)
-            self.spent += time.perf_counter() - start
+    spent: dict[str, float] = collections.defaultdict(float)
+    time_calls(TimedRecorder, spent)
 
     for seconds in [float(s) for s in args.log_seconds.split(",")]:
         logged_scenario = load_scenario(args.scenario, [*args.set, f"duration={seconds}"], pushes=False)
@@ -212,12 +199,13 @@ def main() -> None:
             for i in range(args.repeats):  # alternated, so that a change in the machine's load hits both
                 for variant in ("plain", "logged"):
                     path = f"{tmp}/run{i}.rrd"
+                    spent.clear()
                     wall, cpu = time.perf_counter(), time.process_time()
                     observers = [TimedRecorder(path)] if variant == "logged" else []
                     run = simulate(logged_scenario, args.formulation, observers=observers, push=False)
                     runs[variant].append((run.wall_time, time.perf_counter() - wall, time.process_time() - cpu))
                     if observers:
-                        own.append(observers[0].spent / (runs[variant][-1][1] - observers[0].spent))
+                        own.append(sum(spent.values()) / (runs[variant][-1][1] - sum(spent.values())))
                 size = Path(path).stat().st_size
         (p, p_all, p_cpu), (q, q_all, q_cpu) = ([median(r[j] for r in runs[v]) for j in range(3)] for v in ("plain", "logged"))
         print(f"logging {seconds:.0f} s: median wall {p:.2f} s without, {q:.2f} s with a recording (x{q / p:.2f}); "

@@ -144,7 +144,7 @@ class RunResult:
     def to_dict(self) -> dict[str, Any]:
         """The result as JSON's types (``dataclasses.asdict`` and ``json_safe`` in one pass, about
         five times faster: a recording writes it at every run's end), with its ``outcome``."""
-        d = plain(self)
+        d = json_safe(self)
         d["outcome"] = self.outcome
         return d
 
@@ -246,28 +246,18 @@ def _slid(step: FootstepRecord) -> str:
     return f", then moved {step.slid * 1e3:.0f} mm" if step.slid > 0.0 else ""
 
 
-def plain(obj: Any) -> Any:
-    """``json_safe(dataclasses.asdict(obj))`` for walksim's records: dataclasses as dicts of their
-    fields, lists, tuples and dicts rebuilt, other values as they are, NaN and infinity as None."""
+def json_safe(obj: Any) -> Any:
+    """``obj`` in JSON's types: dataclasses as dicts of their fields (``dataclasses.asdict``'s), lists,
+    tuples and dicts rebuilt, other values as they are, and NaN and infinity, which JSON lacks,
+    as None."""
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
     if isinstance(obj, list):
-        return [plain(v) for v in obj]
-    if isinstance(obj, dict):
-        return {k: plain(v) for k, v in obj.items()}
-    if isinstance(obj, tuple):
-        return [plain(v) for v in obj]  # (asdict keeps a tuple; json_safe and JSON make it a list)
-    if is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: plain(getattr(obj, f.name)) for f in fields(obj)}
-    return obj
-
-
-def json_safe(obj: Any) -> Any:
-    """JSON has no NaN or infinity: they become null."""
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
+        return [json_safe(v) for v in obj]
     if isinstance(obj, dict):
         return {k: json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [json_safe(v) for v in obj]
+    if isinstance(obj, tuple):
+        return [json_safe(v) for v in obj]  # (as JSON writes it)
+    if is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: json_safe(getattr(obj, f.name)) for f in fields(obj)}
     return obj

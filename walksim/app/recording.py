@@ -191,7 +191,7 @@ class Recorder(Observer):
         self.xi_bounds: list[float] = []  # the xi bound of Sec. V-E at each sample (NaN: not computed)
         self._planned: list[np.ndarray] = []  # footholds.planned (n_steps, 2), plan frame [m]
         self._references: list[np.ndarray] = []  # footholds.reference (n_steps, 2), plan frame [m]
-        self._future: tuple[list, list, list] = ([], [], [])  # steps still to land: times [s], (first, end) step ranges, planned
+        self._future: tuple[list, list, list] = ([], [], [])  # steps still to land: times [s], their ranges, planned
         self._plans: list = []  # each sample's plan (its window: the boxes' lo, hi (N, 2) [m], yaw (N,) [rad])
         self._footholds = None
         # Per touch-down that changed the landed steps: sim time [s], log time [ns], poses (k, 3) world, sides.
@@ -255,9 +255,8 @@ class Recorder(Observer):
     def _feet(self, xy, yaws, sides):
         """Centres (k, 3), half sizes (k, 3) and quaternions (k, 4) xyzw of foot rectangles, from
         the steps' positions xy (k, 2) in the world [m], yaws (k,) [rad] and sides (k,) ("left" or
-        "right", or a bool array: left)."""
-        left = sides if isinstance(sides, np.ndarray) and sides.dtype == bool else np.asarray(sides) == "left"
-        offsets = np.where(left[:, None], self.foot_offset["left"], self.foot_offset["right"])
+        "right")."""
+        offsets = np.where((np.asarray(sides) == "left")[:, None], self.foot_offset["left"], self.foot_offset["right"])
         c, s = np.cos(yaws), np.sin(yaws)
         centres = np.column_stack([xy[:, 0] + c * offsets[:, 0] - s * offsets[:, 1],
                                    xy[:, 1] + s * offsets[:, 0] + c * offsets[:, 1], np.full(len(yaws), 0.001)])
@@ -346,7 +345,7 @@ class Recorder(Observer):
         future = footholds.steps_to_land(plan.k, self.N)
         if future:
             self._future[0].append(t)
-            self._future[1].append((future.start, future.stop))
+            self._future[1].append(future)
             self._future[2].append(footholds.planned)
         self._plans.append(plan)  # (its window is built in finish, out of the loop, where it costs a fifth)
 
@@ -386,13 +385,12 @@ class Recorder(Observer):
         colours = {"world/footsteps/planned": [220, 60, 60], "world/mpc/zmp_boxes": [80, 120, 230]}
         times, future, planned = self._future
         if times:
-            lengths = [end - first for first, end in future]
-            steps = np.arange(sum(lengths)) - np.repeat(np.cumsum(lengths) - lengths - [first for first, _ in future], lengths)
-            xy = footholds.to_world(np.concatenate([p[first:end] for p, (first, end) in zip(planned, future)]))
+            steps = np.concatenate([np.arange(r.start, r.stop) for r in future])
+            xy = footholds.to_world(np.concatenate([p[r.start:r.stop] for p, r in zip(planned, future)]))
             yaws = np.array([s.yaw for s in footholds.steps])[steps]
-            left = np.array([s.side == "left" for s in footholds.steps])[steps]
+            sides = np.array([s.side for s in footholds.steps])[steps]
             rec.log("world/footsteps/planned", rr.Boxes3D.from_fields(colors=[colours["world/footsteps/planned"]]), static=True)
-            self._send_boxes("world/footsteps/planned", times, *self._feet(xy, yaws, left), lengths)
+            self._send_boxes("world/footsteps/planned", times, *self._feet(xy, yaws, sides), [len(r) for r in future])
         if self._plans:
             windows = [plan.window for plan in self._plans]  # (built on the timeline each was solved on)
             lo, hi = np.concatenate([w.lo for w in windows]), np.concatenate([w.hi for w in windows])

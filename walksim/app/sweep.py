@@ -279,7 +279,7 @@ def write_outputs(cells: list[SweepCell], stem: str) -> list[str]:
                     " ".join(f"{x:g}" for x in c.impulse_by_step), c.status, c.impulse_survived_max,
                     " ".join(f"{x:g}" for x in c.survived_max_by_step), c.note])
     write_text(paths[0], rows.getvalue(), "--out")
-    write_text(paths[1], json.dumps([json_safe(asdict(c)) for c in cells], indent=2), "--out")
+    write_text(paths[1], json.dumps(json_safe(cells), indent=2), "--out")
     from .figures import can_draw, write_sweep_figure
 
     if not can_draw(paths[2]):
